@@ -1,0 +1,71 @@
+cmake_minimum_required(VERSION 3.16)
+project(psfm VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PSFM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PSFM_BUILD_APPS "Build the psfm command line" ON)
+option(PSFM_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
+option(PSFM_WERROR "Treat warnings in psfm's own code as errors" OFF)
+set(PSFM_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Folder of the large real data sets (tests that need it skip when it is absent)")
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(BZip2 REQUIRED)
+find_package(Threads REQUIRED)
+
+include(GNUInstallDirs)
+include(cmake/psfm_helpers.cmake)
+
+# ---- library ---------------------------------------------------------------
+file(GLOB_RECURSE PSFM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
+add_library(psfm ${PSFM_SOURCES})
+add_library(psfm::psfm ALIAS psfm)
+target_include_directories(psfm PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(psfm PUBLIC cxx_std_17)
+target_link_libraries(psfm PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
+                           PRIVATE BZip2::BZip2)
+set_target_properties(psfm PROPERTIES POSITION_INDEPENDENT_CODE ON
+                                      VERSION ${PROJECT_VERSION} SOVERSION 0)
+psfm_target_warnings(psfm)
+
+# ---- command line ----------------------------------------------------------
+if(PSFM_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+# ---- tests and benchmarks --------------------------------------------------
+if(PSFM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PSFM_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+# ---- install and package ---------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS psfm EXPORT psfmTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/psfm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT psfmTargets NAMESPACE psfm:: FILE psfmTargets.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psfm)
+configure_package_config_file(cmake/psfmConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/psfmConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psfm)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/psfmConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/psfmConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/psfmConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psfm)

@@ -1,0 +1,42 @@
+// Tier one of the three tiers of failure (docs/conventions.md): misuse of the
+// API is a programming error and throws, naming the file and line of the check.
+// Bad data goes through Status/Result; numerical trouble goes into summaries.
+#pragma once
+
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace psfm {
+
+// Thrown when a caller breaks a documented precondition of the API.
+class UsageError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+namespace internal {
+[[noreturn]] inline void ThrowUsageError(const char* file, int line, const char* condition,
+                                         const std::string& message) {
+  std::ostringstream out;
+  out << file << ":" << line << ": check failed: " << condition;
+  if (!message.empty()) out << ": " << message;
+  throw UsageError(out.str());
+}
+}  // namespace internal
+
+}  // namespace psfm
+
+// PSFM_CHECK(cond) and PSFM_CHECK_MSG(cond, a << b ...): the message is streamed
+// to std::ostream and evaluated only on failure.
+#define PSFM_CHECK_MSG(condition, message)                                          \
+  do {                                                                              \
+    if (!(condition)) {                                                             \
+      std::ostringstream psfm_check_message_;                                       \
+      psfm_check_message_ << message;                                               \
+      ::psfm::internal::ThrowUsageError(__FILE__, __LINE__, #condition,             \
+                                        psfm_check_message_.str());                 \
+    }                                                                               \
+  } while (false)
+
+#define PSFM_CHECK(condition) PSFM_CHECK_MSG(condition, "")

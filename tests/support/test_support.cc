@@ -1,0 +1,51 @@
+#include "support/test_support.h"
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace psfm::testing {
+
+std::mt19937_64& Rng() {
+  static std::mt19937_64 rng(TestSeed());
+  return rng;
+}
+
+std::uint64_t TestSeed() {
+  if (const char* s = std::getenv("PSFM_TEST_SEED")) return std::strtoull(s, nullptr, 10);
+  return 20261213u;
+}
+
+std::string SharedDataPath(const std::string& relative) {
+  if (const char* dir = std::getenv("PSFM_SHARED_DATA_DIR")) return std::string(dir) + "/" + relative;
+  return std::string(PSFM_SHARED_DATA_DIR) + "/" + relative;
+}
+
+std::string BundledDataPath(const std::string& relative) {
+  return std::string(PSFM_SOURCE_DIR) + "/data/" + relative;
+}
+
+std::string SourcePath(const std::string& relative) {
+  return std::string(PSFM_SOURCE_DIR) + "/" + relative;
+}
+
+std::string TempDir(const std::string& name) {
+  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::filesystem::path dir = std::filesystem::temp_directory_path() / "psfm_tests";
+  if (info) dir /= std::string(info->test_suite_name()) + "." + info->name();
+  dir /= name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir.string();
+}
+
+bool PathExists(const std::string& path) { return std::filesystem::exists(path); }
+
+double DistanceUpToScale(const MatX& a, const MatX& b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) return std::numeric_limits<double>::infinity();
+  const double na = a.norm(), nb = b.norm();
+  if (na == 0.0 || nb == 0.0) return (na == nb) ? 0.0 : std::numeric_limits<double>::infinity();
+  const MatX ua = a / na, ub = b / nb;
+  return std::min((ua - ub).norm(), (ua + ub).norm());
+}
+
+}  // namespace psfm::testing

@@ -1,0 +1,48 @@
+// Shared by every test: a generator reseeded before each test, paths to the
+// bundled and shared data (tests that need shared data skip when it is absent),
+// and matchers for the projective ambiguities.
+#pragma once
+
+#include <random>
+#include <string>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "psfm/core/types.h"
+
+namespace psfm::testing {
+
+// Reseeded to a fixed value (PSFM_TEST_SEED overrides) before every test, so
+// each test is reproducible on its own and independent of the test order.
+std::mt19937_64& Rng();
+std::uint64_t TestSeed();
+
+// ../shared/data/<relative>, and whether it exists.
+std::string SharedDataPath(const std::string& relative);
+// <source>/data/<relative>: the bundled sample.
+std::string BundledDataPath(const std::string& relative);
+std::string SourcePath(const std::string& relative);
+// A fresh empty folder under the test's temporary directory.
+std::string TempDir(const std::string& name);
+bool PathExists(const std::string& path);
+
+// Angle-free comparison of two matrices up to a non-zero scale (sign included):
+// || a/|a| - s b/|b| || <= tol for s = ±1.
+double DistanceUpToScale(const MatX& a, const MatX& b);
+
+MATCHER_P2(EqualsUpToScale, expected, tolerance, "") {
+  const double d = DistanceUpToScale(MatX(arg), MatX(expected));
+  *result_listener << "distance up to scale " << d;
+  return d <= tolerance;
+}
+
+}  // namespace psfm::testing
+
+// Skips the current test when a file of ../shared/data is absent.
+#define PSFM_REQUIRE_SHARED_DATA(relative)                                        \
+  do {                                                                            \
+    if (!::psfm::testing::PathExists(::psfm::testing::SharedDataPath(relative))) { \
+      GTEST_SKIP() << "shared data absent: " << (relative);                       \
+    }                                                                             \
+  } while (false)
