@@ -1,17 +1,313 @@
 #include "cli.h"
 
+#include <filesystem>
+#include <iomanip>
+#include <map>
+#include <optional>
+#include <sstream>
+
+#include "args.h"
+#include "psfm/core/validation.h"
+#include "psfm/io/cameras_format.h"
+#include "psfm/io/json.h"
+#include "psfm/io/ply_writer.h"
+#include "psfm/io/text_input.h"
+#include "psfm/io/track_io.h"
+#include "psfm/pipeline/reconstruct.h"
+#include "psfm/pipeline/report.h"
+
 namespace psfm::cli {
+namespace {
+
+constexpr const char* kTopUsage =
+    "usage: psfm <command> [options]\n"
+    "\n"
+    "commands:\n"
+    "  info INPUT          read and validate a track file, print what it holds\n"
+    "  reconstruct [INPUT] projective reconstruction (the bundled sample without INPUT)\n"
+    "\n"
+    "`psfm <command> --help` describes each command.\n";
+
+// What reading and validating an input produced.
+struct LoadedInput {
+  RawTracks raw;
+  Tracks tracks;
+  ValidationSummary validation;
+};
+
+// Options every subcommand that reads tracks shares.
+struct InputOptions {
+  std::string format = "auto";
+  bool drop_invalid = false;
+  int min_track_length = 2;
+
+  void Register(ArgParser* parser) {
+    parser->AddString("format", &format, "F",
+                      "input format: auto, matrix, oxford, bal, blender, colmap, psfm (default auto)");
+    parser->AddFlag("drop-invalid", &drop_invalid,
+                    "drop non-finite and duplicate observations (counted) instead of failing");
+    parser->AddInt("min-track-length", &min_track_length, "K",
+                   "drop tracks seen in fewer than K frames (default 2)");
+  }
+};
+
+std::optional<LoadedInput> Load(const std::string& path, const InputOptions& options,
+                                std::ostream& err, int* exit_code) {
+  io::TrackFormat format;
+  if (!io::ParseTrackFormat(options.format, &format)) {
+    err << "psfm: unknown format '" << options.format
+        << "' (formats: auto, matrix, oxford, bal, blender, colmap, psfm)\n";
+    *exit_code = kExitUsage;
+    return std::nullopt;
+  }
+  ValidationOptions validation;
+  validation.min_track_length = options.min_track_length;
+  if (options.drop_invalid) {
+    validation.nonfinite = ValidationOptions::Policy::kDrop;
+    validation.duplicates = ValidationOptions::Policy::kDrop;
+  }
+  std::string why;
+  if (!validation.Check(&why)) {
+    err << "psfm: " << why << "\n";
+    *exit_code = kExitUsage;
+    return std::nullopt;
+  }
+  Result<RawTracks> raw = io::ReadRawTracks(path, format);
+  if (!raw.ok()) {
+    err << "psfm: " << raw.status().message() << "\n";
+    *exit_code = kExitFailure;
+    return std::nullopt;
+  }
+  LoadedInput loaded;
+  Result<Tracks> tracks = ValidateTracks(*raw, validation, &loaded.validation);
+  if (!tracks.ok()) {
+    err << "psfm: " << tracks.status().message() << "\n";
+    *exit_code = kExitFailure;
+    return std::nullopt;
+  }
+  loaded.raw = std::move(raw).value();
+  loaded.tracks = std::move(tracks).value();
+  return loaded;
+}
+
+std::string Percent(double fraction) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(1) << 100.0 * fraction << " %";
+  return out.str();
+}
+
+}  // namespace
+
+std::string DefaultSamplePath() {
+  const std::string relative = "oxford_merton1/merton_1.measurements.txt";
+  if (const char* dir = std::getenv("PSFM_DATA_DIR")) return std::string(dir) + "/" + relative;
+  const std::string in_source = std::string(PSFM_SOURCE_DIR) + "/data/" + relative;
+  if (io::FileExists(in_source)) return in_source;
+  return std::string(PSFM_INSTALL_DATADIR) + "/" + relative;
+}
 
 int Main(int argc, char** argv, std::ostream& out, std::ostream& err) {
-  std::vector<std::string> args(argv + 1, argv + argc);
-  return Run(args, out, err);
+  return Run(std::vector<std::string>(argv + 1, argv + argc), out, err);
 }
 
 int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  (void)args;
-  (void)out;
-  err << "usage: psfm <info|reconstruct> ...\n";
+  if (args.empty()) {
+    err << kTopUsage;
+    return kExitUsage;
+  }
+  const std::string& command = args[0];
+  const std::vector<std::string> rest(args.begin() + 1, args.end());
+  if (command == "info") return RunInfo(rest, out, err);
+  if (command == "reconstruct") return RunReconstruct(rest, out, err);
+  if (command == "-h" || command == "--help" || command == "help") {
+    out << kTopUsage;
+    return kExitOk;
+  }
+  err << "psfm: unknown command '" << command << "'\n" << kTopUsage;
   return kExitUsage;
+}
+
+int RunInfo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  ArgParser parser("info", "INPUT [--format F] [--json]");
+  InputOptions input_options;
+  input_options.Register(&parser);
+  bool json = false;
+  parser.AddFlag("json", &json, "print the report's `input` object as JSON");
+  std::vector<std::string> positional;
+  bool help = false;
+  std::string error;
+  if (!parser.Parse(args, &positional, &help, &error)) {
+    err << "psfm info: " << error << "\n" << parser.Usage();
+    return kExitUsage;
+  }
+  if (help) {
+    out << parser.Usage();
+    return kExitOk;
+  }
+  if (positional.size() != 1) {
+    err << "psfm info: expected one INPUT\n" << parser.Usage();
+    return kExitUsage;
+  }
+  int code = kExitOk;
+  std::optional<LoadedInput> loaded = Load(positional[0], input_options, err, &code);
+  if (!loaded) return code;
+  const io::Json input =
+      MakeInputReport(loaded->tracks, loaded->validation, positional[0], loaded->raw.format);
+  if (json) {
+    out << input.Dump(2) << "\n";
+    return kExitOk;
+  }
+  const Tracks& t = loaded->tracks;
+  const ValidationSummary& v = loaded->validation;
+  out << positional[0] << " (" << loaded->raw.format << ")\n";
+  out << "  frames        " << t.num_frames() << "\n";
+  out << "  tracks        " << t.num_tracks() << "\n";
+  out << "  observations  " << t.num_observations() << "\n";
+  out << "  missing       " << Percent(t.missing_fraction()) << "\n";
+  out << "  ground truth  " << (loaded->raw.ground_truth.has_cameras() ? "cameras" : "")
+      << (loaded->raw.ground_truth.has_cameras() && loaded->raw.ground_truth.has_points() ? ", " : "")
+      << (loaded->raw.ground_truth.has_points() ? "points" : "")
+      << (!loaded->raw.ground_truth.has_cameras() && !loaded->raw.ground_truth.has_points() ? "none" : "")
+      << "\n";
+  out << "  read          " << v.input_observations << " observations of " << v.input_tracks
+      << " tracks in " << v.input_frames << " frames\n";
+  out << "  dropped       " << v.dropped_observations << " observations (" << v.nonfinite_observations
+      << " non-finite, " << v.duplicate_observations << " duplicate), " << v.dropped_tracks
+      << " tracks shorter than " << input_options.min_track_length << " frames, " << v.dropped_frames
+      << " frames\n";
+  if (!v.weak_frames.empty()) {
+    out << "  weak frames   ";
+    for (FrameIndex f : v.weak_frames) out << t.frame_info(f).label << " ";
+    out << "(too few points to resect)\n";
+  }
+  out << "  track lengths\n";
+  std::map<int, int> lengths;
+  for (TrackIndex j = 0; j < t.num_tracks(); ++j) ++lengths[t.track_length(j)];
+  int widest = 1;
+  for (const auto& [length, count] : lengths) widest = std::max(widest, count);
+  for (const auto& [length, count] : lengths) {
+    const int bar = std::max(1, 40 * count / widest);
+    out << "    " << std::setw(5) << length << "  " << std::setw(7) << count << "  "
+        << std::string(static_cast<std::size_t>(bar), '#') << "\n";
+  }
+  for (const std::string& note : v.notes) out << "  note: " << note << "\n";
+  return kExitOk;
+}
+
+int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  ArgParser parser("reconstruct",
+                   "[INPUT] [--format F] [--method M] [--iterations N] [--threads N] [--out DIR] "
+                   "[--report FILE] [--quiet|--verbose]");
+  InputOptions input_options;
+  input_options.Register(&parser);
+  ReconstructionOptions options;
+  std::string out_dir = "psfm-out", report_path;
+  bool quiet = false, verbose = false;
+  std::string methods;
+  for (const std::string& m : ReconstructionOptions::Methods()) methods += (methods.empty() ? "" : ", ") + m;
+  parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default affine)");
+  parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
+  parser.AddInt("threads", &options.num_threads, "N", "worker threads (default 1)");
+  parser.AddString("out", &out_dir, "DIR", "output folder (default ./psfm-out)");
+  parser.AddString("report", &report_path, "FILE", "report path (default DIR/report.json)");
+  parser.AddFlag("quiet", &quiet, "print only errors");
+  parser.AddFlag("verbose", &verbose, "print one line per iteration");
+  std::vector<std::string> positional;
+  bool help = false;
+  std::string error;
+  if (!parser.Parse(args, &positional, &help, &error)) {
+    err << "psfm reconstruct: " << error << "\n" << parser.Usage();
+    return kExitUsage;
+  }
+  if (help) {
+    out << parser.Usage();
+    return kExitOk;
+  }
+  if (positional.size() > 1 || (quiet && verbose)) {
+    err << "psfm reconstruct: expected at most one INPUT and not both --quiet and --verbose\n"
+        << parser.Usage();
+    return kExitUsage;
+  }
+  if (!options.Check(&error)) {
+    err << "psfm reconstruct: " << error << "\n";
+    return kExitUsage;
+  }
+  const std::string input_path = positional.empty() ? DefaultSamplePath() : positional[0];
+  int code = kExitOk;
+  std::optional<LoadedInput> loaded = Load(input_path, input_options, err, &code);
+  if (!loaded) return code;
+  if (!quiet) {
+    out << "psfm reconstruct " << input_path << ": " << loaded->tracks.num_frames() << " frames, "
+        << loaded->tracks.num_tracks() << " tracks, " << loaded->tracks.num_observations()
+        << " observations (" << Percent(loaded->tracks.missing_fraction()) << " missing)\n";
+  }
+
+  std::string stage_name;
+  options.on_stage_start = [&](const std::string& stage, const std::string& method) {
+    stage_name = stage + " (" + method + ")";
+  };
+  if (verbose) {
+    options.callback = [&](const IterationRecord& r) {
+      out << "  " << stage_name << " iter " << std::setw(4) << r.iteration << "  cost "
+          << std::setw(12) << r.cost << "  normalized " << std::setw(10) << r.normalized_cost_px
+          << " px  mean " << std::setw(10) << r.mean_error_px << " px  max " << std::setw(10)
+          << r.max_error_px << " px  " << r.time_s << " s\n";
+      return CallbackReturn::kContinue;
+    };
+  }
+  Reconstruction reconstruction;
+  const ReconstructionSummary summary = Reconstruct(options, loaded->tracks, &reconstruction);
+
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec) {
+    err << "psfm: " << out_dir << ": cannot create the output folder: " << ec.message() << "\n";
+    return kExitFailure;
+  }
+  if (report_path.empty()) report_path = (std::filesystem::path(out_dir) / "report.json").string();
+  const io::Json input =
+      MakeInputReport(loaded->tracks, loaded->validation, input_path, loaded->raw.format);
+  const io::Json report = MakeReport(input, loaded->validation, summary);
+  if (Status s = io::WriteStringToFile(report_path, report.Dump(2) + "\n"); !s.ok()) {
+    err << "psfm: " << s.message() << "\n";
+    return kExitFailure;
+  }
+  if (!summary.success) {
+    err << "psfm: reconstruction failed: " << summary.message << "\n";
+    return kExitFailure;
+  }
+  const std::string cameras_path = (std::filesystem::path(out_dir) / "cameras.txt").string();
+  const std::string points_path = (std::filesystem::path(out_dir) / "points.ply").string();
+  if (Status s = io::WriteCameras(cameras_path, reconstruction.cameras,
+                                  "psfm projective cameras, one 3x4 matrix per frame, pixels");
+      !s.ok()) {
+    err << "psfm: " << s.message() << "\n";
+    return kExitFailure;
+  }
+  io::PlyWriteSummary ply;
+  if (Status s = io::WritePly(points_path, reconstruction.points, loaded->tracks.track_labels(), &ply);
+      !s.ok()) {
+    err << "psfm: " << s.message() << "\n";
+    return kExitFailure;
+  }
+  if (!quiet) {
+    for (const StageSummary& s : summary.stages) {
+      out << "  " << s.name << " (" << s.method << "): " << ToString(s.termination) << ", "
+          << s.iterations << " iterations, normalized cost " << s.stats.normalized_cost_px
+          << " px, mean " << s.stats.mean_px << " px, max " << s.stats.max_px << " px, "
+          << s.time_s << " s\n";
+    }
+    for (const Warning& w : ValidationWarnings(loaded->validation)) {
+      out << "  warning [" << w.code << "]: " << w.message << "\n";
+    }
+    for (const Warning& w : summary.warnings) out << "  warning [" << w.code << "]: " << w.message << "\n";
+    out << "  result: " << summary.BriefReport() << "\n";
+    out << "  wrote " << report_path << ", " << cameras_path << ", " << points_path << " ("
+        << ply.written << " points";
+    if (ply.skipped) out << ", " << ply.skipped << " at infinity left out";
+    out << ")\n";
+  }
+  return kExitOk;
 }
 
 }  // namespace psfm::cli

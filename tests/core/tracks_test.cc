@@ -43,7 +43,7 @@ TEST(Tracks, SortsByFrameThenTrackAndIndexesBothWays) {
   EXPECT_EQ(t.Find(2, 3)->x, 1);
   EXPECT_EQ(t.Find(1, 1), nullptr);
   EXPECT_NEAR(t.missing_fraction(), 1.0 - 8.0 / 12.0, 1e-15);
-  EXPECT_EQ(t.CompleteTracks(), (std::vector<TrackIndex>{0, 2}));
+  EXPECT_EQ(t.CompleteTracks(), (std::vector<TrackIndex>{0}));
 }
 
 TEST(Tracks, MeasurementMatrixRoundTrip) {

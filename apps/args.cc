@@ -1,0 +1,103 @@
+#include "args.h"
+
+#include <sstream>
+
+#include "psfm/io/text_input.h"
+
+namespace psfm::cli {
+
+void ArgParser::AddFlag(const std::string& name, bool* value, const std::string& help) {
+  options_.push_back({name, "", help, [value](const std::string&) {
+                        *value = true;
+                        return true;
+                      }});
+}
+
+void ArgParser::AddString(const std::string& name, std::string* value, const std::string& metavar,
+                          const std::string& help) {
+  options_.push_back({name, metavar, help, [value](const std::string& v) {
+                        *value = v;
+                        return true;
+                      }});
+}
+
+void ArgParser::AddInt(const std::string& name, int* value, const std::string& metavar,
+                       const std::string& help) {
+  options_.push_back({name, metavar, help,
+                      [value](const std::string& v) { return io::ParseInt(v, value); }});
+}
+
+const ArgParser::Option* ArgParser::Find(const std::string& name) const {
+  for (const Option& o : options_) {
+    if (o.name == name) return &o;
+  }
+  return nullptr;
+}
+
+bool ArgParser::Parse(const std::vector<std::string>& args, std::vector<std::string>* positional,
+                      bool* help_requested, std::string* error) const {
+  *help_requested = false;
+  for (std::size_t i = 0; i < args.size(); ++i) {
+    const std::string& arg = args[i];
+    if (arg == "-h" || arg == "--help") {
+      *help_requested = true;
+      return true;
+    }
+    if (arg == "--") {
+      positional->insert(positional->end(), args.begin() + static_cast<long>(i) + 1, args.end());
+      return true;
+    }
+    if (arg.size() < 3 || arg.compare(0, 2, "--") != 0) {
+      if (arg.size() > 1 && arg[0] == '-') {
+        *error = "unknown option '" + arg + "'";
+        return false;
+      }
+      positional->push_back(arg);
+      continue;
+    }
+    std::string name = arg.substr(2), value;
+    bool has_value = false;
+    if (const std::size_t eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_value = true;
+    }
+    const Option* option = Find(name);
+    if (!option) {
+      *error = "unknown option '--" + name + "'";
+      return false;
+    }
+    if (option->metavar.empty()) {
+      if (has_value) {
+        *error = "option '--" + name + "' takes no value";
+        return false;
+      }
+    } else if (!has_value) {
+      if (i + 1 >= args.size()) {
+        *error = "option '--" + name + "' needs a value " + option->metavar;
+        return false;
+      }
+      value = args[++i];
+    }
+    if (!option->set(value)) {
+      *error = "option '--" + name + "': invalid value '" + value + "'";
+      return false;
+    }
+  }
+  return true;
+}
+
+std::string ArgParser::Usage() const {
+  std::ostringstream out;
+  out << "usage: psfm " << command_ << " " << synopsis_ << "\n\noptions:\n";
+  for (const Option& o : options_) {
+    std::string left = "  --" + o.name + (o.metavar.empty() ? "" : " " + o.metavar);
+    if (left.size() < 26) left.resize(26, ' ');
+    else left += "\n" + std::string(26, ' ');
+    out << left << o.help << "\n";
+  }
+  out << "  -h, --help                this text\n";
+  return out.str();
+}
+
+}  // namespace psfm::cli

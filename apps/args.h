@@ -1,0 +1,42 @@
+// A small declarative argument parser for the subcommands: `--name value`,
+// `--name=value`, flags, positionals, and a generated usage text.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace psfm::cli {
+
+class ArgParser {
+ public:
+  ArgParser(std::string command, std::string synopsis)
+      : command_(std::move(command)), synopsis_(std::move(synopsis)) {}
+
+  void AddFlag(const std::string& name, bool* value, const std::string& help);
+  void AddString(const std::string& name, std::string* value, const std::string& metavar,
+                 const std::string& help);
+  void AddInt(const std::string& name, int* value, const std::string& metavar,
+              const std::string& help);
+
+  // False with `error` set on unknown options, missing or malformed values.
+  // `help_requested` is set for -h/--help.
+  bool Parse(const std::vector<std::string>& args, std::vector<std::string>* positional,
+             bool* help_requested, std::string* error) const;
+  std::string Usage() const;
+
+ private:
+  struct Option {
+    std::string name;  // without the leading dashes
+    std::string metavar;  // empty for flags
+    std::string help;
+    std::function<bool(const std::string&)> set;  // false: malformed value
+  };
+  const Option* Find(const std::string& name) const;
+
+  std::string command_;
+  std::string synopsis_;
+  std::vector<Option> options_;
+};
+
+}  // namespace psfm::cli

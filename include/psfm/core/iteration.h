@@ -1,0 +1,43 @@
+// The vocabulary every iterative stage shares: the per-iteration record that
+// summaries keep and callbacks receive, how a stage ended, and warnings about
+// numerical trouble (tier three of failure: reported, not thrown).
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace psfm {
+
+struct IterationRecord {
+  int iteration = 0;  // 0 = the starting point
+  // The stage's own objective (e.g. the algebraic error E), in its own units.
+  double cost = std::numeric_limits<double>::quiet_NaN();
+  // Reprojection errors in original pixels (docs/conventions.md).
+  double normalized_cost_px = std::numeric_limits<double>::quiet_NaN();
+  double mean_error_px = std::numeric_limits<double>::quiet_NaN();
+  double max_error_px = std::numeric_limits<double>::quiet_NaN();
+  double time_s = 0.0;  // cumulative within the stage
+};
+
+enum class CallbackReturn { kContinue, kStop };
+// Called after every iteration (and once for the starting point); returning
+// kStop ends the stage, which keeps its best iterate and says kUserStopped.
+using IterationCallback = std::function<CallbackReturn(const IterationRecord&)>;
+
+enum class Termination {
+  kClosedForm,     // a direct method: one step, nothing to iterate
+  kConverged,      // a stopping tolerance was met
+  kMaxIterations,  // the iteration cap was reached first
+  kUserStopped,    // a callback asked to stop
+  kFailed,         // no usable result; the summary's message says why
+};
+const char* ToString(Termination termination);
+
+struct Warning {
+  std::string code;  // stable identifier users can script against
+  std::string message;
+};
+
+}  // namespace psfm

@@ -1,0 +1,69 @@
+// The whole job behind `psfm reconstruct`, as one library call: validated
+// tracks in, cameras and points out, with a summary of every stage. The
+// command line is a thin layer over this, so a program linking psfm can do
+// whatever the command line does.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "psfm/core/iteration.h"
+#include "psfm/core/tracks.h"
+#include "psfm/core/types.h"
+#include "psfm/eval/reprojection.h"
+
+namespace psfm {
+
+struct ReconstructionOptions {
+  // One of Methods(). Later methods (Sturm–Triggs, the convergent
+  // factorization, bilinear, bundle adjustment) add their names here.
+  std::string method = "affine";
+  // Iteration cap of the iterative stages; -1 = each stage's own default.
+  int max_iterations = -1;
+  int num_threads = 1;
+  // Called with every iteration record of every stage.
+  IterationCallback callback;
+  // Called when a stage starts (name, method), e.g. for a progress display.
+  std::function<void(const std::string& stage, const std::string& method)> on_stage_start;
+
+  static std::vector<std::string> Methods();
+  bool Check(std::string* why) const;
+};
+
+struct StageSummary {
+  std::string name;    // "initialization", "refinement", …
+  std::string method;  // "affine", …
+  int iterations = 0;
+  Termination termination = Termination::kFailed;
+  std::string message;
+  double time_s = 0.0;
+  ErrorStats stats;  // at the end of the stage, own cameras, original pixels
+  std::vector<IterationRecord> history;
+};
+
+struct Reconstruction {
+  Cameras cameras;  // one per frame, pixels
+  Points4 points;   // one column per track; NaN columns for tracks without a point
+};
+
+struct ReconstructionSummary {
+  std::vector<StageSummary> stages;
+  // Errors of the result with its own cameras, and (Mahamud §5's protocol)
+  // with cameras re-estimated by linear resection from its points.
+  ErrorStats final_stats;
+  ErrorStats resected_stats;
+  bool has_resected_stats = false;
+  std::vector<Warning> warnings;
+  double total_time_s = 0.0;
+  bool success = false;
+  std::string message;  // why not, when !success
+
+  bool IsSolutionUsable() const { return success; }
+  std::string BriefReport() const;
+  std::string FullReport() const;
+};
+
+ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
+                                  Reconstruction* reconstruction);
+
+}  // namespace psfm

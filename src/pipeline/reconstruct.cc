@@ -1,0 +1,118 @@
+#include "psfm/pipeline/reconstruct.h"
+
+#include <algorithm>
+#include <chrono>
+#include <sstream>
+
+#include "psfm/factorization/affine_factorization.h"
+
+namespace psfm {
+
+std::vector<std::string> ReconstructionOptions::Methods() { return {"affine"}; }
+
+bool ReconstructionOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  const std::vector<std::string> methods = Methods();
+  if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
+    std::string list;
+    for (const std::string& m : methods) list += (list.empty() ? "" : ", ") + m;
+    return fail("unknown method '" + method + "' (methods: " + list + ")");
+  }
+  if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
+  if (num_threads < 1) return fail("num_threads must be >= 1");
+  return true;
+}
+
+std::string ReconstructionSummary::BriefReport() const {
+  std::ostringstream out;
+  if (!success) {
+    out << "reconstruction failed: " << message;
+    return out.str();
+  }
+  out << "normalized cost " << final_stats.normalized_cost_px << " px, mean "
+      << final_stats.mean_px << " px, max " << final_stats.max_px << " px over "
+      << final_stats.count << " observations";
+  if (has_resected_stats) out << " (resected cameras: mean " << resected_stats.mean_px << " px)";
+  out << ", " << total_time_s << " s";
+  return out.str();
+}
+
+std::string ReconstructionSummary::FullReport() const {
+  std::ostringstream out;
+  for (const StageSummary& s : stages) {
+    out << s.name << " (" << s.method << "): " << ToString(s.termination) << " after "
+        << s.iterations << " iterations, " << s.time_s << " s, normalized cost "
+        << s.stats.normalized_cost_px << " px, mean " << s.stats.mean_px << " px, max "
+        << s.stats.max_px << " px";
+    if (!s.message.empty()) out << " - " << s.message;
+    out << "\n";
+  }
+  for (const Warning& w : warnings) out << "warning [" << w.code << "]: " << w.message << "\n";
+  out << BriefReport() << "\n";
+  return out.str();
+}
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
+                                  Reconstruction* reconstruction) {
+  std::string why;
+  PSFM_CHECK_MSG(options.Check(&why), why);
+  PSFM_CHECK(reconstruction != nullptr);
+  const auto start = std::chrono::steady_clock::now();
+  ReconstructionSummary summary;
+  *reconstruction = Reconstruction();
+
+  if (options.on_stage_start) options.on_stage_start("initialization", options.method);
+  StageSummary stage;
+  stage.name = "initialization";
+  stage.method = options.method;
+  AffineFactorizationSummary affine = RunAffineFactorization(
+      AffineFactorizationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
+  stage.termination = affine.termination;
+  stage.message = affine.message;
+  stage.history = affine.iterations;
+  stage.iterations = 0;
+  stage.time_s = affine.time_s;
+  summary.warnings.insert(summary.warnings.end(), affine.warnings.begin(), affine.warnings.end());
+  for (const IterationRecord& r : stage.history) {
+    if (options.callback && options.callback(r) == CallbackReturn::kStop) break;
+  }
+  if (!affine.IsSolutionUsable()) {
+    summary.stages.push_back(stage);
+    summary.message = affine.message;
+    summary.total_time_s = Seconds(start);
+    return summary;
+  }
+  stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+  summary.stages.push_back(stage);
+
+  summary.final_stats = stage.stats;
+  Result<ErrorStats> resected = ResectedReprojectionStats(tracks, reconstruction->points);
+  if (resected.ok()) {
+    summary.resected_stats = *resected;
+    summary.has_resected_stats = true;
+  } else {
+    summary.warnings.push_back({"resection_failed", resected.status().message()});
+  }
+  if (summary.final_stats.invalid > 0) {
+    summary.warnings.push_back(
+        {"invalid_projections", std::to_string(summary.final_stats.invalid) +
+                                    " observations project to infinity (point on the camera's "
+                                    "principal plane) or are not finite"});
+  }
+  summary.success = true;
+  summary.total_time_s = Seconds(start);
+  return summary;
+}
+
+}  // namespace psfm

@@ -1,0 +1,121 @@
+#include "psfm/pipeline/report.h"
+
+#include <map>
+#include <sstream>
+
+namespace psfm {
+
+io::Json MakeInputReport(const Tracks& tracks, const ValidationSummary& validation,
+                         const std::string& source, const std::string& format) {
+  io::Json input = io::Json::MakeObject();
+  input["frames"] = tracks.num_frames();
+  input["tracks"] = tracks.num_tracks();
+  input["observations"] = tracks.num_observations();
+  input["missing_fraction"] = tracks.missing_fraction();
+  input["dropped_tracks"] = validation.dropped_tracks;
+  input["dropped_observations"] = validation.dropped_observations;
+  // Beyond the required fields: where the data came from and the details.
+  input["source"] = source;
+  input["format"] = format;
+  input["read_frames"] = validation.input_frames;
+  input["read_tracks"] = validation.input_tracks;
+  input["read_observations"] = validation.input_observations;
+  input["nonfinite_observations"] = validation.nonfinite_observations;
+  input["duplicate_observations"] = validation.duplicate_observations;
+  input["dropped_frames"] = validation.dropped_frames;
+  io::Json weak = io::Json::MakeArray();
+  for (FrameIndex f : validation.weak_frames) weak.push_back(tracks.frame_info(f).label);
+  input["weak_frames"] = std::move(weak);
+  // Track-length histogram: length -> number of tracks, ascending.
+  std::map<int, long long> lengths;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) ++lengths[tracks.track_length(t)];
+  io::Json histogram = io::Json::MakeArray();
+  for (const auto& [length, count] : lengths) {
+    io::Json bin = io::Json::MakeObject();
+    bin["length"] = length;
+    bin["tracks"] = count;
+    histogram.push_back(std::move(bin));
+  }
+  input["track_length_histogram"] = std::move(histogram);
+  io::Json notes = io::Json::MakeArray();
+  for (const std::string& n : validation.notes) notes.push_back(n);
+  input["validation_notes"] = std::move(notes);
+  return input;
+}
+
+std::vector<Warning> ValidationWarnings(const ValidationSummary& validation) {
+  std::vector<Warning> out;
+  if (!validation.weak_frames.empty()) {
+    std::ostringstream m;
+    m << validation.weak_frames.size() << " frame(s) see too few tracks to resect a camera";
+    out.push_back({"weak_frames", m.str()});
+  }
+  if (validation.dropped_observations > 0) {
+    out.push_back({"dropped_input", validation.BriefReport()});
+  }
+  return out;
+}
+
+io::Json ErrorStatsJson(const ErrorStats& stats) {
+  io::Json j = io::Json::MakeObject();
+  j["normalized_cost_px"] = stats.normalized_cost_px;
+  j["mean_error_px"] = stats.mean_px;
+  j["max_error_px"] = stats.max_px;
+  j["rms_error_px"] = stats.rms_px;
+  j["observations"] = stats.count;
+  j["invalid_observations"] = stats.invalid;
+  return j;
+}
+
+io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
+                    const ReconstructionSummary& summary) {
+  io::Json report = io::Json::MakeObject();
+  report["schema_version"] = kReportSchemaVersion;
+  report["input"] = input;
+  io::Json stages = io::Json::MakeArray();
+  for (const StageSummary& s : summary.stages) {
+    io::Json stage = io::Json::MakeObject();
+    stage["name"] = s.name;
+    stage["method"] = s.method;
+    stage["iterations"] = s.iterations;
+    stage["termination"] = ToString(s.termination);
+    stage["message"] = s.message;
+    stage["time_s"] = s.time_s;
+    stage["normalized_cost_px"] = s.stats.normalized_cost_px;
+    stage["mean_error_px"] = s.stats.mean_px;
+    stage["max_error_px"] = s.stats.max_px;
+    io::Json history = io::Json::MakeArray();
+    for (const IterationRecord& r : s.history) {
+      io::Json h = io::Json::MakeObject();
+      h["iteration"] = r.iteration;
+      h["cost"] = r.cost;
+      h["normalized_cost_px"] = r.normalized_cost_px;
+      h["mean_error_px"] = r.mean_error_px;
+      h["max_error_px"] = r.max_error_px;
+      h["time_s"] = r.time_s;
+      history.push_back(std::move(h));
+    }
+    stage["history"] = std::move(history);
+    stages.push_back(std::move(stage));
+  }
+  report["stages"] = std::move(stages);
+  io::Json final_errors = ErrorStatsJson(summary.final_stats);
+  if (summary.has_resected_stats) final_errors["resected"] = ErrorStatsJson(summary.resected_stats);
+  report["final"] = std::move(final_errors);
+  report["success"] = summary.success;
+  if (!summary.success) report["message"] = summary.message;
+  io::Json warnings = io::Json::MakeArray();
+  std::vector<Warning> all = ValidationWarnings(validation);
+  all.insert(all.end(), summary.warnings.begin(), summary.warnings.end());
+  for (const Warning& w : all) {
+    io::Json j = io::Json::MakeObject();
+    j["code"] = w.code;
+    j["message"] = w.message;
+    warnings.push_back(std::move(j));
+  }
+  report["warnings"] = std::move(warnings);
+  report["total_time_s"] = summary.total_time_s;
+  return report;
+}
+
+}  // namespace psfm
