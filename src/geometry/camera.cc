@@ -33,7 +33,10 @@ Vec4 CameraCenter(const Mat34& M) {
     C(i) = ((i % 2 == 0) ? 1.0 : -1.0) * minor.determinant();
   }
   double norm = C.norm();
-  if (!(norm > 0.0) || !std::isfinite(norm)) {
+  // Hadamard: |minor| <= the product of the row norms. Minors that small
+  // relative to it are rounding noise of a rank-deficient M.
+  const double scale = M.row(0).norm() * M.row(1).norm() * M.row(2).norm();
+  if (!(norm > 1e-12 * scale) || !std::isfinite(norm)) {
     Mat4 padded = Mat4::Zero();
     padded.topRows<3>() = M;
     Eigen::JacobiSVD<Mat4> svd(padded, Eigen::ComputeFullV);
@@ -56,6 +59,19 @@ Vec4 Homogeneous(const Vec3& X) { return Vec4(X(0), X(1), X(2), 1.0); }
 Vec3 Dehomogenize(const Vec4& P) {
   if (P(3) == 0.0) return Vec3::Constant(kNaN);
   return P.head<3>() / P(3);
+}
+
+Points4 HomogeneousPoints(const Points3& X) {
+  Points4 P(4, X.cols());
+  P.topRows<3>() = X;
+  P.row(3).setOnes();
+  return P;
+}
+
+Points3 DehomogenizePoints(const Points4& P) {
+  Points3 X(3, P.cols());
+  for (Eigen::Index j = 0; j < P.cols(); ++j) X.col(j) = Dehomogenize(P.col(j));
+  return X;
 }
 
 bool AllFinite(const Vec4& P) { return P.allFinite(); }

@@ -22,9 +22,8 @@ Result<RawTracks> ParseMatrix(std::string_view text, const std::string& source) 
   }
   // Every value takes at least two bytes ("1 "), so a header larger than the
   // file is a lie: refuse it before allocating anything by it.
-  if (2 * F > static_cast<std::int64_t>(text.size()) ||
-      N > static_cast<std::int64_t>(text.size()) ||
-      2 * F * N > static_cast<std::int64_t>(text.size())) {
+  const std::int64_t bytes = static_cast<std::int64_t>(text.size());
+  if (F > bytes || N > bytes || 2 * F > bytes / N) {  // divided, so nothing overflows
     return Status::InvalidInput(LocatedMessage(
         source, cursor.line_number(),
         "header declares " + std::to_string(F) + " frames x " + std::to_string(N) +

@@ -299,4 +299,6 @@ Result<RawTracks> ReadOxford(const std::string& path) {
   return raw;
 }
 
+bool HasOxfordViewFiles(const std::string& path) { return FindLayout(path).ok(); }
+
 }  // namespace psfm::io

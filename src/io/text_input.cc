@@ -104,6 +104,28 @@ bool EqualsIgnoreCase(std::string_view a, std::string_view b) {
            return (x | 0x20) == (y | 0x20);
          });
 }
+
+// Whether a decimal token digits[.digits][(e|E)[sign]digits] is at least 1 in
+// magnitude, from its first non-zero digit and its exponent alone.
+bool MagnitudeAtLeastOne(std::string_view token) {
+  const std::size_t e = token.find_first_of("eE");
+  const std::string_view mantissa = token.substr(0, e);
+  const std::size_t point = std::min(mantissa.find('.'), mantissa.size());
+  std::size_t i = 0;
+  while (i < mantissa.size() && (mantissa[i] == '0' || mantissa[i] == '.')) ++i;
+  if (i == mantissa.size()) return false;  // zero
+  // The decimal exponent of the first non-zero digit.
+  const std::int64_t order = i < point ? static_cast<std::int64_t>(point - i) - 1
+                                       : -static_cast<std::int64_t>(i - point);
+  std::int64_t exponent = 0;
+  if (e != std::string_view::npos) {
+    const std::string_view digits = token.substr(e + 1);
+    // An exponent too long for int64 is decided by its sign.
+    if (!ParseInt64(digits, &exponent)) return digits.empty() || digits.front() != '-';
+  }
+  return exponent >= -order;
+}
+
 }  // namespace
 
 bool ParseDouble(std::string_view token, double* value) {
@@ -128,8 +150,9 @@ bool ParseDouble(std::string_view token, double* value) {
   const auto [end, ec] = std::from_chars(body.data(), body.data() + body.size(), v);
   if (end != body.data() + body.size()) return false;
   if (ec == std::errc::result_out_of_range) {
-    // Underflow to a denormal or zero is fine; overflow is not a coordinate.
-    if (std::abs(v) > 1.0) return false;
+    // Underflow to zero is fine; overflow is not a coordinate. from_chars
+    // leaves v untouched (0) either way, so the token itself must tell.
+    if (MagnitudeAtLeastOne(body)) return false;
   } else if (ec != std::errc()) {
     return false;
   }

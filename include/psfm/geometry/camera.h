@@ -18,7 +18,8 @@ double ProjectiveDepth(const Mat34& M, const Vec4& P);
 // The right kernel of M (M C = 0), unit norm, the sign chosen so that the last
 // coordinate is >= 0. Computed from the 3x3 minors, which are exact for a
 // rank-3 M; falls back to the smallest right singular vector when every minor
-// vanishes (rank < 3, where the kernel is not unique).
+// vanishes, relative to the product of the row norms (rank < 3, where the
+// kernel is not unique).
 Vec4 CameraCenter(const Mat34& M);
 
 // M scaled to unit Frobenius norm; the zero matrix is returned unchanged.
@@ -27,6 +28,10 @@ Mat34 NormalizedCamera(const Mat34& M);
 // [X; 1], and its inverse X = P.head<3>() / P.w() (NaN when w is 0).
 Vec4 Homogeneous(const Vec3& X);
 Vec3 Dehomogenize(const Vec4& P);
+
+// Column by column: [X_j; 1], and X_j = P_j.head<3>() / w_j (NaN where w_j = 0).
+Points4 HomogeneousPoints(const Points3& X);
+Points3 DehomogenizePoints(const Points4& P);
 
 // Whether every entry is finite.
 bool AllFinite(const Vec4& P);

@@ -21,12 +21,14 @@ Mat4 HartleyTransform3D(const std::vector<Vec3>& points);
 // reconstruction can lie on or near its plane at infinity, where dividing by w
 // blows up): each point is scaled to unit norm, and T whitens the stacked
 // points (T = S^-1 V^T from their SVD U S V^T), so that the conditioned points
-// T P_j have an identity second-moment matrix. For points [X; 1] this equals
-// centring plus an affine rescaling, up to a rotation of R^4 that linear
-// estimators do not see. *spread (if given) receives σ4/σ1 of the stacked
-// unit points: 0 when the points are coplanar (or fewer than 4), in which case
-// the smallest singular values are clamped to 1e-12 σ1 to keep T finite.
-// Points with a non-finite or zero entry vector are ignored.
+// T P_j / |P_j| have an identity second-moment matrix. Any two whitening
+// transforms differ by a rotation of R^4, which the DLT solutions do not see;
+// for finite points close together the result is, up to such a rotation,
+// Hartley's centring and (anisotropic) scaling. *spread (if given) receives
+// σ4/σ1 of the stacked unit points: ~0 when the points are coplanar (or fewer
+// than 4); the smallest singular values are then clamped to 1e-12 σ1 to keep T
+// finite, and callers should refuse the configuration. Points that are zero or
+// not finite are ignored.
 Mat4 ProjectiveConditioning3D(const std::vector<Vec4>& points, double* spread = nullptr);
 
 // One Hartley transform per frame of a set of tracks.

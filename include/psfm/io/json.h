@@ -31,7 +31,11 @@ class Json {
   Json(unsigned v) : value_(static_cast<double>(v)) {}
   Json(unsigned long v) : value_(static_cast<double>(v)) {}
   Json(unsigned long long v) : value_(static_cast<double>(v)) {}
-  Json(double v) : value_(v) {}
+  // JSON has no NaN or infinity: they become null here, not only when written,
+  // so a report compares equal to what parsing its text gives back.
+  Json(double v) {
+    if (v - v == 0.0) value_ = v;
+  }
   Json(const char* s) : value_(std::string(s)) {}
   Json(std::string s) : value_(std::move(s)) {}
   Json(Array a) : value_(std::move(a)) {}

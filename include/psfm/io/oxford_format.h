@@ -62,4 +62,8 @@ Result<RawTracks> AssembleOxford(const OxfordMatches& matches,
 // being the prefix of the per-view files.
 Result<RawTracks> ReadOxford(const std::string& path);
 
+// Whether `path` is named like a matches file and the corners file of its first
+// view is beside it (what ReadOxford needs before it reads anything).
+bool HasOxfordViewFiles(const std::string& path);
+
 }  // namespace psfm::io

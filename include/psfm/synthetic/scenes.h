@@ -1,0 +1,105 @@
+// Seeded synthetic scenes with ground truth: the test benches of Mahamud et al.
+// (2001, §5.1) and Bartoli (2002, §5), and a ring of cameras with missing data
+// and outliers at any size. The same options and seed give the same scene
+// (bit for bit, given the same libm): draws come from std::mt19937_64, whose
+// output the standard fixes, through psfm's own uniform and Box-Muller
+// gaussian (not std::*_distribution, which differ between libraries).
+// Geometry, noise and outliers are drawn from separate streams of the seed,
+// so changing noise_px (or the outlier options) leaves the geometry as it is.
+// docs/geometry.md describes each scene and the choices where the papers are vague.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "psfm/core/tracks.h"
+#include "psfm/core/types.h"
+
+namespace psfm {
+
+struct SyntheticScene {
+  Tracks tracks;       // observed training tracks (noise and outliers included)
+  Cameras cameras;     // true training cameras, in pixels: K [R | -R C]
+  Points3 points;      // true points, 3 x num_tracks
+  std::vector<Mat3> intrinsics;       // K of each training camera
+  Tracks test_tracks;                 // observed test views, same track indexing
+  Cameras test_cameras;               // empty when the scene has no test views
+  std::vector<Mat3> test_intrinsics;  // K of each test camera
+  int image_width = 0, image_height = 0;
+  double noise_px = 0;
+  // Observations (frame, track) of `tracks` replaced by gross outliers, sorted.
+  std::vector<std::pair<FrameIndex, TrackIndex>> outliers;
+};
+
+// Mahamud et al. 2001, §5.1: points uniform in a ball, training cameras on a
+// spherical cap at camera_distance looking at the ball's centre (random roll),
+// test cameras anywhere on the sphere of that radius. Complete data; gaussian
+// noise of noise_px on every observation, test views included.
+struct MahamudSceneOptions {
+  int num_points = 30;
+  double sphere_radius = 100;
+  int num_views = 10;
+  double camera_distance = 150;
+  // The angle the patch of camera centres subtends at the origin, in full (the
+  // paper's "sustaining an angle of 30° from the origin"): centres lie within
+  // cap_angle_deg / 2 of the cap's axis.
+  double cap_angle_deg = 30;
+  int num_test_views = 10;
+  int image_size = 512;
+  double focal_px = 256;
+  double noise_px = 1.0;
+  bool Check(std::string* why) const;
+};
+SyntheticScene MakeMahamudScene(const MahamudSceneOptions& options, std::uint64_t seed);
+
+// Bartoli 2002, §5: points uniform in a ball of radius 1 (metres), cameras
+// camera_distance from its centre looking at it, consecutive centres `baseline`
+// apart on a circular arc around the centre (so every camera keeps its
+// distance), upright, no roll. Complete data, no test views.
+struct BartoliSceneOptions {
+  int num_points = 50;
+  double sphere_radius = 1.0;
+  int num_views = 2;
+  double focal_px = 1000;
+  double camera_distance = 10;
+  double baseline = 1.0;
+  double noise_px = 1.0;
+  int image_size = 1000;
+  bool Check(std::string* why) const;
+};
+SyntheticScene MakeBartoliScene(const BartoliSceneOptions& options, std::uint64_t seed);
+
+// A ring of cameras around a ball of points, with missing data: the tracks are
+// ordered by azimuth around the ring's axis, and frame f sees the window of
+// W = round(visible_fraction · num_tracks) consecutive tracks (cyclically)
+// starting at floor(f · num_tracks / num_frames), from a camera at the
+// azimuth of the window's centre. Check() guarantees every frame sees >= 8
+// tracks and every track is seen in >= 2 frames. Generation is
+// O(observations + frames + tracks).
+struct RingSceneOptions {
+  int num_frames = 50;
+  int num_tracks = 1000;
+  double visible_fraction = 0.2;
+  double noise_px = 0.5;
+  // This fraction of the observations (rounded) is replaced by the true
+  // projection moved outlier_px in a random direction (no noise on them).
+  double outlier_fraction = 0.0;
+  double outlier_px = 50;
+  int image_size = 1000;
+  double focal_px = 800;
+  double ball_radius = 1;
+  double ring_radius = 4;
+  // Camera centres are at a random elevation within ± this of the ring's plane
+  // (all on the sphere of radius ring_radius), so that they are not coplanar.
+  double elevation_jitter_deg = 10;
+  bool Check(std::string* why) const;
+
+  // The window size W and the first track of frame f's window.
+  int window() const;
+  int window_start(FrameIndex f) const;
+};
+SyntheticScene MakeRingScene(const RingSceneOptions& options, std::uint64_t seed);
+
+}  // namespace psfm

@@ -1,0 +1,77 @@
+#include "psfm/eval/reprojection.h"
+
+#include <cmath>
+
+#include "psfm/core/check.h"
+#include "psfm/geometry/camera.h"
+#include "psfm/geometry/resection.h"
+
+namespace psfm {
+
+Vec2 ReprojectionResidual(const Observation& observation, const Mat34& M, const Vec4& P) {
+  const Vec2 r = Project(M, P) - Vec2(observation.x, observation.y);
+  if (!r.allFinite()) return Vec2::Constant(std::numeric_limits<double>::quiet_NaN());
+  return r;
+}
+
+std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
+                                       const Points4& points) {
+  PSFM_CHECK_MSG(static_cast<int>(cameras.size()) == tracks.num_frames(),
+                 cameras.size() << " cameras for " << tracks.num_frames() << " frames");
+  PSFM_CHECK_MSG(points.cols() == tracks.num_tracks(),
+                 points.cols() << " points for " << tracks.num_tracks() << " tracks");
+  std::vector<double> errors;
+  errors.reserve(static_cast<std::size_t>(tracks.num_observations()));
+  for (const Observation& o : tracks.observations()) {
+    const Vec2 r = ReprojectionResidual(o, cameras[o.frame], points.col(o.track));
+    const double e = r.norm();
+    errors.push_back(std::isfinite(e) ? e : std::numeric_limits<double>::infinity());
+  }
+  return errors;
+}
+
+ErrorStats ComputeStats(const std::vector<double>& errors) {
+  ErrorStats s;
+  s.count = static_cast<std::int64_t>(errors.size());
+  if (s.count == 0) return s;
+  double sum = 0.0, sum_squared = 0.0, max = 0.0;
+  for (double e : errors) {
+    if (!std::isfinite(e)) {
+      ++s.invalid;
+      continue;
+    }
+    sum += e;
+    sum_squared += e * e;
+    max = std::max(max, e);
+  }
+  if (s.invalid > 0) {
+    const double inf = std::numeric_limits<double>::infinity();
+    s.mean_px = s.max_px = s.rms_px = s.normalized_cost_px = s.sum_squared_px2 = inf;
+    return s;
+  }
+  const double p = static_cast<double>(s.count);
+  s.mean_px = sum / p;
+  s.max_px = max;
+  s.sum_squared_px2 = sum_squared;
+  s.rms_px = std::sqrt(sum_squared / p);
+  s.normalized_cost_px = std::sqrt(sum_squared / (2.0 * p));
+  return s;
+}
+
+ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points) {
+  return ComputeStats(ReprojectionErrors(tracks, cameras, points));
+}
+
+Result<ErrorStats> ResectedReprojectionStats(const Tracks& tracks, const Points4& points) {
+  const Result<Cameras> cameras = ResectFrames(tracks, points);
+  if (!cameras.ok()) return cameras.status();
+  return ReprojectionStats(tracks, *cameras, points);
+}
+
+Result<ErrorStats> TestViewStats(const Tracks& test_tracks, const Points4& points) {
+  const Result<Cameras> cameras = ResectFrames(test_tracks, points);
+  if (!cameras.ok()) return Status::Failed("test views: " + cameras.status().message());
+  return ReprojectionStats(test_tracks, *cameras, points);
+}
+
+}  // namespace psfm

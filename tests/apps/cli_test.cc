@@ -1,0 +1,151 @@
+#include "cli.h"
+
+#include <filesystem>
+#include <sstream>
+
+#include "psfm/io/cameras_format.h"
+#include "psfm/io/json.h"
+#include "psfm/io/text_input.h"
+#include "support/test_support.h"
+
+namespace psfm::cli {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct Output {
+  int code;
+  std::string out, err;
+};
+
+Output RunCli(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  const int code = Run(args, out, err);
+  return {code, out.str(), err.str()};
+}
+
+io::Json ReadJson(const std::string& path) {
+  Result<std::string> text = io::ReadFileToString(path);
+  EXPECT_TRUE(text.ok()) << text.status().ToString();
+  Result<io::Json> json = io::Json::Parse(*text, path);
+  EXPECT_TRUE(json.ok()) << json.status().ToString();
+  return *json;
+}
+
+TEST(Cli, ReconstructsTheBundledSampleWithoutInput) {
+  const std::string dir = testing::TempDir("out");
+  const Output r = RunCli({"reconstruct", "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("3 frames"));
+  const io::Json report = ReadJson(dir + "/report.json");
+  // The fields docs/report.md promises.
+  const io::Json& input = report.at("input");
+  EXPECT_EQ(input.at("frames").as_number(), 3);
+  EXPECT_EQ(input.at("tracks").as_number(), 717);
+  EXPECT_EQ(input.at("observations").as_number(), 1675);
+  EXPECT_NEAR(input.at("missing_fraction").as_number(), 1 - 1675.0 / (3 * 717), 1e-12);
+  EXPECT_EQ(input.at("dropped_tracks").as_number(), 0);
+  EXPECT_EQ(input.at("dropped_observations").as_number(), 0);
+  ASSERT_EQ(report.at("stages").size(), 1u);
+  const io::Json& stage = report.at("stages")[0];
+  for (const char* key : {"name", "method", "iterations", "termination", "time_s",
+                          "normalized_cost_px", "mean_error_px", "max_error_px", "history"}) {
+    EXPECT_TRUE(stage.contains(key)) << key;
+  }
+  EXPECT_EQ(stage.at("method").as_string(), "affine");
+  ASSERT_GE(stage.at("history").size(), 1u);
+  for (const char* key : {"iteration", "cost", "normalized_cost_px", "mean_error_px",
+                          "max_error_px", "time_s"}) {
+    EXPECT_TRUE(stage.at("history")[0].contains(key)) << key;
+  }
+  for (const char* key : {"normalized_cost_px", "mean_error_px", "max_error_px"}) {
+    ASSERT_TRUE(report.at("final").at(key).is_number()) << key;
+  }
+  EXPECT_TRUE(report.at("warnings").is_array());
+  EXPECT_TRUE(report.at("total_time_s").is_number());
+  // Merton I has 22 % missing data: the affine method says what it did.
+  bool warned = false;
+  for (const io::Json& w : report.at("warnings").as_array()) warned |= w.at("code").as_string() == "missing_data";
+  EXPECT_TRUE(warned);
+
+  Result<Cameras> cameras = io::ReadCameras(dir + "/cameras.txt");
+  ASSERT_TRUE(cameras.ok()) << cameras.status().ToString();
+  EXPECT_EQ(cameras->size(), 3u);
+  EXPECT_TRUE(testing::PathExists(dir + "/points.ply"));
+}
+
+TEST(Cli, ReportOptionMovesTheReport) {
+  const std::string dir = testing::TempDir("out");
+  const Output r = RunCli({"reconstruct", "--quiet", "--out", dir, "--report", dir + "/r.json"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  EXPECT_TRUE(testing::PathExists(dir + "/r.json"));
+  EXPECT_FALSE(testing::PathExists(dir + "/report.json"));
+}
+
+TEST(Cli, VerbosePrintsIterations) {
+  const std::string dir = testing::TempDir("out");
+  const Output r = RunCli({"reconstruct", "--verbose", "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("iter"));
+}
+
+TEST(Cli, InfoPrintsCountsAndJson) {
+  const std::string sample = DefaultSamplePath();
+  Output r = RunCli({"info", sample});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("frames        3"));
+  EXPECT_THAT(r.out, HasSubstr("observations  1675"));
+  EXPECT_THAT(r.out, HasSubstr("track lengths"));
+  r = RunCli({"info", sample, "--json"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  Result<io::Json> json = io::Json::Parse(r.out);
+  ASSERT_TRUE(json.ok()) << json.status().ToString();
+  EXPECT_EQ(json->at("tracks").as_number(), 717);
+  EXPECT_EQ(json->at("format").as_string(), "matrix");
+}
+
+TEST(Cli, BadInputExitsOneNamingFileAndLine) {
+  const std::string dir = testing::TempDir("bad");
+  const std::string path = dir + "/bad.txt";
+  ASSERT_TRUE(io::WriteStringToFile(path, "2 3\n1 2 3\n4 5 6\n7 8 x\n9 10 11\n").ok());
+  Output r = RunCli({"info", path, "--format", "matrix"});
+  EXPECT_EQ(r.code, kExitFailure);
+  EXPECT_THAT(r.err, HasSubstr(path + ":4:"));
+  r = RunCli({"reconstruct", path, "--format", "matrix", "--out", dir});
+  EXPECT_EQ(r.code, kExitFailure);
+  EXPECT_THAT(r.err, HasSubstr(path + ":4:"));
+  r = RunCli({"info", dir + "/absent.txt"});
+  EXPECT_EQ(r.code, kExitFailure);
+  EXPECT_THAT(r.err, HasSubstr("absent.txt"));
+}
+
+TEST(Cli, MissingDataBeyondTheAffineMethodFailsWithAPointer) {
+  PSFM_REQUIRE_SHARED_DATA("oxford_house/house.measurements.txt");
+  const std::string dir = testing::TempDir("house");
+  const Output r = RunCli({"reconstruct", testing::SharedDataPath("oxford_house/house.measurements.txt"),
+                           "--out", dir});
+  EXPECT_EQ(r.code, kExitFailure);
+  EXPECT_THAT(r.err, HasSubstr("--method bilinear"));
+  // The report still says what happened.
+  const io::Json report = ReadJson(dir + "/report.json");
+  EXPECT_FALSE(report.at("success").as_bool());
+  EXPECT_EQ(report.at("stages")[0].at("termination").as_string(), "failed");
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(RunCli({}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"frobnicate"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--bogus"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--method", "magic"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--threads", "two"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--quiet", "--verbose"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"info"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"info", "x", "--format", "nope"}).code, kExitUsage);
+  const Output help = RunCli({"reconstruct", "--help"});
+  EXPECT_EQ(help.code, kExitOk);
+  EXPECT_THAT(help.out, HasSubstr("--method"));
+}
+
+}  // namespace
+}  // namespace psfm::cli
