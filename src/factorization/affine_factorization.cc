@@ -64,16 +64,16 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
   for (const Observation& o : normalized.observations()) {
     W.block<3, 1>(3 * o.frame, o.track) = Vec3(o.x, o.y, 1.0);
   }
-  const LowRankFactors factors = BestRankApproximation(W, 4);
-  summary.singular_values = factors.singular_values;
+  const TruncatedSvd svd = BestRankApproximation(W, 4, &summary.singular_values);
+  const MatX left = svd.Left(), right = svd.Right();
 
   cameras->resize(F);
   for (FrameIndex f = 0; f < F; ++f) {
-    (*cameras)[f] = normalization.DenormalizeCamera(f, factors.left.block<3, 4>(3 * f, 0));
+    (*cameras)[f] = normalization.DenormalizeCamera(f, left.block<3, 4>(3 * f, 0));
   }
   *points = Points4::Constant(4, tracks.num_tracks(), std::numeric_limits<double>::quiet_NaN());
   for (std::size_t i = 0; i < complete.size(); ++i) {
-    points->col(complete[i]) = factors.right.col(static_cast<Eigen::Index>(i));
+    points->col(complete[i]) = right.col(static_cast<Eigen::Index>(i));
   }
 
   if (summary.complete_tracks < tracks.num_tracks()) {
@@ -108,7 +108,7 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
 
   IterationRecord record;
   const ErrorStats stats = ReprojectionStats(tracks, *cameras, *points);
-  record.cost = (W - factors.left * factors.right).squaredNorm();
+  record.cost = (W - left * right).squaredNorm();
   record.normalized_cost_px = stats.normalized_cost_px;
   record.mean_error_px = stats.mean_px;
   record.max_error_px = stats.max_px;

@@ -1,0 +1,42 @@
+// Watching for the trivial zeros of the algebraic error (Mahamud §2 and §6;
+// Oliensis & Hartley 2007): depths of a frame (a row of the depth matrix) or of
+// a point (a column) sinking toward zero, and cameras losing rank. E can be
+// made arbitrarily small there without explaining the images, so an iteration
+// heading there must be reported, never presented as a good result.
+#pragma once
+
+#include <string>
+
+#include "psfm/core/types.h"
+
+namespace psfm {
+
+struct TrivialSolutionOptions {
+  // A frame's or a point's depth energy below this fraction of the median
+  // frame's (point's) counts as collapsed.
+  double min_energy_ratio = 1e-6;
+  // A camera whose singular values have σ3/σ1 below this has lost rank.
+  double min_camera_singular_ratio = 1e-6;
+
+  bool Check(std::string* why) const;
+};
+
+struct CollapseMeasures {
+  double frame_energy_ratio = 1.0;   // min over frames / median over frames
+  int weakest_frame = -1;
+  double point_energy_ratio = 1.0;   // min over points / median over points
+  int weakest_point = -1;
+  double camera_singular_ratio = 1.0;  // min over cameras of σ3/σ1
+  int weakest_camera = -1;
+
+  bool collapsed(const TrivialSolutionOptions& options) const;
+  // "frame 3's depth energy fell to 2e-9 of the median frame's", …
+  std::string Describe(const TrivialSolutionOptions& options) const;
+};
+
+// `weighted_depths` is the frames x points matrix of z_ij |p_ij| (the norms of
+// the blocks of the scaled data matrix); cameras are in any fixed coordinates.
+// Either may be empty to skip its part.
+CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cameras);
+
+}  // namespace psfm

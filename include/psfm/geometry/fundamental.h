@@ -1,0 +1,25 @@
+// The fundamental matrix of two views by the normalized 8-point algorithm
+// (Hartley 1997) with the rank-2 constraint, its epipoles, and the canonic
+// camera pair it determines.
+#pragma once
+
+#include <vector>
+
+#include "psfm/core/status.h"
+#include "psfm/core/types.h"
+
+namespace psfm {
+
+// F with x2ᵀ F x1 = 0 for every correspondence (x1 in the first view, x2 in the
+// second), unit Frobenius norm, rank 2. Needs >= 8 correspondences; Failed when
+// they do not determine F (fewer, or a degenerate configuration).
+Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2);
+
+// Epipole in the first view (F e1 = 0) and in the second (Fᵀ e2 = 0), unit norm.
+Vec3 EpipoleInFirstView(const Mat3& F);
+Vec3 EpipoleInSecondView(const Mat3& F);
+
+// Skew-symmetric [v]x with [v]x w = v x w.
+Mat3 CrossProductMatrix(const Vec3& v);
+
+}  // namespace psfm

@@ -1,0 +1,82 @@
+#include "psfm/factorization/trivial_solution.h"
+
+#include <algorithm>
+#include <sstream>
+#include <vector>
+
+#include <Eigen/SVD>
+
+namespace psfm {
+namespace {
+
+// min / median of the values, and where the minimum is.
+double MinOverMedian(std::vector<double> values, int* where) {
+  if (values.empty()) return 1.0;
+  const auto min_it = std::min_element(values.begin(), values.end());
+  *where = static_cast<int>(min_it - values.begin());
+  const double min_value = *min_it;
+  const std::size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
+  const double median = values[mid];
+  if (median <= 0.0) return 0.0;  // most of them collapsed
+  return min_value / median;
+}
+
+}  // namespace
+
+bool TrivialSolutionOptions::Check(std::string* why) const {
+  if (!(min_energy_ratio >= 0 && min_energy_ratio < 1 && min_camera_singular_ratio >= 0 &&
+        min_camera_singular_ratio < 1)) {
+    if (why) *why = "TrivialSolutionOptions: ratios must lie in [0, 1)";
+    return false;
+  }
+  return true;
+}
+
+bool CollapseMeasures::collapsed(const TrivialSolutionOptions& options) const {
+  return frame_energy_ratio < options.min_energy_ratio ||
+         point_energy_ratio < options.min_energy_ratio ||
+         camera_singular_ratio < options.min_camera_singular_ratio;
+}
+
+std::string CollapseMeasures::Describe(const TrivialSolutionOptions& options) const {
+  std::ostringstream out;
+  const char* sep = "";
+  if (frame_energy_ratio < options.min_energy_ratio) {
+    out << "the depths of frame " << weakest_frame << " fell to " << frame_energy_ratio
+        << " of the median frame's";
+    sep = "; ";
+  }
+  if (point_energy_ratio < options.min_energy_ratio) {
+    out << sep << "the depths of track " << weakest_point << " fell to " << point_energy_ratio
+        << " of the median track's";
+    sep = "; ";
+  }
+  if (camera_singular_ratio < options.min_camera_singular_ratio) {
+    out << sep << "camera " << weakest_camera << " lost rank (sigma3/sigma1 = "
+        << camera_singular_ratio << ")";
+  }
+  return out.str();
+}
+
+CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cameras) {
+  CollapseMeasures m;
+  if (weighted_depths.size() > 0) {
+    std::vector<double> rows(weighted_depths.rows()), cols(weighted_depths.cols());
+    for (Eigen::Index i = 0; i < weighted_depths.rows(); ++i) rows[i] = weighted_depths.row(i).squaredNorm();
+    for (Eigen::Index j = 0; j < weighted_depths.cols(); ++j) cols[j] = weighted_depths.col(j).squaredNorm();
+    m.frame_energy_ratio = MinOverMedian(rows, &m.weakest_frame);
+    m.point_energy_ratio = MinOverMedian(cols, &m.weakest_point);
+  }
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const Eigen::Vector3d s = Eigen::JacobiSVD<Mat34>(cameras[i]).singularValues();
+    const double ratio = s(0) > 0 ? s(2) / s(0) : 0.0;
+    if (ratio < m.camera_singular_ratio) {
+      m.camera_singular_ratio = ratio;
+      m.weakest_camera = static_cast<int>(i);
+    }
+  }
+  return m;
+}
+
+}  // namespace psfm
