@@ -1,5 +1,6 @@
 #include "psfm/geometry/fundamental.h"
 
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "psfm/geometry/normalization.h"
