@@ -205,8 +205,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   bool quiet = false, verbose = false;
   std::string methods;
   for (const std::string& m : ReconstructionOptions::Methods()) methods += (methods.empty() ? "" : ", ") + m;
-  parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default affine)");
+  parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default affine; sturm-triggs and factorization need complete tracks)");
   parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
+  std::string initial_depths = "unit";
+  parser.AddString("initial-depths", &initial_depths, "D",
+                   "starting depths of sturm-triggs and factorization: unit (default) or epipolar");
   parser.AddInt("threads", &options.num_threads, "N", "worker threads (default 1)");
   parser.AddString("out", &out_dir, "DIR", "output folder (default ./psfm-out)");
   parser.AddString("report", &report_path, "FILE", "report path (default DIR/report.json)");
@@ -226,6 +229,12 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   if (positional.size() > 1 || (quiet && verbose)) {
     err << "psfm reconstruct: expected at most one INPUT and not both --quiet and --verbose\n"
         << parser.Usage();
+    return kExitUsage;
+  }
+  if (!ParseInitialDepths(initial_depths, &options.initial_depths) ||
+      options.initial_depths == InitialDepths::kGiven) {
+    err << "psfm reconstruct: --initial-depths must be unit or epipolar, not '" << initial_depths
+        << "'\n";
     return kExitUsage;
   }
   if (!options.Check(&error)) {

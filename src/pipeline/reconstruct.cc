@@ -5,10 +5,13 @@
 #include <sstream>
 
 #include "psfm/factorization/affine_factorization.h"
+#include "psfm/factorization/projective_factorization.h"
 
 namespace psfm {
 
-std::vector<std::string> ReconstructionOptions::Methods() { return {"affine"}; }
+std::vector<std::string> ReconstructionOptions::Methods() {
+  return {"affine", "sturm-triggs", "factorization"};
+}
 
 bool ReconstructionOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -23,6 +26,9 @@ bool ReconstructionOptions::Check(std::string* why) const {
   }
   if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (initial_depths == InitialDepths::kGiven) {
+    return fail("initial_depths kGiven needs depths: call the factorization directly");
+  }
   return true;
 }
 
@@ -61,6 +67,47 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// Runs the stage the method names and describes it in the common terms.
+StageSummary RunStage(const ReconstructionOptions& options, const Tracks& tracks,
+                      Reconstruction* reconstruction, std::vector<Warning>* warnings) {
+  StageSummary stage;
+  stage.method = options.method;
+  if (options.method == "affine") {
+    stage.name = "initialization";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    const AffineFactorizationSummary s = RunAffineFactorization(
+        AffineFactorizationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
+    stage.termination = s.termination;
+    stage.message = s.message;
+    stage.history = s.iterations;
+    stage.time_s = s.time_s;
+    warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
+    // A closed-form stage reports its one record once it has it.
+    for (const IterationRecord& r : stage.history) {
+      if (options.callback) options.callback(r);
+    }
+    return stage;
+  }
+  // sturm-triggs, factorization
+  stage.name = "factorization";
+  if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+  ProjectiveFactorizationOptions f;
+  if (options.max_iterations >= 0) f.max_iterations = options.max_iterations;
+  f.initial_depths = options.initial_depths;
+  f.callback = options.callback;
+  const ProjectiveFactorizationSummary s =
+      options.method == "sturm-triggs"
+          ? RunSturmTriggs(f, tracks, &reconstruction->cameras, &reconstruction->points)
+          : RunConvergentFactorization(f, tracks, &reconstruction->cameras, &reconstruction->points);
+  stage.termination = s.termination;
+  stage.message = s.message;
+  stage.history = s.history;
+  stage.iterations = s.iterations;
+  stage.time_s = s.time_s;
+  warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
+  return stage;
+}
+
 }  // namespace
 
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
@@ -72,24 +119,10 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();
 
-  if (options.on_stage_start) options.on_stage_start("initialization", options.method);
-  StageSummary stage;
-  stage.name = "initialization";
-  stage.method = options.method;
-  AffineFactorizationSummary affine = RunAffineFactorization(
-      AffineFactorizationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
-  stage.termination = affine.termination;
-  stage.message = affine.message;
-  stage.history = affine.iterations;
-  stage.iterations = 0;
-  stage.time_s = affine.time_s;
-  summary.warnings.insert(summary.warnings.end(), affine.warnings.begin(), affine.warnings.end());
-  for (const IterationRecord& r : stage.history) {
-    if (options.callback && options.callback(r) == CallbackReturn::kStop) break;
-  }
-  if (!affine.IsSolutionUsable()) {
+  StageSummary stage = RunStage(options, tracks, reconstruction, &summary.warnings);
+  if (stage.termination == Termination::kFailed) {
     summary.stages.push_back(stage);
-    summary.message = affine.message;
+    summary.message = stage.message;
     summary.total_time_s = Seconds(start);
     return summary;
   }

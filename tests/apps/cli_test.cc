@@ -133,7 +133,38 @@ TEST(Cli, MissingDataBeyondTheAffineMethodFailsWithAPointer) {
   EXPECT_EQ(report.at("stages")[0].at("termination").as_string(), "failed");
 }
 
+TEST(Cli, FactorizationMethodsOnCompleteTracks) {
+  PSFM_REQUIRE_SHARED_DATA("hopkins155/cars1_g1.measurements.txt");
+  const std::string input = testing::SharedDataPath("hopkins155/cars1_g1.measurements.txt");
+  for (const char* method : {"sturm-triggs", "factorization"}) {
+    for (const char* depths : {"unit", "epipolar"}) {
+      const std::string dir = testing::TempDir(std::string(method) + depths);
+      const Output r = RunCli({"reconstruct", input, "--method", method, "--initial-depths", depths,
+                               "--iterations", "40", "--out", dir});
+      ASSERT_EQ(r.code, kExitOk) << r.err;
+      const io::Json report = ReadJson(dir + "/report.json");
+      const io::Json& stage = report.at("stages")[0];
+      EXPECT_EQ(stage.at("name").as_string(), "factorization");
+      EXPECT_EQ(stage.at("method").as_string(), method);
+      EXPECT_EQ(stage.at("iterations").as_number(), 40);
+      EXPECT_EQ(stage.at("history").size(), 41u);
+      EXPECT_TRUE(stage.at("history")[40].at("mean_error_px").is_number());
+      EXPECT_LT(report.at("final").at("mean_error_px").as_number(), 2.0);
+    }
+  }
+}
+
+TEST(Cli, FactorizationMethodsRefuseMissingData) {
+  const std::string dir = testing::TempDir("out");
+  const Output r = RunCli({"reconstruct", "--method", "factorization", "--out", dir});
+  EXPECT_EQ(r.code, kExitFailure);
+  EXPECT_THAT(r.err, HasSubstr("need every track in every frame"));
+  EXPECT_THAT(r.err, HasSubstr("--method bilinear"));
+}
+
 TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(RunCli({"reconstruct", "--initial-depths", "given"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--initial-depths", "random"}).code, kExitUsage);
   EXPECT_EQ(RunCli({}).code, kExitUsage);
   EXPECT_EQ(RunCli({"frobnicate"}).code, kExitUsage);
   EXPECT_EQ(RunCli({"reconstruct", "--bogus"}).code, kExitUsage);

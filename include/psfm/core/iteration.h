@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/types.h"
+
 namespace psfm {
 
 struct IterationRecord {
@@ -25,6 +27,12 @@ enum class CallbackReturn { kContinue, kStop };
 // Called after every iteration (and once for the starting point); returning
 // kStop ends the stage, which keeps its best iterate and says kUserStopped.
 using IterationCallback = std::function<CallbackReturn(const IterationRecord&)>;
+
+// Called with every iterate itself (cameras in pixels, points), for callers that
+// evaluate more than the record holds (test views, 3D error) as the stage runs.
+// Costs a copy per iteration; leave empty when not needed.
+using IterateObserver = std::function<void(const IterationRecord& record, const Cameras& cameras,
+                                           const Points4& points)>;
 
 enum class Termination {
   kClosedForm,     // a direct method: one step, nothing to iterate

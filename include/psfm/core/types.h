@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross(), homogeneous(): used everywhere
 #include <Eigen/StdVector>
 
 namespace psfm {

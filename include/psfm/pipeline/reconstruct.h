@@ -11,16 +11,19 @@
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 #include "psfm/eval/reprojection.h"
+#include "psfm/factorization/projective_factorization.h"
 
 namespace psfm {
 
 struct ReconstructionOptions {
-  // One of Methods(). Later methods (Sturm–Triggs, the convergent
-  // factorization, bilinear, bundle adjustment) add their names here.
+  // One of Methods(): "affine" (rank-4 Tomasi–Kanade), "sturm-triggs"
+  // (Mahamud Table I), "factorization" (the convergent factorization, Table III).
   std::string method = "affine";
   // Iteration cap of the iterative stages; -1 = each stage's own default.
   int max_iterations = -1;
   int num_threads = 1;
+  // Starting depths of the factorization methods (sturm-triggs, factorization).
+  InitialDepths initial_depths = InitialDepths::kUnit;
   // Called with every iteration record of every stage.
   IterationCallback callback;
   // Called when a stage starts (name, method), e.g. for a progress display.
