@@ -4,12 +4,14 @@
 // for Sturm–Triggs and the convergent factorization F, each from unit and from
 // epipolar initial depths.
 //
-//   bench_mahamud_figures [--trials 20] [--iterations 60] [--out bench-out/mahamud]
+//   bench_mahamud_figures [--trials 20] [--iterations 60] [--cap-angle 30] [--out bench-out/mahamud]
+//
+// --cap-angle: the full angle (degrees) of the cap of training camera centres.
 //
 // Writes DIR/curves.csv (one row per method, start, iteration: means over the
 // trials), DIR/*.svg plots, and prints the table of final errors and
 // iterations-to-1 % (first iteration whose mean training error is within 1 %
-// of the final one) as markdown.
+// of the final one, and within 1 % of the gap between start and final) as markdown.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -46,12 +48,14 @@ struct Curves {
 
 int main(int argc, char** argv) {
   int trials = 20, iterations = 60;
+  double cap_angle_deg = psfm::MahamudSceneOptions().cap_angle_deg;
   std::string out_dir = "bench-out/mahamud";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--trials") trials = std::atoi(argv[i + 1]);
     else if (a == "--iterations") iterations = std::atoi(argv[i + 1]);
     else if (a == "--out") out_dir = argv[i + 1];
+    else if (a == "--cap-angle") cap_angle_deg = std::atof(argv[i + 1]);
     else {
       std::cerr << "unknown option " << a << "\n";
       return 2;
@@ -73,7 +77,9 @@ int main(int argc, char** argv) {
       order.push_back(key);
       Curves& c = curves[key];
       for (int trial = 0; trial < trials; ++trial) {
-        const psfm::SyntheticScene scene = psfm::MakeMahamudScene({}, 1000 + trial);
+        psfm::MahamudSceneOptions scene_options;
+        scene_options.cap_angle_deg = cap_angle_deg;
+        const psfm::SyntheticScene scene = psfm::MakeMahamudScene(scene_options, 1000 + trial);
         psfm::ProjectiveFactorizationOptions options;
         options.max_iterations = iterations;
         options.function_tolerance = 0;
@@ -95,13 +101,14 @@ int main(int argc, char** argv) {
   }
 
   std::string csv = "method,start,iteration,E,train_mean_px,train_max_px,test_mean_px,test_max_px,error3d_mean\n";
-  std::cout << "| method | start | train mean px | train max px | test mean px | test max px | 3D error | iterations to 1 % |\n"
-               "|---|---|---|---|---|---|---|---|\n";
+  std::cout << "| method | start | train mean px | train max px | test mean px | test max px | 3D error | iterations to 1 % | to 1 % of the gap |\n"
+               "|---|---|---|---|---|---|---|---|---|\n";
   for (const std::string& key : order) {
     const Curves& c = curves[key];
     const std::size_t last = c.train_mean.size() - 1;
     const double final_train = c.Mean(c.train_mean, last);
-    int to_one_percent = -1;
+    int to_one_percent = -1, to_one_percent_of_gap = -1;
+    const double initial_train = c.Mean(c.train_mean, 0);
     for (std::size_t k = 0; k <= last; ++k) {
       const std::string method = key.substr(0, key.find('/')), start = key.substr(key.find('/') + 1);
       char row[512];
@@ -112,11 +119,16 @@ int main(int argc, char** argv) {
       if (to_one_percent < 0 && std::abs(c.Mean(c.train_mean, k) - final_train) <= 0.01 * final_train) {
         to_one_percent = static_cast<int>(k);
       }
+      if (to_one_percent_of_gap < 0 &&
+          c.Mean(c.train_mean, k) - final_train <= 0.01 * (initial_train - final_train)) {
+        to_one_percent_of_gap = static_cast<int>(k);
+      }
     }
     const std::string method = key.substr(0, key.find('/')), start = key.substr(key.find('/') + 1);
-    std::printf("| %s | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %d |\n", method.c_str(), start.c_str(),
-                final_train, c.Mean(c.train_max, last), c.Mean(c.test_mean, last),
-                c.Mean(c.test_max, last), c.Mean(c.error3d, last), to_one_percent);
+    std::printf("| %s | %s | %.3f | %.3f | %.3f | %.3f | %.3f | %d | %d |\n", method.c_str(),
+                start.c_str(), final_train, c.Mean(c.train_max, last), c.Mean(c.test_mean, last),
+                c.Mean(c.test_max, last), c.Mean(c.error3d, last), to_one_percent,
+                to_one_percent_of_gap);
   }
   psfm::io::WriteStringToFile(out_dir + "/curves.csv", csv);
 

@@ -59,7 +59,7 @@ std::vector<double> LinearTicks(double lo, double hi) {
 }  // namespace
 
 std::string FormatSvgPlot(const std::vector<PlotSeries>& series, const PlotOptions& options) {
-  const double left = 70, right = 150, top = 36, bottom = 48;
+  const double left = 70, right = 200, top = 36, bottom = 48;
   const double W = options.width, H = options.height;
   const double pw = W - left - right, ph = H - top - bottom;
   auto usable = [&](double y) { return std::isfinite(y) && (!options.log_y || y > 0); };
@@ -105,8 +105,14 @@ std::string FormatSvgPlot(const std::vector<PlotSeries>& series, const PlotOptio
   }
   std::vector<double> y_ticks;
   if (options.log_y) {
-    for (double e = y_lo; e <= y_hi + 1e-9; e += std::max(1.0, std::floor((y_hi - y_lo) / 6))) {
+    const double step = std::max(1.0, std::floor((y_hi - y_lo) / 6));
+    for (double e = y_lo; e <= y_hi + 1e-9; e += step) {
       y_ticks.push_back(e);
+      // Few decades: mark 2 and 5 within each as well.
+      if (y_hi - y_lo <= 2 && e < y_hi - 1e-9) {
+        y_ticks.push_back(e + std::log10(2.0));
+        y_ticks.push_back(e + std::log10(5.0));
+      }
     }
   } else {
     y_ticks = LinearTicks(y_lo, y_hi);

@@ -36,7 +36,7 @@ TEST(ConvergentFactorization, ErrorNeverIncreasesOverManyNoisyScenes) {
     // E after the rank step of iteration k >= E after its depth step >= E
     // after the next rank step, to rounding.
     for (std::size_t k = 1; k < s.history.size(); ++k) {
-      const double tol = 1e-12 * s.history[0].cost;
+      const double tol = 1e-12 * s.history[k - 1].cost;  // relative to the value compared
       ASSERT_LE(s.history[k].cost, s.rank_step_costs[k - 1] + tol) << "seed " << seed << " k " << k;
       if (k < s.rank_step_costs.size()) {
         ASSERT_LE(s.rank_step_costs[k], s.history[k].cost + tol) << "seed " << seed << " k " << k;
