@@ -59,15 +59,12 @@ std::string CollapseMeasures::Describe(const TrivialSolutionOptions& options) co
   return out.str();
 }
 
-CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cameras) {
+CollapseMeasures MeasureCollapseFromEnergies(const std::vector<double>& frame_energies,
+                                             const std::vector<double>& point_energies,
+                                             const Cameras& cameras) {
   CollapseMeasures m;
-  if (weighted_depths.size() > 0) {
-    std::vector<double> rows(weighted_depths.rows()), cols(weighted_depths.cols());
-    for (Eigen::Index i = 0; i < weighted_depths.rows(); ++i) rows[i] = weighted_depths.row(i).squaredNorm();
-    for (Eigen::Index j = 0; j < weighted_depths.cols(); ++j) cols[j] = weighted_depths.col(j).squaredNorm();
-    m.frame_energy_ratio = MinOverMedian(rows, &m.weakest_frame);
-    m.point_energy_ratio = MinOverMedian(cols, &m.weakest_point);
-  }
+  m.frame_energy_ratio = MinOverMedian(frame_energies, &m.weakest_frame);
+  m.point_energy_ratio = MinOverMedian(point_energies, &m.weakest_point);
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     const Eigen::Vector3d s = Eigen::JacobiSVD<Mat34>(cameras[i]).singularValues();
     const double ratio = s(0) > 0 ? s(2) / s(0) : 0.0;
@@ -77,6 +74,17 @@ CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cam
     }
   }
   return m;
+}
+
+CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cameras) {
+  std::vector<double> rows, cols;
+  if (weighted_depths.size() > 0) {
+    rows.resize(weighted_depths.rows());
+    cols.resize(weighted_depths.cols());
+    for (Eigen::Index i = 0; i < weighted_depths.rows(); ++i) rows[i] = weighted_depths.row(i).squaredNorm();
+    for (Eigen::Index j = 0; j < weighted_depths.cols(); ++j) cols[j] = weighted_depths.col(j).squaredNorm();
+  }
+  return MeasureCollapseFromEnergies(rows, cols, cameras);
 }
 
 }  // namespace psfm

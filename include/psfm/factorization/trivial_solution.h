@@ -6,6 +6,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "psfm/core/types.h"
 
@@ -38,5 +39,12 @@ struct CollapseMeasures {
 // the blocks of the scaled data matrix); cameras are in any fixed coordinates.
 // Either may be empty to skip its part.
 CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cameras);
+
+// The same from per-frame and per-point depth energies already reduced (e.g.
+// mean squared |M_i P_j| over each frame's and each point's observations),
+// for missing data where no dense depth matrix exists.
+CollapseMeasures MeasureCollapseFromEnergies(const std::vector<double>& frame_energies,
+                                             const std::vector<double>& point_energies,
+                                             const Cameras& cameras);
 
 }  // namespace psfm

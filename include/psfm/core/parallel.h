@@ -1,0 +1,43 @@
+// A fixed pool of worker threads for the solvers' independent per-camera and
+// per-point steps. Work is split into contiguous ranges; callers keep results
+// in per-item slots and reduce them in index order, so every result is the
+// same for any number of threads.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace psfm {
+
+class ThreadPool {
+ public:
+  // num_threads <= 1 runs everything on the calling thread.
+  explicit ThreadPool(int num_threads);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  // Calls fn(begin, end) on disjoint ranges covering [0, n), on all threads
+  // (the caller's included), and returns when all are done.
+  void ParallelFor(std::int64_t n, const std::function<void(std::int64_t, std::int64_t)>& fn);
+
+ private:
+  void WorkerLoop(int index);
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_, done_;
+  const std::function<void(std::int64_t, std::int64_t)>* job_ = nullptr;
+  std::int64_t job_size_ = 0;
+  std::uint64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+};
+
+}  // namespace psfm

@@ -1,0 +1,427 @@
+#include "psfm/bilinear/bilinear.h"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+
+#include "psfm/core/parallel.h"
+#include "psfm/eval/reprojection.h"
+#include "psfm/geometry/normalization.h"
+
+namespace psfm {
+namespace {
+// TEMPORARY stand-in for linalg/symmetric_eigen.h while it is written.
+template <int N> struct SmallestEigenpair { Eigen::Matrix<double, N, 1> vector; double value = 0; };
+template <int N>
+SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>& A,
+                                              const Eigen::Matrix<double, N, 1>* warm) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(A);
+  SmallestEigenpair<N> out;
+  out.vector = eig.eigenvectors().col(0);
+  out.value = eig.eigenvalues()(0);
+  if (warm && warm->dot(out.vector) < 0) out.vector = -out.vector;
+  return out;
+}
+}  // namespace
+}  // namespace psfm
+
+namespace psfm {
+
+bool BilinearOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = "BilinearOptions: " + m;
+    return false;
+  };
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (!(function_tolerance >= 0)) return fail("function_tolerance must be >= 0");
+  if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (conditioning_interval < 0) return fail("conditioning_interval must be >= 0");
+  if (!(max_extrapolation >= 1)) return fail("max_extrapolation must be >= 1");
+  return trivial.Check(why);
+}
+
+std::string BilinearSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "bilinear: " << ToString(termination) << " after " << iterations << " iterations, E "
+      << initial_cost << " -> " << final_cost;
+  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
+  out << ", " << extrapolations_accepted << "/" << extrapolations_tried << " extrapolations kept, "
+      << conditionings << " conditionings";
+  if (!message.empty()) out << " (" << message << ")";
+  return out.str();
+}
+
+namespace {
+
+using Vec12 = Eigen::Matrix<double, 12, 1>;
+using Mat12 = Eigen::Matrix<double, 12, 12>;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+Mat34 AsMatrix(const Vec12& m) {
+  Mat34 M;
+  for (int r = 0; r < 3; ++r) M.row(r) = m.segment<4>(4 * r).transpose();
+  return M;
+}
+Vec12 AsVector(const Mat34& M) {
+  Vec12 m;
+  for (int r = 0; r < 3; ++r) m.segment<4>(4 * r) = M.row(r).transpose();
+  return m;
+}
+
+// The unknowns in normalized coordinates: unit 12-vectors m_i, unit 4-vectors P_j.
+struct Iterate {
+  std::vector<Vec12, Eigen::aligned_allocator<Vec12>> m;
+  std::vector<Vec4, Eigen::aligned_allocator<Vec4>> P;
+};
+
+class BilinearProblem {
+ public:
+  BilinearProblem(const Tracks& tracks, const HartleyNormalization& normalization, int threads)
+      : tracks_(tracks), pool_(threads) {
+    p_.resize(static_cast<std::size_t>(tracks.num_observations()));
+    const Span<Observation> obs = tracks.observations();
+    for (std::size_t k = 0; k < obs.size(); ++k) {
+      const Vec3 q = normalization.transform(obs[k].frame) * Vec3(obs[k].x, obs[k].y, 1.0);
+      p_[k] = q.normalized();
+    }
+    frame_begin_.resize(tracks.num_frames() + 1);
+    std::int64_t offset = 0;
+    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+      frame_begin_[f] = offset;
+      offset += tracks.frame_size(f);
+    }
+    frame_begin_[tracks.num_frames()] = offset;
+    point_cost_.resize(tracks.num_tracks());
+    point_energy_.resize(tracks.num_tracks());
+    frame_cost_.resize(tracks.num_frames());
+    frame_energy_.resize(tracks.num_frames());
+  }
+
+  int num_frames() const { return tracks_.num_frames(); }
+  int num_tracks() const { return tracks_.num_tracks(); }
+
+  // Camera step for frames [begin, end): m_i ← argmin over unit m of mᵀ C_iᵀC_i m,
+  // C_iᵀC_i = I₃ ⊗ S − Σ_j q qᵀ with S = Σ_j P_j P_jᵀ and q = p ⊗ P_j.
+  void CameraStep(Iterate* x, bool only_nonfinite) {
+    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        if (only_nonfinite && x->m[i].allFinite()) continue;
+        // Σ_j (p pᵀ) ⊗ (P Pᵀ) through its 6 x 10 distinct products: the upper
+        // triangles of p pᵀ and of P Pᵀ, accumulated as an outer product.
+        Eigen::Matrix<double, 10, 6> T = Eigen::Matrix<double, 10, 6>::Zero();
+        int used = 0;
+        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
+          const Vec4& P = x->P[tracks_.observation(k).track];
+          if (!P.allFinite()) continue;
+          ++used;
+          const Vec3& p = p_[k];
+          Eigen::Matrix<double, 10, 1> PP;
+          PP << P(0) * P(0), P(0) * P(1), P(0) * P(2), P(0) * P(3), P(1) * P(1), P(1) * P(2),
+              P(1) * P(3), P(2) * P(2), P(2) * P(3), P(3) * P(3);
+          Eigen::Matrix<double, 6, 1> pp;
+          pp << p(0) * p(0), p(0) * p(1), p(0) * p(2), p(1) * p(1), p(1) * p(2), p(2) * p(2);
+          T.noalias() += PP * pp.transpose();
+        }
+        // 11 degrees of freedom, 2 equations a point: fewer than 6 leave the camera undetermined.
+        if (used < 6) continue;
+        // C_iᵀC_i = I₃ ⊗ S − Σ (p pᵀ) ⊗ (P Pᵀ), S = Σ P Pᵀ = Σ |p|² P Pᵀ (unit p).
+        static constexpr int kPair[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+        static constexpr int kSym[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
+        const Eigen::Matrix<double, 10, 1> S = T.col(0) + T.col(3) + T.col(5);
+        Mat12 A;
+        for (int r = 0; r < 3; ++r) {
+          for (int c = 0; c < 3; ++c) {
+            const int pc = kPair[r][c];
+            for (int a = 0; a < 4; ++a) {
+              for (int b = 0; b < 4; ++b) {
+                const int ab = kSym[a][b];
+                A(4 * r + a, 4 * c + b) = (r == c ? S(ab) : 0.0) - T(ab, pc);
+              }
+            }
+          }
+        }
+        const Vec12 warm = x->m[i];
+        const SmallestEigenpair<12> e =
+            ComputeSmallestEigenpair<12>(A, warm.allFinite() ? &warm : nullptr);
+        x->m[i] = e.vector;
+      }
+    });
+  }
+
+  // Point step for all tracks: P_j ← argmin over unit P of Pᵀ D_jᵀD_j P,
+  // D_jᵀD_j = Σ_i G_i − r rᵀ with G_i = M_iᵀ M_i and r = M_iᵀ p.
+  void PointStep(Iterate* x, bool only_nonfinite) {
+    std::vector<Mat4, Eigen::aligned_allocator<Mat4>> G(num_frames());
+    std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
+    for (int i = 0; i < num_frames(); ++i) {
+      M[i] = AsMatrix(x->m[i]);
+      G[i] = M[i].transpose() * M[i];
+    }
+    pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t j = begin; j < end; ++j) {
+        if (only_nonfinite && x->P[j].allFinite()) continue;
+        Mat4 G_sum = Mat4::Zero(), R = Mat4::Zero();
+        int used = 0;
+        for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) {
+          const FrameIndex i = tracks_.observation(k).frame;
+          if (!M[i].allFinite()) continue;
+          ++used;
+          const Vec4 r = M[i].transpose() * p_[k];
+          G_sum += G[i];
+          R.noalias() += r * r.transpose();
+        }
+        const Mat4 D = G_sum - R;
+        if (used < 2) continue;  // one view does not fix a point
+        const Vec4 warm = x->P[j];
+        const SmallestEigenpair<4> e =
+            ComputeSmallestEigenpair<4>(D, warm.allFinite() ? &warm : nullptr);
+        x->P[j] = e.vector;
+      }
+    });
+  }
+
+  // E and the depth energies (mean |M_i P_j|² per frame and per point), summed
+  // per track in a fixed order so the total is the same for any thread count.
+  double Cost(const Iterate& x) {
+    std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
+    for (int i = 0; i < num_frames(); ++i) M[i] = AsMatrix(x.m[i]);
+    pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t j = begin; j < end; ++j) {
+        double cost = 0.0, energy = 0.0;
+        for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) {
+          const Vec3 MP = M[tracks_.observation(k).frame] * x.P[j];
+          cost += p_[k].cross(MP).squaredNorm();
+          energy += MP.squaredNorm();
+        }
+        point_cost_[j] = cost;
+        point_energy_[j] = energy / tracks_.track_length(static_cast<TrackIndex>(j));
+      }
+    });
+    double total = 0.0;
+    for (double c : point_cost_) total += c;
+    return total;
+  }
+
+  // Per-frame depth energies, for collapse detection (after Cost()).
+  std::vector<double> FrameEnergies(const Iterate& x) {
+    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        const Mat34 Mi = AsMatrix(x.m[i]);
+        double energy = 0.0;
+        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
+          energy += (Mi * x.P[tracks_.observation(k).track]).squaredNorm();
+        }
+        const double count = static_cast<double>(frame_begin_[i + 1] - frame_begin_[i]);
+        frame_energy_[i] = count > 0 ? energy / count : 0.0;
+      }
+    });
+    return frame_energy_;
+  }
+  const std::vector<double>& point_energies() const { return point_energy_; }
+
+ private:
+  const Tracks& tracks_;
+  ThreadPool pool_;
+  std::vector<Vec3, Eigen::aligned_allocator<Vec3>> p_;  // unit normalized image points
+  std::vector<std::int64_t> frame_begin_;
+  std::vector<double> point_cost_, point_energy_, frame_cost_, frame_energy_;
+};
+
+// Re-chooses the projective frame so that Σ_j P_j P_jᵀ / n = I: P ← H P,
+// M ← M H⁻¹ with H = S^{-1/2}, both renormalized. Projections are unchanged.
+bool ConditionGauge(Iterate* x) {
+  Mat4 S = Mat4::Zero();
+  for (const Vec4& P : x->P) S.noalias() += P * P.transpose();
+  S /= static_cast<double>(x->P.size());
+  Eigen::SelfAdjointEigenSolver<Mat4> eig(S);
+  const Vec4 values = eig.eigenvalues();
+  if (!(values(0) > 1e-300) || !values.allFinite()) return false;
+  const Mat4 H = eig.eigenvectors() * values.cwiseSqrt().cwiseInverse().asDiagonal() *
+                 eig.eigenvectors().transpose();
+  const Mat4 H_inverse = eig.eigenvectors() * values.cwiseSqrt().asDiagonal() *
+                         eig.eigenvectors().transpose();
+  for (Vec4& P : x->P) P = (H * P).normalized();
+  for (Vec12& m : x->m) m = AsVector(AsMatrix(m) * H_inverse).normalized();
+  return true;
+}
+
+Iterate Extrapolate(const Iterate& x, const Iterate& previous, double omega) {
+  Iterate y = x;
+  for (std::size_t i = 0; i < x.m.size(); ++i) y.m[i] = (x.m[i] + omega * (x.m[i] - previous.m[i])).normalized();
+  for (std::size_t j = 0; j < x.P.size(); ++j) y.P[j] = (x.P[j] + omega * (x.P[j] - previous.P[j])).normalized();
+  return y;
+}
+
+}  // namespace
+
+BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks, Cameras* cameras,
+                            Points4* points) {
+  std::string why;
+  PSFM_CHECK_MSG(options.Check(&why), why);
+  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
+                     points->cols() == tracks.num_tracks(),
+                 "start has " << cameras->size() << " cameras and " << points->cols()
+                              << " points for " << tracks.num_frames() << " frames and "
+                              << tracks.num_tracks() << " tracks");
+  const auto start = std::chrono::steady_clock::now();
+  BilinearSummary summary;
+  const int m = tracks.num_frames(), n = tracks.num_tracks();
+  if (m < 2 || n < 6) {
+    summary.message = "needs at least 2 frames and 6 tracks, the input has " + std::to_string(m) +
+                      " and " + std::to_string(n);
+    return summary;
+  }
+
+  const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
+  BilinearProblem problem(tracks, normalization, options.num_threads);
+  Iterate x;
+  x.m.resize(m);
+  x.P.resize(n);
+  for (int i = 0; i < m; ++i) {
+    const Mat34 M = normalization.NormalizeCamera(i, (*cameras)[i]);
+    x.m[i] = M.allFinite() && M.norm() > 0 ? Vec12(AsVector(M).normalized())
+                                            : Vec12::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  for (int j = 0; j < n; ++j) {
+    const Vec4 P = points->col(j);
+    x.P[j] = P.allFinite() && P.norm() > 0 ? Vec4(P.normalized())
+                                            : Vec4::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  // Fill what the start lacks with the steps themselves: a camera step is a
+  // linear resection, a point step a linear triangulation.
+  for (const Vec12& v : x.m) summary.cameras_filled += !v.allFinite();
+  for (const Vec4& v : x.P) summary.points_filled += !v.allFinite();
+  if (summary.cameras_filled) problem.CameraStep(&x, true);
+  if (summary.points_filled) problem.PointStep(&x, true);
+  for (int i = 0; i < m; ++i) {
+    if (!x.m[i].allFinite()) {
+      summary.message = "frame " + std::to_string(tracks.frame_info(i).label) +
+                        " has no camera and too few points to estimate one";
+      return summary;
+    }
+  }
+  for (int j = 0; j < n; ++j) {
+    if (!x.P[j].allFinite()) {
+      summary.message = "track " + std::to_string(tracks.track_label(j)) +
+                        " has no point and could not be triangulated";
+      return summary;
+    }
+  }
+
+  auto to_pixels = [&](const Iterate& it, Cameras* c, Points4* P) {
+    c->resize(m);
+    for (int i = 0; i < m; ++i) (*c)[i] = normalization.DenormalizeCamera(i, AsMatrix(it.m[i]));
+    P->resize(4, n);
+    for (int j = 0; j < n; ++j) P->col(j) = it.P[j];
+  };
+
+  double cost = problem.Cost(x);
+  std::optional<int> warned_at;
+  auto record = [&](int iteration, bool with_errors) {
+    IterationRecord r;
+    r.iteration = iteration;
+    r.cost = cost;
+    Cameras pixel_cameras;
+    Points4 pixel_points;
+    if (with_errors || options.observer) to_pixels(x, &pixel_cameras, &pixel_points);
+    if (with_errors) {
+      const ErrorStats stats = ReprojectionStats(tracks, pixel_cameras, pixel_points);
+      r.normalized_cost_px = stats.normalized_cost_px;
+      r.mean_error_px = stats.mean_px;
+      r.max_error_px = stats.max_px;
+    }
+    r.time_s = Seconds(start);
+    summary.history.push_back(r);
+    if (options.observer) options.observer(r, pixel_cameras, pixel_points);
+    Cameras normalized_cameras(m);
+    for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
+    const CollapseMeasures collapse = MeasureCollapseFromEnergies(
+        problem.FrameEnergies(x), problem.point_energies(), normalized_cameras);
+    if (!warned_at && collapse.collapsed(options.trivial)) {
+      warned_at = iteration;
+      summary.warnings.push_back({"trivial_solution", "iteration " + std::to_string(iteration) +
+                                                          ": " + collapse.Describe(options.trivial)});
+    }
+    summary.collapse = collapse;
+    return options.callback ? options.callback(r) : CallbackReturn::kContinue;
+  };
+
+  summary.initial_cost = cost;
+  bool stopped = record(0, true) == CallbackReturn::kStop;
+  summary.termination = Termination::kMaxIterations;
+  Iterate previous = x;
+  bool have_previous = false;
+  double omega = 1.0;
+  for (int k = 1; k <= options.max_iterations && !stopped; ++k) {
+    const double before = cost;
+    if (options.record_half_steps) summary.start_costs.push_back(cost);
+    problem.CameraStep(&x, false);
+    if (options.record_half_steps) summary.camera_step_costs.push_back(problem.Cost(x));
+    problem.PointStep(&x, false);
+    cost = problem.Cost(x);
+
+    if (options.extrapolation && have_previous) {
+      ++summary.extrapolations_tried;
+      Iterate y = Extrapolate(x, previous, omega);
+      const double extrapolated = problem.Cost(y);
+      if (extrapolated < cost) {
+        ++summary.extrapolations_accepted;
+        x = std::move(y);
+        cost = extrapolated;
+        omega = std::min(2.0 * omega, options.max_extrapolation);
+      } else {
+        omega = 1.0;
+        problem.Cost(x);  // restore the energies of x for the record
+      }
+    }
+    summary.iterations = k;
+    const bool last = k == options.max_iterations;
+    const bool converged = std::abs(before - cost) <= options.function_tolerance * before;
+    stopped = record(k, options.record_reprojection_errors || last || converged) ==
+              CallbackReturn::kStop;
+    if (stopped) {
+      summary.termination = Termination::kUserStopped;
+      break;
+    }
+    if (converged) {
+      summary.termination = Termination::kConverged;
+      break;
+    }
+    previous = x;
+    have_previous = true;
+    if (options.conditioning_interval > 0 && k % options.conditioning_interval == 0) {
+      // previous and x are the same iterate here, so both move to the new frame.
+      if (ConditionGauge(&x)) {
+        ++summary.conditionings;
+        previous = x;
+        cost = problem.Cost(x);
+      }
+    }
+  }
+  if (!std::isfinite(summary.history.back().mean_error_px)) {
+    Cameras c;
+    Points4 P;
+    to_pixels(x, &c, &P);
+    const ErrorStats stats = ReprojectionStats(tracks, c, P);
+    summary.history.back().normalized_cost_px = stats.normalized_cost_px;
+    summary.history.back().mean_error_px = stats.mean_px;
+    summary.history.back().max_error_px = stats.max_px;
+  }
+  to_pixels(x, cameras, points);
+  summary.final_cost = summary.history.back().cost;
+  if (summary.collapse.collapsed(options.trivial)) {
+    summary.message = "ended at or near a trivial solution: " + summary.collapse.Describe(options.trivial);
+  }
+  summary.time_s = Seconds(start);
+  return summary;
+}
+
+}  // namespace psfm
