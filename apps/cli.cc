@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "args.h"
+#include "psfm/core/track_filter.h"
 #include "psfm/core/validation.h"
 #include "psfm/io/cameras_format.h"
 #include "psfm/io/json.h"
@@ -207,6 +208,12 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   for (const std::string& m : ReconstructionOptions::Methods()) methods += (methods.empty() ? "" : ", ") + m;
   parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default affine; sturm-triggs and factorization need complete tracks)");
   parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
+  parser.AddString("init", &options.initialization, "I",
+                   "start of the bilinear method: incremental (default) or blockwise");
+  int drop_last = 0;
+  parser.AddInt("drop-last", &drop_last, "K",
+                "drop the last K observations of every track (Mahamud 5.4), then tracks "
+                "shorter than --min-track-length");
   std::string initial_depths = "unit";
   parser.AddString("initial-depths", &initial_depths, "D",
                    "starting depths of sturm-triggs and factorization: unit (default) or epipolar");
@@ -245,6 +252,21 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   int code = kExitOk;
   std::optional<LoadedInput> loaded = Load(input_path, input_options, err, &code);
   if (!loaded) return code;
+  if (drop_last != 0) {
+    TrackFilterOptions filter;
+    filter.drop_last_observations = drop_last;
+    filter.min_track_length = input_options.min_track_length;
+    if (!filter.Check(&error)) {
+      err << "psfm reconstruct: --drop-last must be >= 0\n";
+      return kExitUsage;
+    }
+    TrackFilterSummary filtered;
+    loaded->tracks = FilterTracks(loaded->tracks, filter, &filtered);
+    loaded->validation.dropped_observations += filtered.dropped_observations;
+    loaded->validation.dropped_tracks += filtered.dropped_tracks;
+    loaded->validation.notes.push_back("--drop-last " + std::to_string(drop_last) + ": " +
+                                       filtered.BriefReport());
+  }
   if (!quiet) {
     out << "psfm reconstruct " << input_path << ": " << loaded->tracks.num_frames() << " frames, "
         << loaded->tracks.num_tracks() << " tracks, " << loaded->tracks.num_observations()

@@ -86,9 +86,11 @@ class BilinearProblem {
   BilinearProblem(const Tracks& tracks, const HartleyNormalization& normalization, int threads)
       : tracks_(tracks), pool_(threads) {
     p_.resize(static_cast<std::size_t>(tracks.num_observations()));
+    p_norm2_.resize(p_.size());
     const Span<Observation> obs = tracks.observations();
     for (std::size_t k = 0; k < obs.size(); ++k) {
       const Vec3 q = normalization.transform(obs[k].frame) * Vec3(obs[k].x, obs[k].y, 1.0);
+      p_norm2_[k] = q.squaredNorm();
       p_[k] = q.normalized();
     }
     frame_begin_.resize(tracks.num_frames() + 1);
@@ -98,6 +100,7 @@ class BilinearProblem {
       offset += tracks.frame_size(f);
     }
     frame_begin_[tracks.num_frames()] = offset;
+    w_.assign(p_.size(), 1.0);
     point_cost_.resize(tracks.num_tracks());
     point_energy_.resize(tracks.num_tracks());
     frame_cost_.resize(tracks.num_frames());
@@ -127,7 +130,7 @@ class BilinearProblem {
               P(1) * P(3), P(2) * P(2), P(2) * P(3), P(3) * P(3);
           Eigen::Matrix<double, 6, 1> pp;
           pp << p(0) * p(0), p(0) * p(1), p(0) * p(2), p(1) * p(1), p(1) * p(2), p(2) * p(2);
-          T.noalias() += PP * pp.transpose();
+          T.noalias() += (w_[k] * PP) * pp.transpose();
         }
         // 11 degrees of freedom, 2 equations a point: fewer than 6 leave the camera undetermined.
         if (used < 6) continue;
@@ -174,8 +177,8 @@ class BilinearProblem {
           if (!M[i].allFinite()) continue;
           ++used;
           const Vec4 r = M[i].transpose() * p_[k];
-          G_sum += G[i];
-          R.noalias() += r * r.transpose();
+          G_sum += w_[k] * G[i];
+          R.noalias() += (w_[k] * r) * r.transpose();
         }
         const Mat4 D = G_sum - R;
         if (used < 2) continue;  // one view does not fix a point
@@ -197,7 +200,7 @@ class BilinearProblem {
         double cost = 0.0, energy = 0.0;
         for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) {
           const Vec3 MP = M[tracks_.observation(k).frame] * x.P[j];
-          cost += p_[k].cross(MP).squaredNorm();
+          cost += w_[k] * p_[k].cross(MP).squaredNorm();
           energy += MP.squaredNorm();
         }
         point_cost_[j] = cost;
@@ -207,6 +210,28 @@ class BilinearProblem {
     double total = 0.0;
     for (double c : point_cost_) total += c;
     return total;
+  }
+
+  // Weights |p_ij|² / (m_i3 · P_j)², p_ij = (x, y, 1) normalized: with the
+  // prediction π = M P / (m_3 · P) and δ = p − π, w |p̂ × M P|² = |δ|² + (x δy −
+  // y δx)², the squared reprojection error in normalized coordinates up to a
+  // bounded term. The weighted E thus approximates the reprojection error,
+  // which no choice of projective frame changes, where the unweighted E
+  // weighs each observation by its depth² and so rewards points sinking into
+  // camera kernels (Mahamud §6).
+  void Reweight(const Iterate& x) {
+    std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
+    for (int i = 0; i < num_frames(); ++i) M[i] = AsMatrix(x.m[i]);
+    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
+          const Vec3 MP = M[i] * x.P[tracks_.observation(k).track];
+          // Depths near zero (a point near a camera's principal plane) would get
+          // unbounded weights: cap at 1e6 times that of a ray along the axis.
+          w_[k] = p_norm2_[k] / std::max(MP(2) * MP(2), 1e-6 * MP.squaredNorm() + 1e-300);
+        }
+      }
+    });
   }
 
   // Per-frame depth energies, for collapse detection (after Cost()).
@@ -230,6 +255,8 @@ class BilinearProblem {
   const Tracks& tracks_;
   ThreadPool pool_;
   std::vector<Vec3, Eigen::aligned_allocator<Vec3>> p_;  // unit normalized image points
+  std::vector<double> p_norm2_;  // |p|² before the scaling to unit norm
+  std::vector<double> w_;        // per-observation weights of E (1: the paper's E)
   std::vector<std::int64_t> frame_begin_;
   std::vector<double> point_cost_, point_energy_, frame_cost_, frame_energy_;
 };
@@ -323,6 +350,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     for (int j = 0; j < n; ++j) P->col(j) = it.P[j];
   };
 
+  if (options.depth_reweighting) problem.Reweight(x);
   double cost = problem.Cost(x);
   std::optional<int> warned_at;
   auto record = [&](int iteration, bool with_errors) {
@@ -344,7 +372,8 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     Cameras normalized_cameras(m);
     for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
     const CollapseMeasures collapse = MeasureCollapseFromEnergies(
-        problem.FrameEnergies(x), problem.point_energies(), normalized_cameras);
+        problem.FrameEnergies(x), problem.point_energies(), normalized_cameras,
+        options.trivial.point_quantile);
     if (!warned_at && collapse.collapsed(options.trivial)) {
       warned_at = iteration;
       summary.warnings.push_back({"trivial_solution", "iteration " + std::to_string(iteration) +
@@ -361,6 +390,10 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   bool have_previous = false;
   double omega = 1.0;
   for (int k = 1; k <= options.max_iterations && !stopped; ++k) {
+    if (options.depth_reweighting) {
+      problem.Reweight(x);
+      cost = problem.Cost(x);
+    }
     const double before = cost;
     if (options.record_half_steps) summary.start_costs.push_back(cost);
     problem.CameraStep(&x, false);

@@ -9,12 +9,17 @@
 namespace psfm {
 namespace {
 
-// min / median of the values, and where the minimum is.
-double MinOverMedian(std::vector<double> values, int* where) {
+// The value at quantile q (the minimum for q * size < 1) over the median,
+// and where that value is.
+double QuantileOverMedian(std::vector<double> values, double q, int* where) {
   if (values.empty()) return 1.0;
-  const auto min_it = std::min_element(values.begin(), values.end());
-  *where = static_cast<int>(min_it - values.begin());
-  const double min_value = *min_it;
+  const std::size_t rank = static_cast<std::size_t>(q * static_cast<double>(values.size()));
+  std::vector<int> order(values.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::nth_element(order.begin(), order.begin() + static_cast<long>(rank), order.end(),
+                   [&](int a, int b) { return values[a] < values[b]; });
+  *where = order[rank];
+  const double min_value = values[order[rank]];
   const std::size_t mid = values.size() / 2;
   std::nth_element(values.begin(), values.begin() + static_cast<long>(mid), values.end());
   const double median = values[mid];
@@ -61,10 +66,10 @@ std::string CollapseMeasures::Describe(const TrivialSolutionOptions& options) co
 
 CollapseMeasures MeasureCollapseFromEnergies(const std::vector<double>& frame_energies,
                                              const std::vector<double>& point_energies,
-                                             const Cameras& cameras) {
+                                             const Cameras& cameras, double point_quantile) {
   CollapseMeasures m;
-  m.frame_energy_ratio = MinOverMedian(frame_energies, &m.weakest_frame);
-  m.point_energy_ratio = MinOverMedian(point_energies, &m.weakest_point);
+  m.frame_energy_ratio = QuantileOverMedian(frame_energies, 0.0, &m.weakest_frame);
+  m.point_energy_ratio = QuantileOverMedian(point_energies, point_quantile, &m.weakest_point);
   for (std::size_t i = 0; i < cameras.size(); ++i) {
     const Eigen::Vector3d s = Eigen::JacobiSVD<Mat34>(cameras[i]).singularValues();
     const double ratio = s(0) > 0 ? s(2) / s(0) : 0.0;
@@ -84,7 +89,7 @@ CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cam
     for (Eigen::Index i = 0; i < weighted_depths.rows(); ++i) rows[i] = weighted_depths.row(i).squaredNorm();
     for (Eigen::Index j = 0; j < weighted_depths.cols(); ++j) cols[j] = weighted_depths.col(j).squaredNorm();
   }
-  return MeasureCollapseFromEnergies(rows, cols, cameras);
+  return MeasureCollapseFromEnergies(rows, cols, cameras, 0.0);
 }
 
 }  // namespace psfm

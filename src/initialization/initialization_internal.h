@@ -109,8 +109,12 @@ struct GrowthOptions {
   // max_triangulation_error_px (pixels).
   double min_triangulation_conditioning = 0.0;
   double max_triangulation_error_px = std::numeric_limits<double>::infinity();
+  // After a frame is added, triangulate again (same checks; the old point is
+  // kept when they fail) the placed points it sees, from all their views.
+  bool retriangulate_seen = false;
   // Called (cameras in pixels, NaN for frames without one; points, NaN for
-  // tracks without one) after every frame the growth adds.
+  // tracks without one) after the first triangulation and after every frame
+  // the growth adds.
   RefineCallback refine;
 };
 

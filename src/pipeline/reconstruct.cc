@@ -5,12 +5,15 @@
 #include <sstream>
 
 #include "psfm/factorization/affine_factorization.h"
+#include "psfm/bilinear/bilinear.h"
 #include "psfm/factorization/projective_factorization.h"
+#include "psfm/initialization/blockwise_initialization.h"
+#include "psfm/initialization/incremental_initialization.h"
 
 namespace psfm {
 
 std::vector<std::string> ReconstructionOptions::Methods() {
-  return {"affine", "sturm-triggs", "factorization"};
+  return {"affine", "sturm-triggs", "factorization", "bilinear"};
 }
 
 bool ReconstructionOptions::Check(std::string* why) const {
@@ -26,6 +29,9 @@ bool ReconstructionOptions::Check(std::string* why) const {
   }
   if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (initialization != "incremental" && initialization != "blockwise") {
+    return fail("unknown initialization '" + initialization + "' (incremental, blockwise)");
+  }
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }
@@ -67,25 +73,59 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-// Runs the stage the method names and describes it in the common terms.
-StageSummary RunStage(const ReconstructionOptions& options, const Tracks& tracks,
-                      Reconstruction* reconstruction, std::vector<Warning>* warnings) {
+// Runs the stage `method` names and describes it in the common terms.
+StageSummary RunStage(const ReconstructionOptions& options, const std::string& method,
+                      const Tracks& tracks, Reconstruction* reconstruction,
+                      std::vector<Warning>* warnings) {
   StageSummary stage;
-  stage.method = options.method;
-  if (options.method == "affine") {
-    stage.name = "initialization";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    const AffineFactorizationSummary s = RunAffineFactorization(
-        AffineFactorizationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
+  stage.method = method;
+  auto take = [&](const auto& s) {
     stage.termination = s.termination;
     stage.message = s.message;
-    stage.history = s.iterations;
     stage.time_s = s.time_s;
     warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
-    // A closed-form stage reports its one record once it has it.
+  };
+  // A closed-form stage reports its one record once it has it.
+  auto report_records = [&]() {
     for (const IterationRecord& r : stage.history) {
       if (options.callback) options.callback(r);
     }
+  };
+  if (method == "affine" || method == "blockwise" || method == "incremental") {
+    stage.name = "initialization";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    if (method == "affine") {
+      const AffineFactorizationSummary s = RunAffineFactorization(
+          AffineFactorizationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
+      take(s);
+      stage.history = s.iterations;
+    } else if (method == "blockwise") {
+      const BlockwiseInitializationSummary s =
+          RunBlockwiseInitialization(BlockwiseInitializationOptions(), tracks,
+                                     &reconstruction->cameras, &reconstruction->points);
+      take(s);
+      stage.history = s.iterations;
+    } else {
+      const IncrementalInitializationSummary s =
+          RunIncrementalInitialization(IncrementalInitializationOptions(), tracks,
+                                       &reconstruction->cameras, &reconstruction->points);
+      take(s);
+      stage.history = s.iterations;
+    }
+    report_records();
+    return stage;
+  }
+  if (method == "bilinear") {
+    stage.name = "bilinear";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    BilinearOptions b;
+    if (options.max_iterations >= 0) b.max_iterations = options.max_iterations;
+    b.num_threads = options.num_threads;
+    b.callback = options.callback;
+    const BilinearSummary s = RunBilinear(b, tracks, &reconstruction->cameras, &reconstruction->points);
+    take(s);
+    stage.history = s.history;
+    stage.iterations = s.iterations;
     return stage;
   }
   // sturm-triggs, factorization
@@ -96,15 +136,12 @@ StageSummary RunStage(const ReconstructionOptions& options, const Tracks& tracks
   f.initial_depths = options.initial_depths;
   f.callback = options.callback;
   const ProjectiveFactorizationSummary s =
-      options.method == "sturm-triggs"
+      method == "sturm-triggs"
           ? RunSturmTriggs(f, tracks, &reconstruction->cameras, &reconstruction->points)
           : RunConvergentFactorization(f, tracks, &reconstruction->cameras, &reconstruction->points);
-  stage.termination = s.termination;
-  stage.message = s.message;
+  take(s);
   stage.history = s.history;
   stage.iterations = s.iterations;
-  stage.time_s = s.time_s;
-  warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
   return stage;
 }
 
@@ -119,17 +156,27 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();
 
-  StageSummary stage = RunStage(options, tracks, reconstruction, &summary.warnings);
-  if (stage.termination == Termination::kFailed) {
-    summary.stages.push_back(stage);
-    summary.message = stage.message;
-    summary.total_time_s = Seconds(start);
-    return summary;
+  // The bilinear method refines what an initialization for missing data gives.
+  std::vector<std::string> stages;
+  if (options.method == "bilinear") {
+    stages = {options.initialization, "bilinear"};
+  } else {
+    stages = {options.method};
   }
-  stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
-  summary.stages.push_back(stage);
+  for (const std::string& method : stages) {
+    StageSummary stage = RunStage(options, method, tracks, reconstruction, &summary.warnings);
+    if (stage.termination == Termination::kFailed) {
+      summary.stages.push_back(stage);
+      summary.message = stage.message;
+      summary.total_time_s = Seconds(start);
+      return summary;
+    }
+    stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+    summary.stages.push_back(stage);
+    if (stage.termination == Termination::kUserStopped) break;
+  }
 
-  summary.final_stats = stage.stats;
+  summary.final_stats = summary.stages.back().stats;
   Result<ErrorStats> resected = ResectedReprojectionStats(tracks, reconstruction->points);
   if (resected.ok()) {
     summary.resected_stats = *resected;

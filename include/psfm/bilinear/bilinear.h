@@ -37,6 +37,12 @@ struct BilinearOptions {
   // Re-condition the projective frame every this many iterations; 0 = never
   // (the paper's algorithm, with E monotone throughout).
   int conditioning_interval = 1;
+  // Reweight every observation by |p|² / (m_3 · P)² at the start of each
+  // iteration, so that E approximates the reprojection error instead of
+  // weighting observations by their depth². Off (default): the paper's E.
+  // Measured (docs/bilinear.md): closer to the optimum on house and corridor,
+  // but it drifts on the trimmed dinosaur over 1000 iterations.
+  bool depth_reweighting = false;
   // Try x + ω (x − x_prev) after each iteration, keep it if E is lower.
   bool extrapolation = true;
   double max_extrapolation = 8.0;  // cap on ω (doubled on success, reset on failure)
@@ -54,7 +60,8 @@ struct BilinearSummary {
   Termination termination = Termination::kFailed;
   std::string message;
   int iterations = 0;
-  // Record 0 is the start; record k follows iteration k; `cost` is E.
+  // Record 0 is the start; record k follows iteration k; `cost` is E (with
+  // depth_reweighting, E under the weights of that iteration).
   std::vector<IterationRecord> history;
   // With record_half_steps: E at the start of iteration k (after the previous
   // iteration's extrapolation and conditioning) in start_costs[k−1], after

@@ -18,6 +18,9 @@ struct TrivialSolutionOptions {
   double min_energy_ratio = 1e-6;
   // A camera whose singular values have σ3/σ1 below this has lost rank.
   double min_camera_singular_ratio = 1e-6;
+  // For missing data (MeasureCollapseFromEnergies): the point measure is the
+  // energy at this quantile of the points, over the median.
+  double point_quantile = 0.01;
 
   bool Check(std::string* why) const;
 };
@@ -25,7 +28,7 @@ struct TrivialSolutionOptions {
 struct CollapseMeasures {
   double frame_energy_ratio = 1.0;   // min over frames / median over frames
   int weakest_frame = -1;
-  double point_energy_ratio = 1.0;   // min over points / median over points
+  double point_energy_ratio = 1.0;   // min (or a low quantile) over points / median
   int weakest_point = -1;
   double camera_singular_ratio = 1.0;  // min over cameras of σ3/σ1
   int weakest_camera = -1;
@@ -42,9 +45,12 @@ CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cam
 
 // The same from per-frame and per-point depth energies already reduced (e.g.
 // mean squared |M_i P_j| over each frame's and each point's observations),
-// for missing data where no dense depth matrix exists.
+// for missing data where no dense depth matrix exists. The point measure is
+// taken at `point_quantile` of the points rather than at the weakest one: on
+// large real sets a few tracks (outliers, points near a principal plane) sit
+// near a camera's kernel without anything collapsing; a collapse moves many.
 CollapseMeasures MeasureCollapseFromEnergies(const std::vector<double>& frame_energies,
                                              const std::vector<double>& point_energies,
-                                             const Cameras& cameras);
+                                             const Cameras& cameras, double point_quantile);
 
 }  // namespace psfm

@@ -17,11 +17,15 @@ namespace psfm {
 
 struct ReconstructionOptions {
   // One of Methods(): "affine" (rank-4 Tomasi–Kanade), "sturm-triggs"
-  // (Mahamud Table I), "factorization" (the convergent factorization, Table III).
+  // (Mahamud Table I), "factorization" (the convergent factorization, Table III),
+  // "bilinear" (Table IV, missing data; after `initialization`).
   std::string method = "affine";
   // Iteration cap of the iterative stages; -1 = each stage's own default.
   int max_iterations = -1;
   int num_threads = 1;
+  // The start of the bilinear method: "incremental" (pair by parallax, then
+  // resection and triangulation) or "blockwise" (Mahamud §5.3).
+  std::string initialization = "incremental";
   // Starting depths of the factorization methods (sturm-triggs, factorization).
   InitialDepths initial_depths = InitialDepths::kUnit;
   // Called with every iteration record of every stage.

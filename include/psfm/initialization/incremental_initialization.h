@@ -1,0 +1,132 @@
+// Incremental projective reconstruction for tracks with missing data: a
+// starting reconstruction for the bilinear method (Mahamud et al. 2001, Table
+// IV) and for bundle adjustment, in the manner of sequential structure from
+// motion, but projective throughout (no calibration):
+//
+//  1. the initial pair of frames is chosen by parallax, not only by the number
+//     of shared tracks (a sequence can begin with repeated frames, zero
+//     baseline): among the pairs sharing the most tracks, each gets a
+//     fundamental matrix by RANSAC over 8-point samples (Sampson distance in
+//     pixels) and a homography by RANSAC over 4-point samples on the F
+//     inliers; the score is the number of F inliers the best homography does
+//     not explain (parallax_tracks);
+//  2. canonic cameras P1 = [I | 0], P2 = [[e2]x F | e2] (F of the
+//     Hartley-normalized coordinates) and linear triangulation of the shared
+//     tracks;
+//  3. repeatedly the frame seeing the most reconstructed points is resected
+//     (linear DLT, by default inside RANSAC over 6-point samples), and the
+//     tracks it makes visible in >= 2 registered frames are triangulated when
+//     well conditioned and consistent with every view;
+//  4. every frame is resected once more from all the points, and every track
+//     triangulated once more from all its views.
+//
+// Coordinates are Hartley-normalized per frame inside; cameras are returned in
+// pixels. Deterministic: the same input and seed give bit-identical output.
+// docs/initialization.md describes the choices and measures the results.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "psfm/core/iteration.h"
+#include "psfm/core/tracks.h"
+#include "psfm/core/types.h"
+
+namespace psfm {
+
+struct IncrementalInitializationOptions {
+  // --- the initial pair
+  // Pairs sharing fewer tracks are not considered.
+  int min_pair_tracks = 16;
+  // Only the pairs sharing the most tracks are scored (each score is two
+  // RANSACs); ties in the number of shared tracks go to the lower frames.
+  int max_pair_candidates = 40;
+  // F inliers: Sampson distance (first-order geometric distance, both images
+  // together) below this, in pixels.
+  double epipolar_threshold_px = 3.0;
+  // A correspondence is explained by a homography when its transfer error
+  // |x2 - H x1| is below this, in pixels.
+  double homography_threshold_px = 3.0;
+  // Below this many parallax tracks in every candidate the pair with the most
+  // parallax (median homography residual) is used anyway, with a
+  // `low_parallax` warning.
+  int min_parallax_tracks = 8;
+
+  // --- RANSAC (pair, resection): adaptive number of samples for this
+  // confidence, between the two bounds.
+  int ransac_max_iterations = 1000;
+  int ransac_min_iterations = 20;
+  double ransac_confidence = 0.999;
+  std::uint64_t seed = 1;
+
+  // --- growth
+  // A frame is resected when it sees at least this many reconstructed points.
+  int min_resection_points = 6;
+  // RANSAC over 6-point samples around the linear resection, inliers within
+  // resection_threshold_px (pixels); off = least squares on every point.
+  bool robust_resection = true;
+  double resection_threshold_px = 4.0;
+  // A track is triangulated during growth only when the linear system's
+  // σ3/σ1 >= this (rays that nearly coincide are left for later views) and it
+  // reprojects within max_triangulation_error_px in every registered view.
+  double min_triangulation_conditioning = 1e-4;
+  double max_triangulation_error_px = 8.0;
+  // Re-resect every frame and re-triangulate every track once at the end.
+  bool final_pass = true;
+
+  // Called after the initial pair and after every frame added, with the
+  // cameras in pixels (NaN for frames not registered yet), the points (NaN
+  // columns for tracks not triangulated yet) and which frames are registered:
+  // the place for a few iterations of the bilinear method or of bundle
+  // adjustment between additions. It may change cameras of registered frames
+  // and points (a point set to NaN is triangulated again when possible), not
+  // the sizes. Empty by default.
+  std::function<void(Cameras* cameras, Points4* points, const std::vector<char>& frame_registered)>
+      refine;
+
+  bool Check(std::string* why) const;
+};
+
+struct IncrementalInitializationSummary {
+  Termination termination = Termination::kFailed;  // kClosedForm on success
+  std::string message;
+
+  // The initial pair (-1 when none was found) and what made it win.
+  FrameIndex first_frame = -1;
+  FrameIndex second_frame = -1;
+  int pair_shared_tracks = 0;
+  int pair_inliers = 0;           // F inliers
+  int pair_parallax_tracks = 0;   // F inliers the best homography does not explain
+  double pair_homography_median_px = 0.0;  // median homography residual of the F inliers
+  int pairs_evaluated = 0;
+
+  // Frames in the order they got a camera (the pair first).
+  std::vector<FrameIndex> registration_order;
+  int registered_frames = 0;
+  // Frames that could not be resected (the result is then not usable).
+  std::vector<FrameIndex> unregistered_frames;
+  int triangulated_tracks = 0;               // tracks with a point
+  int failed_tracks = 0;                     // NaN columns in the points
+  std::vector<TrackIndex> failed_track_indices;
+  int rejected_triangulations = 0;   // growth attempts refused (retried with more views)
+  int resection_outliers = 0;        // points left out by robust resection in the final pass
+
+  std::vector<IterationRecord> iterations;  // one record: the result, pixels
+  std::vector<Warning> warnings;
+  double time_s = 0.0;
+
+  bool IsSolutionUsable() const { return termination != Termination::kFailed; }
+  std::string BriefReport() const;
+};
+
+// cameras: one per frame, pixels; points: one column per track (NaN for tracks
+// that could not be placed, listed in the summary). On failure the outputs
+// hold what was reached (NaN cameras for frames without one), or are empty
+// when nothing was.
+IncrementalInitializationSummary RunIncrementalInitialization(
+    const IncrementalInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
+    Points4* points);
+
+}  // namespace psfm

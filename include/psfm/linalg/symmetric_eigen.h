@@ -1,0 +1,463 @@
+// The smallest eigenpair of a small fixed-size symmetric (positive semi-definite
+// in practice) matrix, for the inner loop of the bilinear method (Mahamud et al.
+// Table IV): per camera the smallest eigenvector of a 12x12 normal matrix, per
+// point of a 4x4 one, hundreds of thousands of times a second, each warm-started
+// from the previous iterate. Header only, fixed size, no heap allocation.
+//
+// The fast path is shifted inverse iteration in which every shift σ lies below
+// λ_min: A − σI is then positive definite, its LDLᵀ without pivoting is backward
+// stable, and an inverse step never increases the Rayleigh quotient. The answer
+// is certified, never merely approximate. With s = max |a_ij|, tol = 1e-12 s,
+// ρ = xᵀAx and |x| = 1, the fast path returns only when
+//   (1) the residual |A x − ρ x| ≤ tol, and
+//   (2) some factorization of A − σI had all pivots positive, with
+//       σ − margin(σ) ≥ ρ − tol: by Sylvester's law of inertia, applied to the
+//       matrix the rounded factors are the exact factors of (backward error
+//       below margin(σ) = 4N(N+1)u (s + |σ|), u = 2⁻⁵³, which also covers the
+//       rounding of ρ), no eigenvalue lies below ρ − tol.
+// With ρ ≥ λ_min (Courant–Fischer) this gives λ_min ≤ ρ ≤ λ_min + tol: x is a
+// minimizer of xᵀAx over unit vectors to tol, and by (1) (Davis–Kahan) within
+// angle |r|/g of the eigenspace of the eigenvalues below λ_min + g + tol, for any
+// g > 0. No gap is needed: a repeated or clustered smallest eigenvalue is
+// certified like a simple one, with x anywhere in its eigenspace (docs/linalg.md).
+//
+// Otherwise (indefinite input, a warm start near another eigenvector, slow
+// convergence, non-finite input...) the dense Eigen::SelfAdjointEigenSolver is
+// used and `fell_back` is set. Only the lower triangle of A is read, by both paths.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+namespace psfm {
+
+// tol = kSmallestEigenpairTolerance · max |a_ij| (lower triangle): the bound on
+// the residual and on the Rayleigh quotient's excess over λ_min.
+inline constexpr double kSmallestEigenpairTolerance = 1e-12;
+
+template <int N>
+struct SmallestEigenpair {
+  Eigen::Matrix<double, N, 1> vector;  // unit norm
+  double value = 0;      // its Rayleigh quotient: the smallest eigenvalue to tol
+  int iterations = 0;    // inverse-iteration solves (0: the warm start was already certified)
+  bool fell_back = false;  // the fast path could not certify; the dense solver was used
+  int factorizations = 0;  // LDLᵀ factorizations tried, failed ones included
+  double residual = 0;     // |A vector − value vector|
+};
+
+// A symmetric, only its lower triangle read. `warm_start`: optional previous
+// vector, any norm; ignored when null, zero or not finite. The result
+//  - has Rayleigh quotient ≤ that of the warm start (computed alike): if the
+//    answer were worse, which only rounding could make it, the warm start is
+//    returned instead;
+//  - has a positive dot product with the warm start, or without one (or when
+//    orthogonal to it) its largest-magnitude component positive (first on ties);
+//  - is deterministic.
+// A = 0: every unit vector is exact; returns the warm start (else e₀), no
+// fallback. Non-finite A: value and vector NaN, fell_back set.
+template <int N>
+SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>& A,
+                                              const Eigen::Matrix<double, N, 1>* warm_start = nullptr);
+
+// ---- implementation --------------------------------------------------------
+
+#if defined(__clang__)
+#define PSFM_INTERNAL_UNROLL _Pragma("unroll 16")
+#elif defined(__GNUC__)
+#define PSFM_INTERNAL_UNROLL _Pragma("GCC unroll 16")
+#else
+#define PSFM_INTERNAL_UNROLL
+#endif
+
+namespace internal {
+
+inline constexpr double kUnitRoundoff = std::numeric_limits<double>::epsilon() / 2;
+
+// 2^e for -1022 <= e <= 1023, exactly, without a library call.
+inline double PowerOfTwo(int e) {
+  const std::uint64_t bits = static_cast<std::uint64_t>(e + 1023) << 52;
+  double out;
+  std::memcpy(&out, &bits, sizeof out);
+  return out;
+}
+
+// e with x = f 2^e, f in [0.5, 1), for a positive normal x.
+inline int BinaryExponent(double x) {
+  std::uint64_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  return static_cast<int>((bits >> 52) & 0x7ff) - 1022;
+}
+
+// B = S − σI = L D Lᵀ by symmetric elimination without pivoting (L unit lower
+// triangular, D diagonal of any signs), reading the lower triangle of S. The
+// rounded factors are the exact factors of B + ΔB with ‖ΔB‖₂ ≤ margin() =
+// 1.1 N (N + 5) u max_i Σ_k l_ik² |d_k| (the LU backward error γ |L||D||Lᵀ|,
+// bounded entrywise by Cauchy–Schwarz; N + 5 covers the rounded reciprocal
+// pivots), so by Sylvester's law of inertia and Weyl's inequality, with k
+// negative pivots, λ_k(S) < σ + margin and λ_{k+1}(S) > σ − margin.
+template <int N>
+class ShiftedLdlt {
+ public:
+  using Matrix = Eigen::Matrix<double, N, N>;
+  using Vector = Eigen::Matrix<double, N, 1>;
+
+  // False (no information) when a pivot other than the last is zero or a value
+  // is not finite. A zero last pivot is replaced by u (1 + |σ|), within margin().
+  bool Factor(const Matrix& S, double shift) {
+    shift_ = shift;
+    double* w = w_;
+    const double* s = S.data();
+    PSFM_INTERNAL_UNROLL
+    for (int j = 0; j < N; ++j) {
+      PSFM_INTERNAL_UNROLL
+      for (int i = j; i < N; ++i) w[i + N * j] = s[i + N * j];
+      w[j + N * j] -= shift;
+    }
+    double growth[N] = {};  // Σ_k l_ik² |d_k|
+    double replaced = 0.0;
+    int negative = 0;
+    // Right-looking: column k keeps its unscaled values d_k l_ik during its
+    // rank-one update of the trailing lower triangle, then is scaled.
+    PSFM_INTERNAL_UNROLL
+    for (int k = 0; k < N; ++k) {
+      double d = w[k + N * k];
+      if (d < 0.0) {
+        ++negative;
+      } else if (!(d > 0.0)) {
+        if (!(d == 0.0) || k < N - 1) return false;
+        d = replaced = kUnitRoundoff * (1.0 + std::abs(shift));
+      }
+      const double inv = 1.0 / d;
+      inv_d_[k] = inv;
+      growth[k] += std::abs(d);
+      PSFM_INTERNAL_UNROLL
+      for (int j = k + 1; j < N; ++j) {
+        const double l = w[j + N * k] * inv;
+        PSFM_INTERNAL_UNROLL
+        for (int i = j; i < N; ++i) w[i + N * j] -= w[i + N * k] * l;
+      }
+      PSFM_INTERNAL_UNROLL
+      for (int i = k + 1; i < N; ++i) {
+        const double l = w[i + N * k] * inv;
+        growth[i] += std::abs(l * w[i + N * k]);
+        w[i + N * k] = l;
+      }
+    }
+    double g = 0.0;
+    for (int i = 0; i < N; ++i) g = std::max(g, growth[i]);
+    if (!(g < std::numeric_limits<double>::infinity())) return false;
+    margin_ = 1.1 * N * (N + 5) * kUnitRoundoff * g + replaced;
+    negative_ = negative;
+    return true;
+  }
+
+  // (L D Lᵀ)⁻¹ b, after a successful Factor.
+  Vector Solve(const Vector& b) const {
+    Vector z = b;
+    const double* w = w_;
+    PSFM_INTERNAL_UNROLL
+    for (int k = 0; k < N; ++k) {
+      const double zk = z[k];
+      PSFM_INTERNAL_UNROLL
+      for (int i = k + 1; i < N; ++i) z[i] -= w[i + N * k] * zk;
+    }
+    PSFM_INTERNAL_UNROLL
+    for (int k = 0; k < N; ++k) z[k] *= inv_d_[k];
+    PSFM_INTERNAL_UNROLL
+    for (int k = N - 1; k >= 0; --k) {
+      double t = z[k];
+      PSFM_INTERNAL_UNROLL
+      for (int i = k + 1; i < N; ++i) t -= w[i + N * k] * z[i];
+      z[k] = t;
+    }
+    return z;
+  }
+
+  double shift() const { return shift_; }
+  int negative_pivots() const { return negative_; }
+  double margin() const { return margin_; }
+
+ private:
+  double w_[N * N];  // strictly lower part: L; the rest is scratch
+  double inv_d_[N];
+  double shift_ = 0.0;
+  double margin_ = 0.0;
+  int negative_ = 0;
+};
+
+// A fixed, generic start vector: no zero component, no structure.
+template <int N>
+Eigen::Matrix<double, N, 1> DeterministicStartVector() {
+  Eigen::Matrix<double, N, 1> v;
+  std::uint64_t state = 0x2545F4914F6CDD1Dull;
+  for (int i = 0; i < N; ++i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    v[i] = 0.5 + static_cast<double>(state >> 11) * (1.0 / 9007199254740992.0);  // [0.5, 1.5)
+    if (i % 2 == 1) v[i] = -v[i];
+  }
+  return v.normalized();
+}
+
+// Tuning of the fast path (docs/linalg.md has the measurements).
+struct SmallestEigenpairTuning {
+  // Beyond these the dense solver is cheaper than going on.
+  static constexpr int kMaxFactorizations = 6;
+  static constexpr int kMaxSolves = 10;
+  // Step again with the same factors while the residual contracted by this.
+  static constexpr double kStepAgain = 0.05;
+  // Gap λ₂ − λ₁, relative to s, assumed until the iteration has measured one.
+  static constexpr double kInitialGap = 1e-2;
+};
+
+}  // namespace internal
+
+template <int N>
+SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>& A,
+                                              const Eigen::Matrix<double, N, 1>* warm_start) {
+  static_assert(N >= 1, "fixed sizes only");
+  using Matrix = Eigen::Matrix<double, N, N>;
+  using Vector = Eigen::Matrix<double, N, 1>;
+  using Tuning = internal::SmallestEigenpairTuning;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr double u = internal::kUnitRoundoff;
+
+  SmallestEigenpair<N> out;
+
+  // s over the lower triangle; `probe` turns NaN if any entry is not finite.
+  double amax = 0.0, probe = 0.0;
+  for (int j = 0; j < N; ++j) {
+    for (int i = j; i < N; ++i) {
+      const double a = A(i, j);
+      probe += a * 0.0;
+      amax = std::max(amax, std::abs(a));
+    }
+  }
+  Vector w;  // the warm start, unit
+  bool has_warm = false;
+  if (warm_start) {
+    double wmax = 0.0, wprobe = 0.0;
+    for (int i = 0; i < N; ++i) {
+      wprobe += (*warm_start)[i] * 0.0;
+      wmax = std::max(wmax, std::abs((*warm_start)[i]));
+    }
+    if (wprobe == 0.0 && wmax > 0.0) {
+      w = *warm_start / wmax;
+      w /= w.norm();
+      has_warm = true;
+    }
+  }
+  auto apply_sign = [&](Vector* x) {
+    const double d = has_warm ? x->dot(w) : 0.0;
+    if (d < 0.0) {
+      *x = -*x;
+    } else if (d == 0.0) {
+      Eigen::Index k = 0;
+      x->cwiseAbs().maxCoeff(&k);
+      if ((*x)[k] < 0.0) *x = -*x;
+    }
+  };
+
+  if (!(probe == 0.0)) {
+    out.vector.setConstant(kNaN);
+    out.value = out.residual = kNaN;
+    out.fell_back = true;
+    return out;
+  }
+  if (amax == 0.0) {
+    out.vector = has_warm ? w : Vector::Unit(0);
+    return out;
+  }
+
+  // S = 2^-e A with max |s_ij| in [0.5, 1): exact, and nothing below overflows.
+  const int e = amax >= std::numeric_limits<double>::min() ? internal::BinaryExponent(amax) : -2000;
+  const bool scalable = e > -1000 && e < 1000;
+  const double down = scalable ? internal::PowerOfTwo(-e) : 1.0;
+  const double up = scalable ? internal::PowerOfTwo(e) : 1.0;
+  Matrix S;
+  for (int j = 0; j < N; ++j) {
+    S(j, j) = A(j, j) * down;
+    for (int i = j + 1; i < N; ++i) S(i, j) = S(j, i) = A(i, j) * down;
+  }
+  const double s = amax * down;
+  const double tol = kSmallestEigenpairTolerance * s;
+  // Rounding of ρ = xᵀSx for a computed unit x (|x|² = 1 ± (N + 2)u), and a
+  // bound on the true residual of x from the computed one.
+  auto rho_error = [&](double r) { return 1.1 * u * (2.0 * N * N * s + (N + 2) * std::abs(r)); };
+  auto residual_bound = [&](double r, double e_) {
+    return e_ * (1.0 + (N + 2) * u) + 1.1 * (N + 1) * u * (N * s + std::abs(r));
+  };
+  // Margin of a factorization of S − σI with σ below λ_min: then Σ_k l_ik² d_k
+  // = (LDLᵀ)_ii ≈ s_ii − σ ≤ s + |σ|.
+  auto margin_bound = [&](double sigma) { return 1.2 * N * (N + 5) * u * (s + std::abs(sigma)); };
+
+  Vector x, Sx;
+  double rho = 0.0, eta = kInf;
+  auto evaluate = [&]() {
+    Sx.noalias() = S * x;
+    rho = x.dot(Sx);
+    eta = (Sx - rho * x).norm();
+  };
+  double rho_warm = kInf, eta_warm = kInf;
+  if (has_warm) {
+    x = w;
+    evaluate();
+    rho_warm = rho;
+    eta_warm = eta;
+  }
+
+  // Everything the factorizations so far have proven about λ₁ ≤ λ₂ of S.
+  double lower1 = -kInf, lower2 = -kInf;  // λ₁ ≥ lower1, λ₂ ≥ lower2
+  double above1 = kInf, above2 = kInf;    // λ₁ < above1, λ₂ < above2
+  internal::ShiftedLdlt<N> factors[2];
+  int current = -1;     // factors[current]: the latest usable for steps (≤ 1 negative pivot)
+  bool fresh = false;   // not yet used for a step
+  double contraction = 0.0;  // of the residual in the last step
+  double gap = Tuning::kInitialGap * s;
+  int solves = 0, factorizations = 0;
+  bool cold_tried = false, ok = scalable;
+
+  // λ₁ pinned to tol by (C1) or by Temple's inequality (C2).
+  auto value_certified = [&]() {
+    const double er = rho_error(rho);
+    if (lower1 >= rho - tol + er) return true;
+    const double room = lower2 - rho - er;  // λ₂ − ρ ≥ room for the true ρ
+    if (!(room > 0.0)) return false;
+    const double r = residual_bound(rho, eta);
+    return er + r * r / room <= tol;
+  };
+  auto factor = [&](double sigma) {
+    const int slot = current == 0 ? 1 : 0;
+    ++factorizations;
+    internal::ShiftedLdlt<N>& f = factors[slot];
+    if (!f.Factor(S, sigma)) return -1;
+    const int negative = f.negative_pivots();
+    const double below = sigma - f.margin(), over = sigma + f.margin();
+    if (negative == 0) lower1 = std::max(lower1, below);
+    if (negative <= 1) lower2 = std::max(lower2, below);
+    if (negative >= 1) above1 = std::min(above1, over);
+    if (negative >= 2) above2 = std::min(above2, over);
+    if (negative <= 1) {  // inverse iteration on it goes to λ₁ (or to λ₂ if x is far)
+      current = slot;
+      fresh = true;
+    }
+    return negative;
+  };
+  // One inverse step; measures the contraction and from it the gap.
+  auto step = [&]() {
+    const Vector y = factors[current].Solve(x);
+    const double ny = y.norm();
+    ++solves;
+    fresh = false;
+    if (!(ny > 0.0 && ny < kInf)) return false;
+    const double eta_old = eta;
+    x = y / ny;
+    evaluate();
+    contraction = eta_old < kInf ? eta / eta_old : 0.0;
+    if (eta > 1e3 * u * s && contraction > 0.0 && contraction < 1.0) {
+      // η_new/η_old ≈ |λ₁ − τ| / (λ₂ − τ) with λ₁ ≈ ρ_new.
+      const double tau = factors[current].shift();
+      gap = std::max(tau - rho + std::abs(rho - tau) / contraction, 1e3 * u * s);
+    }
+    return true;
+  };
+  // From below: S − σI with σ = −tol/4 is positive definite for a positive
+  // semi-definite S (even with λ_min made slightly negative by rounding), and a
+  // near-null S, like the bilinear normal matrices, converges in a step or two.
+  auto cold = [&]() {
+    cold_tried = true;
+    if (factor(-0.25 * tol) != 0) return;
+    // A generic start; a far warm start (possibly exactly orthogonal to the
+    // answer, when inverse iteration could not create the component) mixed with it.
+    const Vector v = internal::DeterministicStartVector<N>();
+    if (has_warm) {
+      x += x.dot(v) < 0.0 ? -v : v;  // |x ± v|² ≥ 2
+      x.normalize();
+    } else {
+      x = v;
+    }
+    eta = kInf;
+  };
+
+  if (ok && !has_warm) cold();
+  while (ok) {
+    const bool pinned = value_certified();
+    if (pinned && eta <= tol) break;
+    if (solves >= Tuning::kMaxSolves || factorizations >= Tuning::kMaxFactorizations) {
+      ok = false;
+      break;
+    }
+    if (pinned && current >= 0) {  // only the vector lags: cheap steps
+      ok = step();
+      continue;
+    }
+    // The largest shift that certifies by (C1), if the predicted excess
+    // ρ − λ₁ ≈ η²/gap is below it: then one factorization proves λ₁ > ρ − δ.
+    const double delta = tol - 2.0 * rho_error(rho) - margin_bound(rho);
+    if (delta > 0.0 && eta * eta <= 0.5 * delta * gap && rho - delta < above1 &&
+        !(current >= 0 && factors[current].shift() >= rho - delta)) {
+      if (factor(rho - delta) != 0) gap = std::min(gap, eta * eta / delta);  // it was not
+      continue;
+    }
+    if (current >= 0 && (fresh || contraction <= Tuning::kStepAgain)) {
+      ok = step();
+      continue;
+    }
+    // Rayleigh quotient iteration: cubic convergence, and with one negative
+    // pivot a lower bound on λ₂ for Temple's inequality.
+    if (rho < above2 && !(current >= 0 && factors[current].shift() == rho)) {
+      factor(rho);
+      continue;
+    }
+    // ρ − η is below λ₁ once x is near the smallest eigenspace (even a
+    // repeated one), where ρ lies above two eigenvalues.
+    const double safe = rho - std::max(eta, 0.25 * tol);
+    if (safe < above1 && !(current >= 0 && factors[current].shift() >= safe)) {
+      factor(safe);
+      continue;
+    }
+    if (!cold_tried) {
+      cold();
+      continue;
+    }
+    if (current >= 0) {
+      ok = step();
+      continue;
+    }
+    ok = false;
+  }
+
+  if (!ok) {
+    out.fell_back = true;
+    Eigen::SelfAdjointEigenSolver<Matrix> dense(S, Eigen::ComputeEigenvectors);
+    if (dense.info() == Eigen::Success && dense.eigenvectors().col(0).allFinite()) {
+      x = dense.eigenvectors().col(0).normalized();
+      evaluate();
+    } else {
+      x.setConstant(kNaN);
+      rho = eta = kNaN;
+    }
+  }
+  if (has_warm && !(rho <= rho_warm)) {  // never worse than the warm start
+    x = w;
+    rho = rho_warm;
+    eta = eta_warm;
+  }
+  apply_sign(&x);
+  out.vector = x;
+  out.value = rho * up;
+  out.residual = eta * up;
+  out.iterations = solves;
+  out.factorizations = factorizations;
+  return out;
+}
+
+}  // namespace psfm
+
+#undef PSFM_INTERNAL_UNROLL

@@ -1,0 +1,675 @@
+#include "psfm/initialization/blockwise_initialization.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+
+#include <Eigen/Dense>
+
+#include "initialization_internal.h"
+#include "psfm/core/check.h"
+#include "psfm/eval/reprojection.h"
+#include "psfm/factorization/projective_factorization.h"
+#include "psfm/geometry/camera.h"
+#include "psfm/geometry/normalization.h"
+#include "psfm/linalg/low_rank.h"
+
+namespace psfm {
+
+namespace ii = initialization_internal;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr int kMaxExhaustiveFrames = 20;
+
+struct Rectangle {
+  std::vector<FrameIndex> frames;
+  std::vector<TrackIndex> tracks;
+  std::int64_t area() const {
+    return static_cast<std::int64_t>(frames.size()) * static_cast<std::int64_t>(tracks.size());
+  }
+};
+
+int PopCount(std::uint32_t v) {
+  int c = 0;
+  for (; v; v &= v - 1) ++c;
+  return c;
+}
+
+// The largest complete rectangle over every subset of the block's frames
+// (k <= kMaxExhaustiveFrames of them): with g(S) the number of tracks seen in
+// every frame of S (a superset sum over the 2^k subsets, O(k 2^k)), the
+// largest |S| g(S); ties go to more frames, then to the first subset.
+Rectangle ExhaustiveRectangle(const Tracks& tracks, const std::vector<TrackIndex>& block,
+                              const BlockwiseInitializationOptions& options) {
+  std::vector<FrameIndex> frames;
+  for (TrackIndex t : block) {
+    for (std::int32_t k : tracks.track_observations(t)) frames.push_back(tracks.observation(k).frame);
+  }
+  std::sort(frames.begin(), frames.end());
+  frames.erase(std::unique(frames.begin(), frames.end()), frames.end());
+  const int k = static_cast<int>(frames.size());
+  Rectangle best;
+  if (k < options.min_frames_per_block) return best;
+  PSFM_CHECK(k <= kMaxExhaustiveFrames);
+  std::vector<int> bit(tracks.num_frames(), -1);
+  for (int i = 0; i < k; ++i) bit[frames[i]] = i;
+  std::vector<std::uint32_t> masks(block.size(), 0);
+  std::vector<int> g(std::size_t{1} << k, 0);
+  for (std::size_t i = 0; i < block.size(); ++i) {
+    for (std::int32_t o : tracks.track_observations(block[i])) {
+      masks[i] |= std::uint32_t{1} << bit[tracks.observation(o).frame];
+    }
+    ++g[masks[i]];
+  }
+  for (int b = 0; b < k; ++b) {
+    for (std::uint32_t S = 0; S < (std::uint32_t{1} << k); ++S) {
+      if (!(S & (std::uint32_t{1} << b))) g[S] += g[S | (std::uint32_t{1} << b)];
+    }
+  }
+  std::int64_t best_area = 0;
+  int best_frames = 0;
+  std::uint32_t best_set = 0;
+  for (std::uint32_t S = 1; S < (std::uint32_t{1} << k); ++S) {
+    const int frames_in = PopCount(S);
+    if (frames_in < options.min_frames_per_block || g[S] < options.min_tracks_per_block) continue;
+    const std::int64_t area = static_cast<std::int64_t>(frames_in) * g[S];
+    if (area > best_area || (area == best_area && frames_in > best_frames)) {
+      best_area = area;
+      best_frames = frames_in;
+      best_set = S;
+    }
+  }
+  if (best_area == 0) return best;
+  for (int i = 0; i < k; ++i) {
+    if (best_set & (std::uint32_t{1} << i)) best.frames.push_back(frames[i]);
+  }
+  for (std::size_t i = 0; i < block.size(); ++i) {
+    if ((masks[i] & best_set) == best_set) best.tracks.push_back(block[i]);
+  }
+  return best;
+}
+
+// The largest complete rectangle over contiguous ranges of frames [a, b]: a
+// track counts for [a, b] when one of its runs of consecutive frames covers
+// it; C(a, b) = #runs with start <= a and end >= b is a 2D cumulative sum,
+// O(W²) for the block's span of W frames. The range is then extended by any
+// frame outside it that sees every track of the rectangle.
+Rectangle IntervalRectangle(const Tracks& tracks, const std::vector<TrackIndex>& block,
+                            const BlockwiseInitializationOptions& options) {
+  Rectangle best;
+  FrameIndex lo = tracks.num_frames(), hi = -1;
+  for (TrackIndex t : block) {
+    const Span<std::int32_t> obs = tracks.track_observations(t);
+    if (obs.empty()) continue;
+    lo = std::min(lo, tracks.observation(obs.front()).frame);
+    hi = std::max(hi, tracks.observation(obs.back()).frame);
+  }
+  if (hi < lo) return best;
+  const int W = hi - lo + 1;
+  if (W < options.min_frames_per_block) return best;
+  std::vector<std::int32_t> C(static_cast<std::size_t>(W) * W, 0);
+  auto at = [&](int a, int b) -> std::int32_t& { return C[static_cast<std::size_t>(a) * W + b]; };
+  for (TrackIndex t : block) {
+    const Span<std::int32_t> obs = tracks.track_observations(t);
+    std::size_t i = 0;
+    while (i < obs.size()) {
+      std::size_t j = i;
+      while (j + 1 < obs.size() &&
+             tracks.observation(obs[j + 1]).frame == tracks.observation(obs[j]).frame + 1) {
+        ++j;
+      }
+      ++at(tracks.observation(obs[i]).frame - lo, tracks.observation(obs[j]).frame - lo);
+      i = j + 1;
+    }
+  }
+  // C(a, b) += C(a-1, b) + C(a, b+1) - C(a-1, b+1), a ascending, b descending.
+  for (int a = 0; a < W; ++a) {
+    for (int b = W - 1; b >= 0; --b) {
+      std::int32_t v = at(a, b);
+      if (a > 0) v += at(a - 1, b);
+      if (b + 1 < W) v += at(a, b + 1);
+      if (a > 0 && b + 1 < W) v -= at(a - 1, b + 1);
+      at(a, b) = v;
+    }
+  }
+  std::int64_t best_area = 0;
+  int best_a = 0, best_b = -1;
+  for (int a = 0; a < W; ++a) {
+    for (int b = a + options.min_frames_per_block - 1; b < W; ++b) {
+      const std::int32_t count = at(a, b);
+      if (count < options.min_tracks_per_block) break;  // C(a, b) falls as b grows
+      const std::int64_t area = static_cast<std::int64_t>(b - a + 1) * count;
+      if (area > best_area || (area == best_area && b - a > best_b - best_a)) {
+        best_area = area;
+        best_a = a;
+        best_b = b;
+      }
+    }
+  }
+  if (best_area == 0) return best;
+  const FrameIndex a = lo + best_a, b = lo + best_b;
+  for (TrackIndex t : block) {
+    const Span<std::int32_t> obs = tracks.track_observations(t);
+    int covered = 0;
+    for (std::int32_t k : obs) {
+      const FrameIndex f = tracks.observation(k).frame;
+      covered += f >= a && f <= b ? 1 : 0;
+    }
+    if (covered == b - a + 1) best.tracks.push_back(t);
+  }
+  std::vector<int> seen(tracks.num_frames(), 0);
+  for (TrackIndex t : best.tracks) {
+    for (std::int32_t k : tracks.track_observations(t)) ++seen[tracks.observation(k).frame];
+  }
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    if ((f >= a && f <= b) || seen[f] == static_cast<int>(best.tracks.size())) {
+      best.frames.push_back(f);
+    }
+  }
+  return best;
+}
+
+// A block's own reconstruction: cameras of its rectangle's frames (in the
+// normalized coordinates of the whole frame) and points, the rectangle's
+// tracks first.
+struct BlockModel {
+  Cameras cameras;
+  std::vector<TrackIndex> tracks;
+  AlignedVector<Vec4> points;
+  int rectangle_points = 0;
+};
+
+// Rank-4 Tomasi–Kanade on a complete rectangle of the normalized tracks, each
+// frame re-conditioned on the rectangle's own points; the cameras come back in
+// the normalized coordinates of the whole frame.
+void FactorizeRectangle(const Tracks& normalized, const Rectangle& rectangle, BlockModel* model,
+                        double* singular_value_ratio) {
+  const int k = static_cast<int>(rectangle.frames.size());
+  const int n = static_cast<int>(rectangle.tracks.size());
+  MatX W(3 * k, n);
+  std::vector<Mat3> inverse(k);
+  std::vector<Vec2> image(n);
+  for (int i = 0; i < k; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const Observation* o = normalized.Find(rectangle.frames[i], rectangle.tracks[j]);
+      PSFM_CHECK(o != nullptr);
+      image[j] = Vec2(o->x, o->y);
+    }
+    const Mat3 T = HartleyTransform2D(image);
+    for (int j = 0; j < n; ++j) {
+      W.block<3, 1>(3 * i, j) = T * image[j].homogeneous();
+    }
+    inverse[i] = Mat3::Identity();
+    inverse[i](0, 0) = inverse[i](1, 1) = 1.0 / T(0, 0);
+    inverse[i].block<2, 1>(0, 2) = -T.block<2, 1>(0, 2) / T(0, 0);
+  }
+  VecX sigma;
+  const TruncatedSvd svd = BestRankApproximation(W, 4, &sigma);
+  const MatX left = svd.Left(), right = svd.Right();
+  model->cameras.resize(k);
+  for (int i = 0; i < k; ++i) {
+    model->cameras[i] = NormalizedCamera(inverse[i] * left.block<3, 4>(3 * i, 0));
+  }
+  model->tracks = rectangle.tracks;
+  model->points.resize(n);
+  for (int j = 0; j < n; ++j) model->points[j] = right.col(j).normalized();
+  model->rectangle_points = n;
+  *singular_value_ratio = sigma.size() > 4 && sigma(3) > 0.0 ? sigma(4) / sigma(3) : kNaN;
+}
+
+// Replaces the block's affine reconstruction by `iterations` of the
+// convergent projective factorization (Mahamud Table III) on the rectangle,
+// started from unit depths; kept only when its reprojection error is lower.
+void RefineRectangle(const Tracks& normalized, const Rectangle& rectangle, int iterations,
+                     BlockModel* model) {
+  const int k = static_cast<int>(rectangle.frames.size());
+  const int n = static_cast<int>(rectangle.tracks.size());
+  std::vector<Observation> obs;
+  obs.reserve(static_cast<std::size_t>(k) * n);
+  for (int i = 0; i < k; ++i) {
+    for (int j = 0; j < n; ++j) {
+      const Observation* o = normalized.Find(rectangle.frames[i], rectangle.tracks[j]);
+      obs.push_back({o->x, o->y, i, j});
+    }
+  }
+  const Tracks sub(k, n, std::move(obs));
+  ProjectiveFactorizationOptions options;
+  options.max_iterations = iterations;
+  options.record_reprojection_errors = false;
+  Cameras cameras;
+  Points4 points;
+  const ProjectiveFactorizationSummary s =
+      RunConvergentFactorization(options, sub, &cameras, &points);
+  if (!s.IsSolutionUsable() || !points.allFinite()) return;
+  for (const Mat34& M : cameras) {
+    if (!M.allFinite()) return;
+  }
+  Points4 before(4, n);
+  for (int j = 0; j < n; ++j) before.col(j) = model->points[j];
+  const ErrorStats old_stats = ReprojectionStats(sub, model->cameras, before);
+  const ErrorStats new_stats = ReprojectionStats(sub, cameras, points);
+  if (!(new_stats.valid() && (!old_stats.valid() || new_stats.rms_px < old_stats.rms_px))) return;
+  for (int i = 0; i < k; ++i) model->cameras[i] = NormalizedCamera(cameras[i]);
+  for (int j = 0; j < n; ++j) model->points[j] = points.col(j).normalized();
+}
+
+// Adds to the block's points every other track seen in >= 2 of its frames,
+// triangulated in its cameras: points for registration beyond the rectangle
+// (whose tracks need not include the ones the next block's rectangle keeps).
+void ExtendBlock(const Tracks& normalized, const Rectangle& rectangle, BlockModel* model) {
+  const int N = normalized.num_tracks();
+  std::vector<int> position(normalized.num_frames(), -1);
+  for (std::size_t i = 0; i < rectangle.frames.size(); ++i) {
+    position[rectangle.frames[i]] = static_cast<int>(i);
+  }
+  std::vector<char> in_rectangle(N, 0);
+  for (TrackIndex t : rectangle.tracks) in_rectangle[t] = 1;
+  std::vector<int> count(N, 0);
+  std::vector<TrackIndex> candidates;
+  for (FrameIndex f : rectangle.frames) {
+    for (const Observation& o : normalized.frame_observations(f)) {
+      if (in_rectangle[o.track]) continue;
+      if (count[o.track]++ == 1) candidates.push_back(o.track);
+    }
+  }
+  std::sort(candidates.begin(), candidates.end());
+  std::vector<const Mat34*> views;
+  std::vector<Vec2> image_points;
+  for (TrackIndex t : candidates) {
+    views.clear();
+    image_points.clear();
+    for (std::int32_t k : normalized.track_observations(t)) {
+      const Observation& o = normalized.observation(k);
+      if (position[o.frame] < 0) continue;
+      views.push_back(&model->cameras[position[o.frame]]);
+      image_points.emplace_back(o.x, o.y);
+    }
+    Vec4 X;
+    if (ii::TriangulateWithConditioning(views, image_points, &X, nullptr)) {
+      model->tracks.push_back(t);
+      model->points.push_back(X);
+    }
+  }
+}
+
+}  // namespace
+
+bool BlockwiseInitializationOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = "BlockwiseInitializationOptions::" + m;
+    return false;
+  };
+  if (min_tracks_per_block < 8) {
+    return fail("min_tracks_per_block must be >= 8 (a rank-4 factorization with a margin)");
+  }
+  if (block_size < min_tracks_per_block) {
+    return fail("block_size must be >= min_tracks_per_block");
+  }
+  if (overlap < 0 || overlap >= block_size) return fail("overlap must be in [0, block_size)");
+  if (min_frames_per_block < 2) return fail("min_frames_per_block must be >= 2");
+  if (min_registration_tracks < 5) {
+    return fail("min_registration_tracks must be >= 5 (a 4x4 homography has 15 degrees of "
+                "freedom, 3 equations a point)");
+  }
+  if (block_projective_iterations < 0) return fail("block_projective_iterations must be >= 0");
+  if (max_exhaustive_frames < 0 || max_exhaustive_frames > kMaxExhaustiveFrames) {
+    return fail("max_exhaustive_frames must be in [0, 20]");
+  }
+  return true;
+}
+
+std::string BlockwiseInitializationSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "block-wise initialization: " << ToString(termination) << ", " << registered_blocks
+      << " of " << blocks.size() << " blocks registered, " << factorized_frames
+      << " frames factorized + " << resected_frames << " resected";
+  if (!unregistered_frames.empty()) out << ", " << unregistered_frames.size() << " unreached";
+  out << ", " << triangulated_tracks << " tracks placed";
+  if (failed_tracks) out << ", " << failed_tracks << " failed";
+  if (!iterations.empty()) {
+    out << ", normalized cost " << iterations.back().normalized_cost_px << " px";
+  }
+  if (!message.empty()) out << " (" << message << ")";
+  return out.str();
+}
+
+BlockwiseInitializationSummary RunBlockwiseInitialization(
+    const BlockwiseInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
+    Points4* points) {
+  std::string why;
+  PSFM_CHECK_MSG(options.Check(&why), why);
+  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&]() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  BlockwiseInitializationSummary summary;
+  cameras->clear();
+  points->resize(4, 0);
+  const int F = tracks.num_frames(), N = tracks.num_tracks();
+  const std::string method = "block-wise initialization";
+
+  const Status input = ii::CheckInitializationInput(tracks, options.min_tracks_per_block, method,
+                                                    &summary.unregistered_frames);
+  if (!input.ok()) {
+    summary.message = input.message();
+    summary.time_s = elapsed();
+    return summary;
+  }
+  const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
+  const Tracks normalized = normalization.Apply(tracks);
+  const std::vector<double> scales = ii::PixelScales(normalization);
+
+  // --- 1. sort: early and short-lived first
+  std::vector<TrackIndex> sorted;
+  for (TrackIndex t = 0; t < N; ++t) {
+    if (tracks.track_length(t) >= 2) sorted.push_back(t);
+  }
+  auto first_frame = [&](TrackIndex t) {
+    return tracks.observation(tracks.track_observations(t).front()).frame;
+  };
+  auto last_frame = [&](TrackIndex t) {
+    return tracks.observation(tracks.track_observations(t).back()).frame;
+  };
+  std::stable_sort(sorted.begin(), sorted.end(), [&](TrackIndex x, TrackIndex y) {
+    const FrameIndex fx = first_frame(x), fy = first_frame(y);
+    if (fx != fy) return fx < fy;
+    return last_frame(x) < last_frame(y);
+  });
+
+  // --- 2. blocks
+  const int M = static_cast<int>(sorted.size());
+  std::vector<int> starts;
+  if (M <= options.block_size) {
+    starts.push_back(0);
+  } else {
+    const int stride = options.block_size - options.overlap;
+    for (int s = 0; s + options.block_size < M; s += stride) starts.push_back(s);
+    starts.push_back(M - options.block_size);
+  }
+  const int B = static_cast<int>(starts.size());
+  summary.blocks.resize(B);
+  std::vector<BlockModel> models(B);
+  std::vector<char> usable(B, 0);
+  const bool exhaustive = F <= options.max_exhaustive_frames;
+  for (int b = 0; b < B; ++b) {
+    BlockwiseBlock& block = summary.blocks[b];
+    block.first_sorted = starts[b];
+    const int end = std::min(M, starts[b] + options.block_size);
+    block.num_tracks = end - starts[b];
+    const std::vector<TrackIndex> members(sorted.begin() + starts[b], sorted.begin() + end);
+    // --- 3. the largest complete rectangle
+    Rectangle rectangle = exhaustive ? ExhaustiveRectangle(tracks, members, options)
+                                     : IntervalRectangle(tracks, members, options);
+    if (rectangle.tracks.empty()) {
+      block.note = "no complete rectangle of " + std::to_string(options.min_frames_per_block) +
+                   " frames x " + std::to_string(options.min_tracks_per_block) + " tracks";
+      continue;
+    }
+    std::sort(rectangle.tracks.begin(), rectangle.tracks.end());
+    block.rectangle_frames = rectangle.frames;
+    block.rectangle_tracks = rectangle.tracks;
+    // --- 4. rank-4 Tomasi–Kanade
+    FactorizeRectangle(normalized, rectangle, &models[b], &block.singular_value_ratio);
+    usable[b] = 1;
+    for (const Mat34& Mb : models[b].cameras) usable[b] = usable[b] && Mb.allFinite();
+    for (const Vec4& X : models[b].points) usable[b] = usable[b] && X.allFinite();
+    if (!usable[b]) {
+      block.note = "the factorization of its rectangle is not finite";
+      continue;
+    }
+    if (options.block_projective_iterations > 0) {
+      RefineRectangle(normalized, rectangle, options.block_projective_iterations, &models[b]);
+    }
+    ExtendBlock(normalized, rectangle, &models[b]);
+  }
+
+  // --- 5. registration, from the largest rectangle outwards
+  Cameras global_cameras(F, Mat34::Constant(kNaN));
+  Points4 global_points = Points4::Constant(4, N, kNaN);
+  std::vector<char> done(B, 0);
+  auto place = [&](int b, const Mat4& H, const Mat4& H_inverse) {
+    const BlockwiseBlock& block = summary.blocks[b];
+    const BlockModel& model = models[b];
+    for (std::size_t i = 0; i < block.rectangle_frames.size(); ++i) {
+      Mat34& M = global_cameras[block.rectangle_frames[i]];
+      if (!M.allFinite()) M = NormalizedCamera(model.cameras[i] * H_inverse);
+    }
+    for (int j = 0; j < model.rectangle_points; ++j) {
+      auto X = global_points.col(model.tracks[j]);
+      if (!X.allFinite()) X = (H * model.points[j]).normalized();
+    }
+    done[b] = 1;
+    summary.blocks[b].registered = true;
+    ++summary.registered_blocks;
+  };
+  {
+    int reference = -1;
+    for (int b = 0; b < B; ++b) {
+      if (!usable[b]) continue;
+      const std::int64_t area = static_cast<std::int64_t>(summary.blocks[b].rectangle_frames.size()) *
+                                static_cast<std::int64_t>(summary.blocks[b].rectangle_tracks.size());
+      if (reference < 0 ||
+          area > static_cast<std::int64_t>(summary.blocks[reference].rectangle_frames.size()) *
+                     static_cast<std::int64_t>(summary.blocks[reference].rectangle_tracks.size())) {
+        reference = b;
+      }
+    }
+    if (reference < 0) {
+      summary.message = method + ": none of the " + std::to_string(B) + " blocks of " +
+                        std::to_string(options.block_size) +
+                        " tracks has a complete rectangle of at least " +
+                        std::to_string(options.min_frames_per_block) + " frames x " +
+                        std::to_string(options.min_tracks_per_block) +
+                        " tracks (the tracks are too short or too scattered); use larger blocks, "
+                        "fewer frames per block, or the incremental initialization";
+      summary.time_s = elapsed();
+      return summary;
+    }
+    summary.reference_block = reference;
+    summary.blocks[reference].registration_error_px = 0.0;
+    place(reference, Mat4::Identity(), Mat4::Identity());
+  }
+  while (true) {
+    int next = -1, next_shared = 0;
+    for (int b = 0; b < B; ++b) {
+      if (!usable[b] || done[b]) continue;
+      int shared = 0;
+      for (TrackIndex t : models[b].tracks) shared += global_points.col(t).allFinite() ? 1 : 0;
+      if (shared > next_shared) {
+        next = b;
+        next_shared = shared;
+      }
+    }
+    if (next < 0 || next_shared < options.min_registration_tracks) break;
+    BlockwiseBlock& block = summary.blocks[next];
+    const BlockModel& model = models[next];
+    std::vector<int> common;  // positions in the model's tracks
+    for (std::size_t j = 0; j < model.tracks.size(); ++j) {
+      if (global_points.col(model.tracks[j]).allFinite()) common.push_back(static_cast<int>(j));
+    }
+    // The median (over the common tracks) of each track's mean reprojection
+    // error in the block's frames, with the registered cameras.
+    std::vector<double> track_error;
+    auto errors = [&](const Mat4& H_inverse) {
+      track_error.assign(common.size(), 0.0);
+      for (std::size_t c = 0; c < common.size(); ++c) {
+        const TrackIndex t = model.tracks[common[c]];
+        const Vec4 X = global_points.col(t);
+        double sum = 0.0;
+        int views = 0;
+        for (std::size_t i = 0; i < block.rectangle_frames.size(); ++i) {
+          const FrameIndex f = block.rectangle_frames[i];
+          const Observation* o = normalized.Find(f, t);
+          if (!o) continue;
+          const Mat34 M = model.cameras[i] * H_inverse;
+          const Vec2 r = Project(M, X) - Vec2(o->x, o->y);
+          sum += r.allFinite() ? r.norm() / scales[f] : std::numeric_limits<double>::infinity();
+          ++views;
+        }
+        track_error[c] = sum / static_cast<double>(std::max(views, 1));
+      }
+      std::vector<double> sorted_errors = track_error;
+      std::nth_element(sorted_errors.begin(), sorted_errors.begin() + sorted_errors.size() / 2,
+                       sorted_errors.end());
+      return sorted_errors[sorted_errors.size() / 2];
+    };
+    auto estimate = [&](Mat4* H, Mat4* H_inverse) -> Status {
+      std::vector<Vec4> from, to;
+      for (int j : common) {
+        from.push_back(model.points[j]);
+        to.push_back(global_points.col(model.tracks[j]));
+      }
+      const Result<Mat4> h = ii::EstimateHomography3D(from, to);
+      if (!h.ok()) return h.status();
+      const Eigen::FullPivLU<Mat4> lu(*h);
+      if (!lu.isInvertible()) return Status::Failed("the homography of P^3 is singular");
+      *H = *h;
+      *H_inverse = lu.inverse();
+      return Status::Ok();
+    };
+    Mat4 H, H_inverse;
+    Status status = estimate(&H, &H_inverse);
+    double median = std::numeric_limits<double>::infinity();
+    if (status.ok()) {
+      median = errors(H_inverse);
+      // One trimming step: common tracks far worse than the median (outliers,
+      // or the unit-depth model failing on them) are left out and H
+      // re-estimated.
+      std::vector<int> kept;
+      for (std::size_t c = 0; c < common.size(); ++c) {
+        if (track_error[c] <= 3.0 * median + 1e-12) kept.push_back(common[c]);
+      }
+      if (kept.size() < common.size() &&
+          static_cast<int>(kept.size()) >= options.min_registration_tracks) {
+        const std::vector<int> all = common;
+        common = kept;
+        Mat4 H2, H2_inverse;
+        if (estimate(&H2, &H2_inverse).ok()) {
+          H = H2;
+          H_inverse = H2_inverse;
+          median = errors(H_inverse);
+        } else {
+          common = all;
+        }
+      }
+    }
+    if (!status.ok() || !std::isfinite(median)) {
+      usable[next] = 0;
+      block.note = "registration failed: " +
+                   (status.ok() ? std::string("non-finite reprojection") : status.message());
+      continue;
+    }
+    block.registration_tracks = static_cast<int>(common.size());
+    block.registration_error_px = median;
+    place(next, H, H_inverse);
+  }
+  std::vector<int> unused;
+  for (int b = 0; b < B; ++b) {
+    if (summary.blocks[b].registered) continue;
+    unused.push_back(b);
+    if (summary.blocks[b].note.empty()) {
+      int shared = 0;
+      for (TrackIndex t : models[b].tracks) shared += global_points.col(t).allFinite() ? 1 : 0;
+      summary.blocks[b].note = "shares " + std::to_string(shared) +
+                               " tracks with the registered blocks, fewer than " +
+                               std::to_string(options.min_registration_tracks);
+    }
+  }
+  if (!unused.empty()) {
+    std::ostringstream m;
+    m << unused.size() << " of " << B << " blocks were not used (";
+    for (std::size_t i = 0; i < unused.size() && i < 5; ++i) {
+      m << (i ? "; " : "") << "block " << unused[i] << ": " << summary.blocks[unused[i]].note;
+    }
+    if (unused.size() > 5) m << "; …";
+    m << "); their frames and tracks are reached by resection and triangulation";
+    summary.warnings.push_back({"unused_blocks", m.str()});
+  }
+  for (FrameIndex f = 0; f < F; ++f) summary.factorized_frames += global_cameras[f].allFinite();
+  for (TrackIndex t = 0; t < N; ++t) summary.factorized_tracks += global_points.col(t).allFinite();
+
+  // --- 6. resection and triangulation of what the blocks do not cover
+  ii::GrowthOptions growth;
+  growth.robust_resection = false;
+  growth.min_triangulation_conditioning = 0.0;
+  const ii::GrowthReport grown =
+      ii::Grow(normalized, normalization, growth, &global_cameras, &global_points);
+  summary.resected_frames = static_cast<int>(grown.added_frames.size());
+  const std::vector<char> registered = ii::RegisteredFrames(global_cameras);
+  summary.unregistered_frames.clear();
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (!registered[f]) summary.unregistered_frames.push_back(f);
+  }
+  std::vector<TrackIndex> failed;
+  if (summary.unregistered_frames.empty() && options.final_pass) {
+    const ii::FinalPassReport final_pass =
+        ii::ResectAndTriangulateAll(normalized, normalization, growth, &global_cameras,
+                                    &global_points);
+    failed = final_pass.failed_tracks;
+    if (!final_pass.kept_cameras.empty()) {
+      summary.warnings.push_back(
+          {"resection_failed", "the final re-resection failed for " +
+                                   ii::DescribeFrames(tracks, final_pass.kept_cameras) +
+                                   "; the camera from the blocks was kept"});
+    }
+  } else {
+    for (TrackIndex t = 0; t < N; ++t) {
+      if (!global_points.col(t).allFinite()) failed.push_back(t);
+    }
+  }
+  summary.failed_tracks = static_cast<int>(failed.size());
+  summary.failed_track_indices = failed;
+  summary.triangulated_tracks = N - summary.failed_tracks;
+  cameras->resize(F);
+  for (FrameIndex f = 0; f < F; ++f) {
+    (*cameras)[f] = registered[f] ? normalization.DenormalizeCamera(f, global_cameras[f])
+                                  : Mat34::Constant(kNaN);
+  }
+  *points = std::move(global_points);
+
+  if (!summary.unregistered_frames.empty()) {
+    const std::vector<FrameIndex>& u = summary.unregistered_frames;
+    std::vector<char> in_unreached(F, 0);
+    for (FrameIndex f : u) in_unreached[f] = 1;
+    int bridging = 0;
+    for (TrackIndex t = 0; t < N; ++t) {
+      bool seen_in = false, seen_out = false;
+      for (std::int32_t k : tracks.track_observations(t)) {
+        (in_unreached[tracks.observation(k).frame] ? seen_in : seen_out) = true;
+      }
+      bridging += seen_in && seen_out ? 1 : 0;
+    }
+    std::ostringstream m;
+    m << method << ": " << u.size() << " of " << F << " frames could not be reached: "
+      << ii::DescribeFrames(tracks, u) << " (no registered block covers "
+      << (u.size() == 1 ? "it" : "them") << " and "
+      << (u.size() == 1 ? "it sees" : "they see") << " fewer than 6 placed points); "
+      << (u.size() == 1 ? "it shares " : "they share ") << bridging
+      << " tracks with the reached frames";
+    if (!unused.empty()) m << "; " << unused.size() << " blocks could not be registered";
+    if (bridging < ii::kMinResectionPoints) {
+      m << ": the sequence is (nearly) disconnected there; reconstruct the parts on their own";
+    }
+    summary.message = m.str();
+    summary.time_s = elapsed();
+    return summary;
+  }
+  if (summary.failed_tracks > 0) {
+    summary.warnings.push_back(
+        {"failed_tracks", std::to_string(summary.failed_tracks) +
+                              " tracks could not be triangulated (NaN columns): " +
+                              ii::ListIndices(failed)});
+  }
+  summary.termination = Termination::kClosedForm;
+  summary.time_s = elapsed();
+  summary.iterations.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
+  return summary;
+}
+
+}  // namespace psfm

@@ -1,0 +1,79 @@
+// The bilinear method on the shared real sets with missing data, from the
+// default (incremental) initialization: no collapse over 1000 iterations, and
+// within 1.5x of the best known optimum after 200 (Hong et al. 2016, Table 7:
+// house 0.441660, corridor 0.272462, dinosaur trimmed 1.114493 px normalized
+// cost). Skips when ../shared/data is absent.
+#include "psfm/bilinear/bilinear.h"
+
+#include <iostream>
+
+#include "psfm/core/validation.h"
+#include "psfm/eval/reprojection.h"
+#include "psfm/initialization/incremental_initialization.h"
+#include "psfm/io/track_io.h"
+#include "support/test_support.h"
+
+namespace psfm {
+namespace {
+
+struct RealSet {
+  const char* path;
+  double optimum;  // best known normalized cost, px (0 = none published)
+  double after_200;  // measured, px
+};
+
+class BilinearRealData : public ::testing::TestWithParam<RealSet> {};
+
+TEST_P(BilinearRealData, NoCollapseAndNearTheOptimum) {
+  const RealSet set = GetParam();
+  PSFM_REQUIRE_SHARED_DATA(set.path);
+  Result<RawTracks> raw = io::ReadRawTracks(testing::SharedDataPath(set.path));
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
+  ASSERT_TRUE(tracks.ok());
+  Cameras cameras;
+  Points4 points;
+  const IncrementalInitializationSummary init =
+      RunIncrementalInitialization({}, *tracks, &cameras, &points);
+  ASSERT_TRUE(init.IsSolutionUsable()) << init.message;
+  BilinearOptions options;
+  options.max_iterations = 1000;
+  options.function_tolerance = 0;
+  options.record_reprojection_errors = false;
+  double at_200 = 0;
+  options.observer = [&](const IterationRecord& r, const Cameras& c, const Points4& p) {
+    if (r.iteration == 200) at_200 = ReprojectionStats(*tracks, c, p).normalized_cost_px;
+  };
+  const BilinearSummary s = RunBilinear(options, *tracks, &cameras, &points);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  EXPECT_TRUE(s.warnings.empty()) << s.warnings[0].message;
+  EXPECT_EQ(s.collapse.collapsed(options.trivial), false);
+  std::cout << set.path << ": normalized cost after 200 iterations " << at_200 << " px\n";
+  EXPECT_NEAR(at_200, set.after_200, 0.02 * set.after_200);
+  if (set.optimum > 0) EXPECT_LE(at_200, 1.5 * set.optimum);
+  const double final_cost = ReprojectionStats(*tracks, cameras, points).normalized_cost_px;
+  EXPECT_LE(final_cost, 1.25 * at_200) << "drifted between iterations 200 and 1000";
+}
+
+// after_200: measured with the defaults (conditioning every iteration,
+// extrapolation, no reweighting). Not here: unwrap_mosaic_boy, tracks of a
+// non-rigid scene (Rav-Acha et al.'s "Unwrap Mosaics"), which no projective
+// camera model explains; the incremental start ends at 396 px on it.
+INSTANTIATE_TEST_SUITE_P(
+    Sets, BilinearRealData,
+    ::testing::Values(RealSet{"oxford_house/house.measurements.txt", 0.441660, 0.512},
+                      RealSet{"oxford_corridor/corridor.measurements.txt", 0.272462, 0.3154},
+                      RealSet{"oxford_dinosaur_trimmed/dinosaur_trimmed.measurements.txt", 1.114493, 1.3103},
+                      RealSet{"oxford_library/library.measurements.txt", 0, 0.2079},
+                      RealSet{"oxford_merton1/merton_1.measurements.txt", 0, 0.1340},
+                      RealSet{"bal_ladybug49/problem-49-7776-pre.txt.bz2", 0, 0.7561}),
+    [](const auto& info) {
+      std::string name = info.param.path;
+      name = name.substr(name.find('/') + 1);
+      name = name.substr(0, name.find('.'));
+      for (char& c : name) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+      return name;
+    });
+
+}  // namespace
+}  // namespace psfm
