@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <sstream>
+#include <cstdlib>
 
 #include <Eigen/Dense>
 
@@ -598,6 +599,8 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   ii::GrowthOptions growth;
   growth.robust_resection = false;
   growth.min_triangulation_conditioning = 0.0;
+  growth.geometric = getenv("GEOM") != nullptr;
+  const int final_sweeps = getenv("FSW") ? atoi(getenv("FSW")) : 1;
   const ii::GrowthReport grown =
       ii::Grow(normalized, normalization, growth, &global_cameras, &global_points);
   summary.resected_frames = static_cast<int>(grown.added_frames.size());
@@ -608,7 +611,8 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   }
   std::vector<TrackIndex> failed;
   if (summary.unregistered_frames.empty() && options.final_pass) {
-    const ii::FinalPassReport final_pass =
+    ii::FinalPassReport final_pass;
+    for (int k = 0; k < final_sweeps; ++k) final_pass =
         ii::ResectAndTriangulateAll(normalized, normalization, growth, &global_cameras,
                                     &global_points);
     failed = final_pass.failed_tracks;

@@ -389,6 +389,10 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   growth.max_triangulation_error_px = options.max_triangulation_error_px;
   growth.refine = options.refine;
   growth.retriangulate_seen = getenv("RETRI") != nullptr;
+  growth.geometric = getenv("GEOM") != nullptr;
+  if (getenv("SWEEP")) growth.sweep_interval = atoi(getenv("SWEEP"));
+  if (getenv("OUTL")) growth.outlier_threshold_px = atof(getenv("OUTL"));
+  const int final_sweeps = getenv("FSW") ? atoi(getenv("FSW")) : 1;
   const ii::GrowthReport grown = ii::Grow(normalized, normalization, growth, &normalized_cameras, &P);
   summary.registration_order = {best->a, best->b};
   summary.registration_order.insert(summary.registration_order.end(), grown.added_frames.begin(),
@@ -404,7 +408,8 @@ IncrementalInitializationSummary RunIncrementalInitialization(
 
   std::vector<TrackIndex> failed;
   if (summary.unregistered_frames.empty() && options.final_pass) {
-    const ii::FinalPassReport final_pass =
+    ii::FinalPassReport final_pass;
+    for (int k = 0; k < final_sweeps; ++k) final_pass =
         ii::ResectAndTriangulateAll(normalized, normalization, growth, &normalized_cameras, &P);
     failed = final_pass.failed_tracks;
     summary.resection_outliers = final_pass.resection_outliers;

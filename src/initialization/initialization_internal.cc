@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numeric>
 #include <sstream>
+#include <cstdlib>
 
 #include <Eigen/Dense>
 
@@ -338,9 +339,129 @@ std::vector<char> RegisteredFrames(const Cameras& cameras) {
   return registered;
 }
 
+namespace {
+
+// Shared by the point and camera refinements: Levenberg–Marquardt on the
+// parameters v (the point, or the camera's rows stacked) with a scale gauge
+// (J v = 0): Marquardt damping keeps the normal equations regular, v is
+// renormalized after every step, and only steps that lower the cost are kept.
+template <int D, typename Accumulate, typename Cost>
+void LevenbergMarquardt(Eigen::Matrix<double, D, 1>* v, Accumulate accumulate, Cost cost,
+                        int max_iterations) {
+  using Vec = Eigen::Matrix<double, D, 1>;
+  using Mat = Eigen::Matrix<double, D, D>;
+  double c = cost(*v);
+  if (!std::isfinite(c)) return;
+  double lambda = 1e-4;
+  for (int it = 0; it < max_iterations && c > 0.0; ++it) {
+    Mat JtJ = Mat::Zero();
+    Vec Jtr = Vec::Zero();
+    accumulate(*v, &JtJ, &Jtr);
+    const double floor = 1e-12 * std::max(JtJ.diagonal().maxCoeff(), 1e-300);
+    bool accepted = false;
+    for (int attempt = 0; attempt < 8 && !accepted; ++attempt) {
+      Mat A = JtJ;
+      A.diagonal() += lambda * (JtJ.diagonal().array() + floor).matrix();
+      const Vec step = A.ldlt().solve(-Jtr);
+      const Vec candidate = (*v + step).normalized();
+      const double candidate_cost = candidate.allFinite() ? cost(candidate) : c;
+      if (candidate_cost < c) {
+        const double decrease = (c - candidate_cost) / c;
+        *v = candidate;
+        c = candidate_cost;
+        lambda = std::max(lambda / 10.0, 1e-12);
+        accepted = true;
+        if (decrease < 1e-10) return;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!accepted) return;
+  }
+}
+
+constexpr int kRefinementIterations = 10;
+
+}  // namespace
+
+void RefinePoint(const std::vector<const Mat34*>& cameras, const std::vector<Vec2>& image_points,
+                 const std::vector<double>& weights, Vec4* X) {
+  const std::size_t n = cameras.size();
+  auto cost = [&](const Vec4& P) {
+    double c = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 y = *cameras[i] * P;
+      if (y(2) == 0.0) return std::numeric_limits<double>::infinity();
+      c += (weights[i] * (y.head<2>() / y(2) - image_points[i])).squaredNorm();
+    }
+    return std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
+  };
+  auto accumulate = [&](const Vec4& P, Mat4* JtJ, Vec4* Jtr) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const Mat34& M = *cameras[i];
+      const Vec3 y = M * P;
+      const Vec2 p = y.head<2>() / y(2);
+      const Vec2 r = weights[i] * (p - image_points[i]);
+      Eigen::Matrix<double, 2, 4> J;
+      J.row(0) = (M.row(0) - p(0) * M.row(2)) * (weights[i] / y(2));
+      J.row(1) = (M.row(1) - p(1) * M.row(2)) * (weights[i] / y(2));
+      JtJ->noalias() += J.transpose() * J;
+      Jtr->noalias() += J.transpose() * r;
+    }
+  };
+  Vec4 P = X->normalized();
+  const double sign = P.dot(*X) >= 0.0 ? 1.0 : -1.0;
+  LevenbergMarquardt<4>(&P, accumulate, cost, kRefinementIterations);
+  *X = sign * P;
+}
+
+void RefineCamera(const std::vector<Vec4>& points, const std::vector<Vec2>& image_points,
+                  double weight, Mat34* M) {
+  const std::size_t n = points.size();
+  auto unpack = [](const Vec12& m) {
+    Mat34 A;
+    A << m.segment<4>(0).transpose(), m.segment<4>(4).transpose(), m.segment<4>(8).transpose();
+    return A;
+  };
+  auto cost = [&](const Vec12& m) {
+    const Mat34 A = unpack(m);
+    double c = 0.0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3 y = A * points[j];
+      if (y(2) == 0.0) return std::numeric_limits<double>::infinity();
+      c += (weight * (y.head<2>() / y(2) - image_points[j])).squaredNorm();
+    }
+    return std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
+  };
+  auto accumulate = [&](const Vec12& m, Mat12* JtJ, Vec12* Jtr) {
+    const Mat34 A = unpack(m);
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec4& P = points[j];
+      const Vec3 y = A * P;
+      const Vec2 p = y.head<2>() / y(2);
+      const Vec2 r = weight * (p - image_points[j]);
+      Eigen::Matrix<double, 2, 12> J = Eigen::Matrix<double, 2, 12>::Zero();
+      const Eigen::RowVector4d Pt = P.transpose() * (weight / y(2));
+      J.block<1, 4>(0, 0) = Pt;
+      J.block<1, 4>(0, 8) = -p(0) * Pt;
+      J.block<1, 4>(1, 4) = Pt;
+      J.block<1, 4>(1, 8) = -p(1) * Pt;
+      JtJ->noalias() += J.transpose() * J;
+      Jtr->noalias() += J.transpose() * r;
+    }
+  };
+  Vec12 m;
+  m << M->row(0).transpose(), M->row(1).transpose(), M->row(2).transpose();
+  const double norm = m.norm();
+  if (!(norm > 0.0) || !std::isfinite(norm)) return;
+  m /= norm;
+  LevenbergMarquardt<12>(&m, accumulate, cost, kRefinementIterations);
+  *M = unpack(m);
+}
+
 Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4& points,
                           double pixel_scale, const GrowthOptions& options, Sampler* sampler,
-                          int* inliers) {
+                          int* inliers, const Mat34* current) {
   std::vector<Vec2> x;
   std::vector<Vec4> P;
   for (const Observation& o : normalized.frame_observations(f)) {
@@ -351,16 +472,37 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
   }
   const int n = static_cast<int>(x.size());
   if (inliers) *inliers = 0;
-  if (n < std::max(options.min_resection_points, kMinResectionPoints)) {
+  const int min_points = std::max(options.min_resection_points, kMinResectionPoints);
+  if (n < min_points) {
     return Status::Failed("frame " + std::to_string(f) + " sees " + std::to_string(n) +
-                          " reconstructed points, fewer than " +
-                          std::to_string(std::max(options.min_resection_points,
-                                                  kMinResectionPoints)));
+                          " reconstructed points, fewer than " + std::to_string(min_points));
   }
+  // Sign: most depths positive, as ResectLinear does.
+  auto finish = [&](Mat34 M) {
+    M = NormalizedCamera(M);
+    int positive = 0;
+    for (const Vec4& X : P) positive += ProjectiveDepth(M, X) > 0.0 ? 1 : -1;
+    if (positive < 0) M = -M;
+    return M;
+  };
+  auto polish = [&](const std::vector<char>* mask, Mat34* M) {
+    if (!options.geometric) return;
+    std::vector<Vec2> xi;
+    std::vector<Vec4> Pi;
+    for (int j = 0; j < n; ++j) {
+      if (mask && !(*mask)[j]) continue;
+      xi.push_back(x[j]);
+      Pi.push_back(P[j]);
+    }
+    RefineCamera(Pi, xi, 1.0 / pixel_scale, M);
+  };
   if (!options.robust_resection || n == kMinResectionPoints) {
     Result<Mat34> M = ResectLinear(x, P);
-    if (M.ok() && inliers) *inliers = n;
-    return M;
+    if (!M.ok()) return M;
+    Mat34 A = *M;
+    polish(nullptr, &A);
+    if (inliers) *inliers = n;
+    return finish(A);
   }
   const double threshold = options.resection_threshold_px * pixel_scale;
   const double threshold2 = threshold * threshold;
@@ -374,39 +516,48 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     }
     return count;
   };
-  std::vector<int> sample;
-  std::vector<Vec2> xs(kMinResectionPoints);
-  std::vector<Vec4> Ps(kMinResectionPoints);
   std::vector<char> best_mask(n, 0), mask(n, 0);
   int best = 0;
-  const int cap = std::max(options.ransac_max_iterations, 1);
-  int limit = cap;
-  for (int it = 0; it < limit; ++it) {
-    sampler->Sample(n, kMinResectionPoints, &sample);
-    for (int k = 0; k < kMinResectionPoints; ++k) {
-      xs[k] = x[sample[k]];
-      Ps[k] = P[sample[k]];
-    }
-    const Result<Mat34> M = ResectLinear(xs, Ps);
-    if (!M.ok()) continue;
-    const int count = count_inliers(*M, &mask);
-    if (count > best) {
-      best = count;
-      best_mask.swap(mask);
-      limit = std::clamp(RansacIterations(static_cast<double>(best) / n, kMinResectionPoints,
-                                          options.ransac_confidence, cap),
-                         std::min(options.ransac_min_iterations, cap), cap);
+  if (current && current->allFinite()) {
+    best = count_inliers(*current, &best_mask);
+    if (2 * best < n || best < min_points) best = 0;
+  }
+  if (best == 0) {
+    std::vector<int> sample;
+    std::vector<Vec2> xs(kMinResectionPoints);
+    std::vector<Vec4> Ps(kMinResectionPoints);
+    const int cap = std::max(options.ransac_max_iterations, 1);
+    int limit = cap;
+    for (int it = 0; it < limit; ++it) {
+      sampler->Sample(n, kMinResectionPoints, &sample);
+      for (int k = 0; k < kMinResectionPoints; ++k) {
+        xs[k] = x[sample[k]];
+        Ps[k] = P[sample[k]];
+      }
+      const Result<Mat34> M = ResectLinear(xs, Ps);
+      if (!M.ok()) continue;
+      const int count = count_inliers(*M, &mask);
+      if (count > best) {
+        best = count;
+        best_mask.swap(mask);
+        limit = std::clamp(RansacIterations(static_cast<double>(best) / n, kMinResectionPoints,
+                                            options.ransac_confidence, cap),
+                           std::min(options.ransac_min_iterations, cap), cap);
+      }
     }
   }
   if (best < kMinResectionPoints) {
     // No sample explains six points: the data are mostly outliers at this
     // threshold; least squares on everything is all that is left.
     Result<Mat34> M = ResectLinear(x, P);
-    if (M.ok() && inliers) *inliers = n;
-    return M;
+    if (!M.ok()) return M;
+    Mat34 A = *M;
+    polish(nullptr, &A);
+    if (inliers) *inliers = n;
+    return finish(A);
   }
-  // Least squares on the inliers, twice (the set can grow once the camera is
-  // better than the minimal sample's).
+  // Least squares (and polish) on the inliers, twice: the set can grow once
+  // the camera is better than the minimal sample's.
   Mat34 M_best = Mat34::Zero();
   bool have = false;
   for (int round = 0; round < 2; ++round) {
@@ -419,9 +570,11 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     }
     const Result<Mat34> M = ResectLinear(xi, Pi);
     if (!M.ok()) break;
-    const int count = count_inliers(*M, &mask);
+    Mat34 A = *M;
+    polish(&best_mask, &A);
+    const int count = count_inliers(A, &mask);
     if (have && count < best) break;
-    M_best = *M;
+    M_best = A;
     have = true;
     best = count;
     best_mask.swap(mask);
@@ -429,7 +582,49 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
   }
   if (!have) return ResectLinear(x, P);
   if (inliers) *inliers = best;
-  return M_best;
+  return finish(M_best);
+}
+
+bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cameras,
+                      const std::vector<char>& registered, const std::vector<double>& scales,
+                      const GrowthOptions& options, bool drop_outliers, Vec4* X,
+                      double* conditioning, double* max_error_px) {
+  std::vector<const Mat34*> views;
+  std::vector<Vec2> image_points;
+  std::vector<double> weights;
+  for (std::int32_t k : normalized.track_observations(t)) {
+    const Observation& o = normalized.observation(k);
+    if (!registered[o.frame]) continue;
+    views.push_back(&cameras[o.frame]);
+    image_points.emplace_back(o.x, o.y);
+    weights.push_back(1.0 / scales[o.frame]);
+  }
+  while (true) {
+    Vec4 P;
+    double c = 0.0;
+    if (!TriangulateWithConditioning(views, image_points, &P, &c)) return false;
+    if (options.geometric) RefinePoint(views, image_points, weights, &P);
+    double worst = 0.0;
+    std::size_t worst_view = 0;
+    for (std::size_t i = 0; i < views.size(); ++i) {
+      const Vec2 r = Project(*views[i], P) - image_points[i];
+      const double e = r.allFinite() ? r.norm() * weights[i] : std::numeric_limits<double>::infinity();
+      if (!(e <= worst)) {
+        worst = e;
+        worst_view = i;
+      }
+    }
+    if (drop_outliers && views.size() > 2 && worst > options.outlier_threshold_px) {
+      views.erase(views.begin() + static_cast<std::ptrdiff_t>(worst_view));
+      image_points.erase(image_points.begin() + static_cast<std::ptrdiff_t>(worst_view));
+      weights.erase(weights.begin() + static_cast<std::ptrdiff_t>(worst_view));
+      continue;
+    }
+    *X = P;
+    if (conditioning) *conditioning = c;
+    if (max_error_px) *max_error_px = worst;
+    return true;
+  }
 }
 
 GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normalization,
@@ -443,37 +638,17 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
   for (TrackIndex t = 0; t < N; ++t) placed[t] = points->col(t).allFinite() ? 1 : 0;
   Sampler sampler(options.seed);
 
-  std::vector<const Mat34*> views;
-  std::vector<Vec2> image_points;
-  std::vector<FrameIndex> view_frames;
   auto try_triangulate = [&](TrackIndex t) {
-    views.clear();
-    image_points.clear();
-    view_frames.clear();
-    for (std::int32_t k : normalized.track_observations(t)) {
-      const Observation& o = normalized.observation(k);
-      if (!registered[o.frame]) continue;
-      views.push_back(&(*cameras)[o.frame]);
-      image_points.emplace_back(o.x, o.y);
-      view_frames.push_back(o.frame);
-    }
-    if (views.size() < 2) return false;
     Vec4 X;
-    double conditioning = 0.0;
-    if (!TriangulateWithConditioning(views, image_points, &X, &conditioning) ||
-        conditioning < options.min_triangulation_conditioning) {
-      ++report.rejected_triangulations;
+    double conditioning = 0.0, error = 0.0;
+    if (!TriangulateTrack(normalized, t, *cameras, registered, scales, options, false, &X,
+                          &conditioning, &error)) {
       return false;
     }
-    if (std::isfinite(options.max_triangulation_error_px)) {
-      for (std::size_t i = 0; i < views.size(); ++i) {
-        const Vec2 r = Project(*views[i], X) - image_points[i];
-        const double e = r.norm() / scales[view_frames[i]];
-        if (!(e <= options.max_triangulation_error_px)) {
-          ++report.rejected_triangulations;
-          return false;
-        }
-      }
+    if (conditioning < options.min_triangulation_conditioning ||
+        !(error <= options.max_triangulation_error_px)) {
+      ++report.rejected_triangulations;
+      return false;
     }
     points->col(t) = X;
     if (!placed[t]) ++report.triangulated_tracks;
@@ -510,6 +685,8 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
   if (options.refine) run_refine();
   std::vector<int> attempted(F, -1);
   const int min_points = std::max(options.min_resection_points, kMinResectionPoints);
+  int since_sweep = 0, last_sweep_count = 0;
+  for (char r : registered) last_sweep_count += r;
   while (true) {
     FrameIndex next = -1;
     for (FrameIndex f = 0; f < F; ++f) {
@@ -536,6 +713,17 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
       for (std::int32_t k : normalized.track_observations(o.track)) {
         ++counts[normalized.observation(k).frame];
       }
+    }
+    int registered_count = 0;
+    for (char r : registered) registered_count += r;
+    ++since_sweep;
+    const bool by_interval = options.sweep_interval > 0 && since_sweep >= options.sweep_interval;
+    const bool by_growth = getenv("SGROW") && registered_count >= atof(getenv("SGROW")) * last_sweep_count && since_sweep >= 2;
+    if (by_interval || by_growth) {
+      since_sweep = 0;
+      last_sweep_count = registered_count;
+      ++report.sweeps;
+      ResectAndTriangulateAll(normalized, normalization, options, cameras, points, true);
     }
     if (options.refine) run_refine();
   }
@@ -572,7 +760,7 @@ void TriangulateAll(const Tracks& normalized, const Cameras& cameras, Points4* p
 FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
                                         const HartleyNormalization& normalization,
                                         const GrowthOptions& options, Cameras* cameras,
-                                        Points4* points) {
+                                        Points4* points, bool keep_failed) {
   FinalPassReport report;
   const std::vector<double> scales = PixelScales(normalization);
   const std::vector<char> registered = RegisteredFrames(*cameras);
@@ -584,8 +772,8 @@ FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
     for (const Observation& o : normalized.frame_observations(f)) {
       seen += points->col(o.track).allFinite() ? 1 : 0;
     }
-    const Result<Mat34> M =
-        ResectFrame(normalized, f, *points, scales[f], options, &sampler, &inliers);
+    const Result<Mat34> M = ResectFrame(normalized, f, *points, scales[f], options, &sampler,
+                                        &inliers, &(*cameras)[f]);
     if (M.ok()) {
       updated[f] = *M;
       report.resection_outliers += seen - inliers;
@@ -594,7 +782,16 @@ FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
     }
   }
   *cameras = std::move(updated);
-  TriangulateAll(normalized, *cameras, points, &report.failed_tracks);
+  for (TrackIndex t = 0; t < normalized.num_tracks(); ++t) {
+    Vec4 X;
+    if (TriangulateTrack(normalized, t, *cameras, registered, scales, options, true, &X, nullptr,
+                         nullptr)) {
+      points->col(t) = X;
+    } else if (!keep_failed || !points->col(t).allFinite()) {
+      points->col(t).setConstant(kNaN);
+      report.failed_tracks.push_back(t);
+    }
+  }
   return report;
 }
 

@@ -43,3 +43,33 @@ TEST(Reconstruct, OptionsCheckNamesTheProblem) {
 
 }  // namespace
 }  // namespace psfm
+
+namespace psfm {
+namespace {
+
+TEST(Reconstruct, BilinearDefaultSucceedsOnEverySyntheticMissingDataTrial) {
+  // A plain pipeline (affine ALS start, bilinear) ended above 2 sigma in 20 %
+  // of such trials; the default must not fail any.
+  int failures = 0;
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    RingSceneOptions ring;
+    ring.num_frames = 30;
+    ring.num_tracks = 400;
+    ring.visible_fraction = 0.25;
+    ring.noise_px = 1.0;
+    const SyntheticScene scene = MakeRingScene(ring, 500 + seed);
+    ReconstructionOptions options;
+    options.method = "bilinear";
+    Reconstruction result;
+    const ReconstructionSummary summary = Reconstruct(options, scene.tracks, &result);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << seed << ": " << summary.message;
+    const bool failed = !(summary.final_stats.normalized_cost_px <= 2.0 * ring.noise_px);
+    failures += failed;
+    EXPECT_FALSE(failed) << "seed " << seed << ": " << summary.BriefReport();
+    for (const Warning& w : summary.warnings) EXPECT_NE(w.code, "trivial_solution") << w.message;
+  }
+  EXPECT_EQ(failures, 0);
+}
+
+}  // namespace
+}  // namespace psfm

@@ -191,6 +191,24 @@ class ShiftedLdlt {
   int negative_ = 0;
 };
 
+// S x for a full (symmetric) S, unrolled: Eigen's product takes the general
+// matrix-vector path at N = 12, at twice the cost.
+template <int N>
+Eigen::Matrix<double, N, 1> Multiply(const Eigen::Matrix<double, N, N>& S,
+                                     const Eigen::Matrix<double, N, 1>& x) {
+  Eigen::Matrix<double, N, 1> y;
+  const double* s = S.data();
+  PSFM_INTERNAL_UNROLL
+  for (int i = 0; i < N; ++i) y[i] = s[i] * x[0];
+  PSFM_INTERNAL_UNROLL
+  for (int j = 1; j < N; ++j) {
+    const double xj = x[j];
+    PSFM_INTERNAL_UNROLL
+    for (int i = 0; i < N; ++i) y[i] += s[i + N * j] * xj;
+  }
+  return y;
+}
+
 // A fixed, generic start vector: no zero component, no structure.
 template <int N>
 Eigen::Matrix<double, N, 1> DeterministicStartVector() {
@@ -231,13 +249,21 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   SmallestEigenpair<N> out;
 
   // s over the lower triangle; `probe` turns NaN if any entry is not finite.
-  double amax = 0.0, probe = 0.0;
+  // One accumulator per row: no serial dependency chain over the N² entries.
+  double row_max[N] = {}, row_probe[N] = {};
+  const double* a = A.data();
+  PSFM_INTERNAL_UNROLL
   for (int j = 0; j < N; ++j) {
+    PSFM_INTERNAL_UNROLL
     for (int i = j; i < N; ++i) {
-      const double a = A(i, j);
-      probe += a * 0.0;
-      amax = std::max(amax, std::abs(a));
+      row_probe[i] += a[i + N * j] * 0.0;
+      row_max[i] = std::max(row_max[i], std::abs(a[i + N * j]));
     }
+  }
+  double amax = 0.0, probe = 0.0;
+  for (int i = 0; i < N; ++i) {
+    amax = std::max(amax, row_max[i]);
+    probe += row_probe[i];
   }
   Vector w;  // the warm start, unit
   bool has_warm = false;
@@ -248,8 +274,8 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
       wmax = std::max(wmax, std::abs((*warm_start)[i]));
     }
     if (wprobe == 0.0 && wmax > 0.0) {
-      w = *warm_start / wmax;
-      w /= w.norm();
+      w = *warm_start / wmax;  // max |w_i| = 1 (no overflow, even for a subnormal wmax)
+      w *= 1.0 / w.norm();
       has_warm = true;
     }
   }
@@ -281,9 +307,10 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   const double down = scalable ? internal::PowerOfTwo(-e) : 1.0;
   const double up = scalable ? internal::PowerOfTwo(e) : 1.0;
   Matrix S;
+  PSFM_INTERNAL_UNROLL
   for (int j = 0; j < N; ++j) {
-    S(j, j) = A(j, j) * down;
-    for (int i = j + 1; i < N; ++i) S(i, j) = S(j, i) = A(i, j) * down;
+    PSFM_INTERNAL_UNROLL
+    for (int i = j; i < N; ++i) S(i, j) = S(j, i) = a[i + N * j] * down;
   }
   const double s = amax * down;
   const double tol = kSmallestEigenpairTolerance * s;
@@ -300,7 +327,7 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   Vector x, Sx;
   double rho = 0.0, eta = kInf;
   auto evaluate = [&]() {
-    Sx.noalias() = S * x;
+    Sx = internal::Multiply<N>(S, x);
     rho = x.dot(Sx);
     eta = (Sx - rho * x).norm();
   };
@@ -357,7 +384,7 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
     fresh = false;
     if (!(ny > 0.0 && ny < kInf)) return false;
     const double eta_old = eta;
-    x = y / ny;
+    x = y * (1.0 / ny);
     evaluate();
     contraction = eta_old < kInf ? eta / eta_old : 0.0;
     if (eta > 1e3 * u * s && contraction > 0.0 && contraction < 1.0) {
