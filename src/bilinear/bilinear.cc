@@ -1,5 +1,6 @@
 #include "psfm/bilinear/bilinear.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -101,7 +102,6 @@ class BilinearProblem {
     }
     frame_begin_[tracks.num_frames()] = offset;
     w_.assign(p_.size(), 1.0);
-    point_cost_.resize(tracks.num_tracks());
     point_energy_.resize(tracks.num_tracks());
     frame_cost_.resize(tracks.num_frames());
     frame_energy_.resize(tracks.num_frames());
@@ -116,28 +116,33 @@ class BilinearProblem {
     pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t i = begin; i < end; ++i) {
         if (only_nonfinite && x->m[i].allFinite()) continue;
-        // Σ_j (p pᵀ) ⊗ (P Pᵀ) through its 6 x 10 distinct products: the upper
-        // triangles of p pᵀ and of P Pᵀ, accumulated as an outer product.
-        Eigen::Matrix<double, 10, 6> T = Eigen::Matrix<double, 10, 6>::Zero();
+        // Σ_j w (p pᵀ) ⊗ (P Pᵀ) through its 6 x 10 distinct products: the upper
+        // triangles of p pᵀ and of P Pᵀ, accumulated as an outer product (plain
+        // arrays: the compiler vectorizes the 10-wide rows).
+        alignas(32) double T[6][10] = {};
         int used = 0;
         for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
           const Vec4& P = x->P[tracks_.observation(k).track];
           if (!P.allFinite()) continue;
           ++used;
           const Vec3& p = p_[k];
-          Eigen::Matrix<double, 10, 1> PP;
-          PP << P(0) * P(0), P(0) * P(1), P(0) * P(2), P(0) * P(3), P(1) * P(1), P(1) * P(2),
-              P(1) * P(3), P(2) * P(2), P(2) * P(3), P(3) * P(3);
-          Eigen::Matrix<double, 6, 1> pp;
-          pp << p(0) * p(0), p(0) * p(1), p(0) * p(2), p(1) * p(1), p(1) * p(2), p(2) * p(2);
-          T.noalias() += (w_[k] * PP) * pp.transpose();
+          const double w = w_[k];
+          const double PP[10] = {w * P(0) * P(0), w * P(0) * P(1), w * P(0) * P(2), w * P(0) * P(3),
+                                 w * P(1) * P(1), w * P(1) * P(2), w * P(1) * P(3), w * P(2) * P(2),
+                                 w * P(2) * P(3), w * P(3) * P(3)};
+          const double pp[6] = {p(0) * p(0), p(0) * p(1), p(0) * p(2),
+                                p(1) * p(1), p(1) * p(2), p(2) * p(2)};
+          for (int c = 0; c < 6; ++c) {
+            for (int a = 0; a < 10; ++a) T[c][a] += pp[c] * PP[a];
+          }
         }
         // 11 degrees of freedom, 2 equations a point: fewer than 6 leave the camera undetermined.
         if (used < 6) continue;
         // C_iᵀC_i = I₃ ⊗ S − Σ (p pᵀ) ⊗ (P Pᵀ), S = Σ P Pᵀ = Σ |p|² P Pᵀ (unit p).
         static constexpr int kPair[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
         static constexpr int kSym[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
-        const Eigen::Matrix<double, 10, 1> S = T.col(0) + T.col(3) + T.col(5);
+        double S[10];
+        for (int a = 0; a < 10; ++a) S[a] = T[0][a] + T[3][a] + T[5][a];
         Mat12 A;
         for (int r = 0; r < 3; ++r) {
           for (int c = 0; c < 3; ++c) {
@@ -145,7 +150,7 @@ class BilinearProblem {
             for (int a = 0; a < 4; ++a) {
               for (int b = 0; b < 4; ++b) {
                 const int ab = kSym[a][b];
-                A(4 * r + a, 4 * c + b) = (r == c ? S(ab) : 0.0) - T(ab, pc);
+                A(4 * r + a, 4 * c + b) = (r == c ? S[ab] : 0.0) - T[pc][ab];
               }
             }
           }
@@ -161,26 +166,35 @@ class BilinearProblem {
   // Point step for all tracks: P_j ← argmin over unit P of Pᵀ D_jᵀD_j P,
   // D_jᵀD_j = Σ_i G_i − r rᵀ with G_i = M_iᵀ M_i and r = M_iᵀ p.
   void PointStep(Iterate* x, bool only_nonfinite) {
-    std::vector<Mat4, Eigen::aligned_allocator<Mat4>> G(num_frames());
+    std::vector<std::array<double, 10>> G10(num_frames());  // distinct entries of M_iᵀ M_i
     std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
+    finite_.resize(num_frames());
     for (int i = 0; i < num_frames(); ++i) {
       M[i] = AsMatrix(x->m[i]);
-      G[i] = M[i].transpose() * M[i];
+      finite_[i] = M[i].allFinite();
+      const Mat4 G = M[i].transpose() * M[i];
+      G10[i] = {G(0, 0), G(0, 1), G(0, 2), G(0, 3), G(1, 1), G(1, 2), G(1, 3), G(2, 2), G(2, 3), G(3, 3)};
     }
     pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t j = begin; j < end; ++j) {
         if (only_nonfinite && x->P[j].allFinite()) continue;
-        Mat4 G_sum = Mat4::Zero(), R = Mat4::Zero();
+        // Σ_i w (G_i − r rᵀ) on the 10 distinct entries of the symmetric 4x4.
+        double D10[10] = {};
         int used = 0;
         for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) {
           const FrameIndex i = tracks_.observation(k).frame;
-          if (!M[i].allFinite()) continue;
+          if (!finite_[i]) continue;
           ++used;
           const Vec4 r = M[i].transpose() * p_[k];
-          G_sum += w_[k] * G[i];
-          R.noalias() += (w_[k] * r) * r.transpose();
+          const double w = w_[k];
+          const double* g = G10[i].data();
+          const double rr[10] = {r(0) * r(0), r(0) * r(1), r(0) * r(2), r(0) * r(3), r(1) * r(1),
+                                 r(1) * r(2), r(1) * r(3), r(2) * r(2), r(2) * r(3), r(3) * r(3)};
+          for (int a = 0; a < 10; ++a) D10[a] += w * (g[a] - rr[a]);
         }
-        const Mat4 D = G_sum - R;
+        Mat4 D;
+        D << D10[0], D10[1], D10[2], D10[3], D10[1], D10[4], D10[5], D10[6], D10[2], D10[5], D10[7],
+            D10[8], D10[3], D10[6], D10[8], D10[9];
         if (used < 2) continue;  // one view does not fix a point
         const Vec4 warm = x->P[j];
         const SmallestEigenpair<4> e =
@@ -190,27 +204,51 @@ class BilinearProblem {
     });
   }
 
-  // E and the depth energies (mean |M_i P_j|² per frame and per point), summed
-  // per track in a fixed order so the total is the same for any thread count.
+  // E, summed per frame in a fixed order so that the total is the same for
+  // any thread count (the frame's observations are contiguous in memory).
   double Cost(const Iterate& x) {
-    std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
-    for (int i = 0; i < num_frames(); ++i) M[i] = AsMatrix(x.m[i]);
-    pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t j = begin; j < end; ++j) {
-        double cost = 0.0, energy = 0.0;
-        for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) {
-          const Vec3 MP = M[tracks_.observation(k).frame] * x.P[j];
+    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        const Mat34 Mi = AsMatrix(x.m[i]);
+        double cost = 0.0;
+        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
+          const Vec3 MP = Mi * x.P[tracks_.observation(k).track];
           cost += w_[k] * p_[k].cross(MP).squaredNorm();
-          energy += MP.squaredNorm();
         }
-        point_cost_[j] = cost;
-        point_energy_[j] = energy / tracks_.track_length(static_cast<TrackIndex>(j));
+        frame_cost_[i] = cost;
       }
     });
     double total = 0.0;
-    for (double c : point_cost_) total += c;
+    for (double c : frame_cost_) total += c;
     return total;
   }
+
+  // Mean |M_i P_j|² over each frame's and each track's observations, for
+  // collapse detection.
+  void DepthEnergies(const Iterate& x) {
+    obs_energy_.resize(p_.size());
+    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t i = begin; i < end; ++i) {
+        const Mat34 Mi = AsMatrix(x.m[i]);
+        double energy = 0.0;
+        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
+          obs_energy_[k] = (Mi * x.P[tracks_.observation(k).track]).squaredNorm();
+          energy += obs_energy_[k];
+        }
+        const double count = static_cast<double>(frame_begin_[i + 1] - frame_begin_[i]);
+        frame_energy_[i] = count > 0 ? energy / count : 0.0;
+      }
+    });
+    pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
+      for (std::int64_t j = begin; j < end; ++j) {
+        double energy = 0.0;
+        for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) energy += obs_energy_[k];
+        point_energy_[j] = energy / tracks_.track_length(static_cast<TrackIndex>(j));
+      }
+    });
+  }
+  const std::vector<double>& frame_energies() const { return frame_energy_; }
+  const std::vector<double>& point_energies() const { return point_energy_; }
 
   // Weights |p_ij|² / (m_i3 · P_j)², p_ij = (x, y, 1) normalized: with the
   // prediction π = M P / (m_3 · P) and δ = p − π, w |p̂ × M P|² = |δ|² + (x δy −
@@ -234,31 +272,16 @@ class BilinearProblem {
     });
   }
 
-  // Per-frame depth energies, for collapse detection (after Cost()).
-  std::vector<double> FrameEnergies(const Iterate& x) {
-    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t i = begin; i < end; ++i) {
-        const Mat34 Mi = AsMatrix(x.m[i]);
-        double energy = 0.0;
-        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
-          energy += (Mi * x.P[tracks_.observation(k).track]).squaredNorm();
-        }
-        const double count = static_cast<double>(frame_begin_[i + 1] - frame_begin_[i]);
-        frame_energy_[i] = count > 0 ? energy / count : 0.0;
-      }
-    });
-    return frame_energy_;
-  }
-  const std::vector<double>& point_energies() const { return point_energy_; }
 
  private:
   const Tracks& tracks_;
   ThreadPool pool_;
   std::vector<Vec3, Eigen::aligned_allocator<Vec3>> p_;  // unit normalized image points
   std::vector<double> p_norm2_;  // |p|² before the scaling to unit norm
+  std::vector<char> finite_;     // per frame, in the point step
   std::vector<double> w_;        // per-observation weights of E (1: the paper's E)
   std::vector<std::int64_t> frame_begin_;
-  std::vector<double> point_cost_, point_energy_, frame_cost_, frame_energy_;
+  std::vector<double> point_energy_, frame_cost_, frame_energy_, obs_energy_;
 };
 
 // Re-chooses the projective frame so that Σ_j P_j P_jᵀ / n = I: P ← H P,
@@ -371,8 +394,9 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     if (options.observer) options.observer(r, pixel_cameras, pixel_points);
     Cameras normalized_cameras(m);
     for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
+    problem.DepthEnergies(x);
     const CollapseMeasures collapse = MeasureCollapseFromEnergies(
-        problem.FrameEnergies(x), problem.point_energies(), normalized_cameras,
+        problem.frame_energies(), problem.point_energies(), normalized_cameras,
         options.trivial.point_quantile);
     if (!warned_at && collapse.collapsed(options.trivial)) {
       warned_at = iteration;
@@ -412,7 +436,6 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
         omega = std::min(2.0 * omega, options.max_extrapolation);
       } else {
         omega = 1.0;
-        problem.Cost(x);  // restore the energies of x for the record
       }
     }
     summary.iterations = k;
