@@ -10,9 +10,10 @@
 //                                   [--no-synthetic] [--no-bal]
 //
 // DIR defaults to ../shared/data of the source tree; sets that are absent are
-// skipped. --variants adds the block-wise method without its final
-// resection/triangulation pass (the paper's recipe alone) and the incremental
-// one without robust resection.
+// skipped. --variants adds the block-wise method as the paper has it (affine
+// blocks registered point to point, linear completion, no final sweep) and
+// with 50 projective factorization iterations per block, and the incremental
+// method with linear steps only and without robust resection.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -56,39 +57,50 @@ Outcome Describe(const Summary& s, const psfm::Tracks& tracks, const psfm::Camer
   return o;
 }
 
+Runner Blockwise(psfm::BlockwiseInitializationOptions options) {
+  return [options](const psfm::Tracks& t) {
+    psfm::Cameras c;
+    psfm::Points4 p;
+    const auto s = psfm::RunBlockwiseInitialization(options, t, &c, &p);
+    return Describe(s, t, c, p);
+  };
+}
+
+Runner Incremental(psfm::IncrementalInitializationOptions options) {
+  return [options](const psfm::Tracks& t) {
+    psfm::Cameras c;
+    psfm::Points4 p;
+    const auto s = psfm::RunIncrementalInitialization(options, t, &c, &p);
+    return Describe(s, t, c, p);
+  };
+}
+
 std::vector<std::pair<std::string, Runner>> Methods(bool variants) {
   std::vector<std::pair<std::string, Runner>> methods;
-  methods.emplace_back("blockwise", [](const psfm::Tracks& t) {
-    psfm::Cameras c;
-    psfm::Points4 p;
-    const auto s = psfm::RunBlockwiseInitialization({}, t, &c, &p);
-    return Describe(s, t, c, p);
-  });
+  methods.emplace_back("blockwise", Blockwise({}));
   if (variants) {
-    methods.emplace_back("blockwise-nofinal", [](const psfm::Tracks& t) {
-      psfm::BlockwiseInitializationOptions o;
-      o.final_pass = false;
-      psfm::Cameras c;
-      psfm::Points4 p;
-      const auto s = psfm::RunBlockwiseInitialization(o, t, &c, &p);
-      return Describe(s, t, c, p);
-    });
+    // The paper's recipe alone: affine blocks registered point to point, the
+    // rest resected and triangulated linearly, no final sweep.
+    psfm::BlockwiseInitializationOptions paper;
+    paper.registration = psfm::BlockRegistration::kPointDistance;
+    paper.geometric_refinement = false;
+    paper.final_sweeps = 0;
+    methods.emplace_back("blockwise-paper", Blockwise(paper));
+    psfm::BlockwiseInitializationOptions projective;
+    projective.block_projective_iterations = 50;
+    methods.emplace_back("blockwise-proj50", Blockwise(projective));
   }
-  methods.emplace_back("incremental", [](const psfm::Tracks& t) {
-    psfm::Cameras c;
-    psfm::Points4 p;
-    const auto s = psfm::RunIncrementalInitialization({}, t, &c, &p);
-    return Describe(s, t, c, p);
-  });
+  methods.emplace_back("incremental", Incremental({}));
   if (variants) {
-    methods.emplace_back("incremental-nonrobust", [](const psfm::Tracks& t) {
-      psfm::IncrementalInitializationOptions o;
-      o.robust_resection = false;
-      psfm::Cameras c;
-      psfm::Points4 p;
-      const auto s = psfm::RunIncrementalInitialization(o, t, &c, &p);
-      return Describe(s, t, c, p);
-    });
+    // The textbook loop: linear resection and triangulation only.
+    psfm::IncrementalInitializationOptions linear;
+    linear.geometric_refinement = false;
+    linear.retriangulate_seen = false;
+    linear.sweep_interval = 0;
+    methods.emplace_back("incremental-linear", Incremental(linear));
+    psfm::IncrementalInitializationOptions nonrobust;
+    nonrobust.robust_resection = false;
+    methods.emplace_back("incremental-nonrobust", Incremental(nonrobust));
   }
   return methods;
 }

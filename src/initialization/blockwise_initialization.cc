@@ -6,7 +6,6 @@
 #include <cstdint>
 #include <limits>
 #include <sstream>
-#include <cstdlib>
 
 #include <Eigen/Dense>
 
@@ -26,6 +25,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kMaxExhaustiveFrames = 20;
+// σ5/σ4 above this in some block gets an `affine_model` warning.
+constexpr double kAffineModelWarning = 0.3;
 
 struct Rectangle {
   std::vector<FrameIndex> frames;
@@ -259,6 +260,54 @@ void RefineRectangle(const Tracks& normalized, const Rectangle& rectangle, int i
   for (int j = 0; j < n; ++j) model->points[j] = points.col(j).normalized();
 }
 
+// The registration G of a block by the reprojection of the placed points in
+// its cameras: x_ij ~ M_i G X_j for the block's cameras M_i and the global
+// points X_j it shares, linear in G (the rows x M_i3 - M_i1, y M_i3 - M_i2
+// scaled to unit norm, the points conditioned in P^3): a resection of the
+// block's cameras as one rigid set. The block's points then map by G^{-1}.
+Result<Mat4> RegisterByReprojection(const Tracks& normalized, const std::vector<FrameIndex>& frames,
+                                    const Cameras& block_cameras,
+                                    const std::vector<TrackIndex>& common,
+                                    const Points4& global_points) {
+  std::vector<Vec4> X;
+  for (TrackIndex t : common) X.push_back(global_points.col(t));
+  double spread = 0.0;
+  const Mat4 T = ProjectiveConditioning3D(X, &spread);
+  if (spread < 1e-9) return Status::Failed("the common points are coplanar");
+  std::vector<Eigen::Matrix<double, 1, 16>> rows;
+  for (std::size_t c = 0; c < common.size(); ++c) {
+    const Vec4 P = (T * X[c]).normalized();
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const Observation* o = normalized.Find(frames[i], common[c]);
+      if (!o) continue;
+      const Mat34& M = block_cameras[i];
+      const Eigen::RowVector4d a[2] = {o->x * M.row(2) - M.row(0), o->y * M.row(2) - M.row(1)};
+      for (int k = 0; k < 2; ++k) {
+        const double norm = a[k].norm();
+        if (!(norm > 0.0)) continue;
+        Eigen::Matrix<double, 1, 16> row;
+        for (int r = 0; r < 4; ++r) row.segment<4>(4 * r) = (a[k](r) / norm) * P.transpose();
+        rows.push_back(row);
+      }
+    }
+  }
+  if (rows.size() < 15) return Status::Failed("too few observations of the common points");
+  Eigen::Matrix<double, Eigen::Dynamic, 16> A(static_cast<Eigen::Index>(rows.size()), 16);
+  for (std::size_t r = 0; r < rows.size(); ++r) A.row(static_cast<Eigen::Index>(r)) = rows[r];
+  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 16>> svd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singularValues();
+  if (!(sigma(14) > 1e-9 * sigma(0))) {
+    return Status::Failed("the common points do not determine the registration");
+  }
+  const Eigen::Matrix<double, 16, 1> g = svd.matrixV().col(15);
+  Mat4 G;
+  for (int r = 0; r < 4; ++r) G.row(r) = g.segment<4>(4 * r).transpose();
+  G = G * T;
+  G /= G.norm();
+  if (!G.allFinite()) return Status::Failed("non-finite registration");
+  return G;
+}
+
 // Adds to the block's points every other track seen in >= 2 of its frames,
 // triangulated in its cameras: points for registration beyond the rectangle
 // (whose tracks need not include the ones the next block's rectangle keeps).
@@ -318,6 +367,7 @@ bool BlockwiseInitializationOptions::Check(std::string* why) const {
                 "freedom, 3 equations a point)");
   }
   if (block_projective_iterations < 0) return fail("block_projective_iterations must be >= 0");
+  if (final_sweeps < 0) return fail("final_sweeps must be >= 0");
   if (max_exhaustive_frames < 0 || max_exhaustive_frames > kMaxExhaustiveFrames) {
     return fail("max_exhaustive_frames must be in [0, 20]");
   }
@@ -526,6 +576,18 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
         from.push_back(model.points[j]);
         to.push_back(global_points.col(model.tracks[j]));
       }
+      if (options.registration == BlockRegistration::kReprojection) {
+        std::vector<TrackIndex> common_tracks;
+        for (int j : common) common_tracks.push_back(model.tracks[j]);
+        const Result<Mat4> g = RegisterByReprojection(normalized, block.rectangle_frames,
+                                                      model.cameras, common_tracks, global_points);
+        if (!g.ok()) return g.status();
+        const Eigen::FullPivLU<Mat4> lu(*g);
+        if (!lu.isInvertible()) return Status::Failed("the homography of P^3 is singular");
+        *H_inverse = *g;
+        *H = lu.inverse();
+        return Status::Ok();
+      }
       const Result<Mat4> h = ii::EstimateHomography3D(from, to);
       if (!h.ok()) return h.status();
       const Eigen::FullPivLU<Mat4> lu(*h);
@@ -582,6 +644,28 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
                                std::to_string(options.min_registration_tracks);
     }
   }
+  {
+    // How far the registered rectangles are from the rank-4 unit-depth model.
+    int worst = -1;
+    for (int b = 0; b < B; ++b) {
+      if (!summary.blocks[b].registered) continue;
+      if (worst < 0 || summary.blocks[b].singular_value_ratio >
+                           summary.blocks[worst].singular_value_ratio) {
+        worst = b;
+      }
+    }
+    if (worst >= 0 && options.block_projective_iterations == 0 &&
+        summary.blocks[worst].singular_value_ratio > kAffineModelWarning) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "the unit-depth (affine) model fits the blocks poorly: sigma5/sigma4 of the normalized "
+           "data matrix reaches "
+        << summary.blocks[worst].singular_value_ratio << " in block " << worst
+        << " (strong perspective); BlockwiseInitializationOptions::block_projective_iterations "
+           "or the incremental initialization start closer";
+      summary.warnings.push_back({"affine_model", m.str()});
+    }
+  }
   if (!unused.empty()) {
     std::ostringstream m;
     m << unused.size() << " of " << B << " blocks were not used (";
@@ -599,8 +683,7 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   ii::GrowthOptions growth;
   growth.robust_resection = false;
   growth.min_triangulation_conditioning = 0.0;
-  growth.geometric = getenv("GEOM") != nullptr;
-  const int final_sweeps = getenv("FSW") ? atoi(getenv("FSW")) : 1;
+  growth.geometric = options.geometric_refinement;
   const ii::GrowthReport grown =
       ii::Grow(normalized, normalization, growth, &global_cameras, &global_points);
   summary.resected_frames = static_cast<int>(grown.added_frames.size());
@@ -610,11 +693,12 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
     if (!registered[f]) summary.unregistered_frames.push_back(f);
   }
   std::vector<TrackIndex> failed;
-  if (summary.unregistered_frames.empty() && options.final_pass) {
+  if (summary.unregistered_frames.empty() && options.final_sweeps > 0) {
     ii::FinalPassReport final_pass;
-    for (int k = 0; k < final_sweeps; ++k) final_pass =
-        ii::ResectAndTriangulateAll(normalized, normalization, growth, &global_cameras,
-                                    &global_points);
+    for (int k = 0; k < options.final_sweeps; ++k) {
+      final_pass = ii::ResectAndTriangulateAll(normalized, normalization, growth,
+                                               &global_cameras, &global_points);
+    }
     failed = final_pass.failed_tracks;
     if (!final_pass.kept_cameras.empty()) {
       summary.warnings.push_back(

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
-#include <cstdlib>
 
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
@@ -21,6 +20,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kFundamentalSample = 8;
 constexpr int kHomographySample = 4;
+constexpr int kHomographyIterations = 200;
 
 // Squared Sampson distance of x2ᵀ F x1 = 0, in the units of the points.
 double SampsonSquared(const Mat3& F, const Vec2& x1, const Vec2& x2) {
@@ -177,8 +177,13 @@ PairEvaluation EvaluatePair(const Tracks& tracks, FrameIndex a, FrameIndex b, in
   Mat3 H = Mat3::Identity();
   std::vector<char> h_mask;
   const double th = options.homography_threshold_px;
-  const int explained =
-      Ransac<Mat3>(m, kHomographySample, th * th, options, &sampler, fit_h, transfer, &H, &h_mask);
+  // The score needs the dominant homography only roughly: when homographies
+  // explain little (the pairs worth having) the adaptive count would run to
+  // the cap, so the homography search gets at most kHomographyIterations.
+  IncrementalInitializationOptions h_options = options;
+  h_options.ransac_max_iterations = std::min(options.ransac_max_iterations, kHomographyIterations);
+  const int explained = Ransac<Mat3>(m, kHomographySample, th * th, h_options, &sampler, fit_h,
+                                     transfer, &H, &h_mask);
   if (explained < kHomographySample) {
     // No homography at all (every sample degenerate): nothing is explained.
     e.parallax = m;
@@ -249,6 +254,8 @@ bool IncrementalInitializationOptions::Check(std::string* why) const {
   if (!(max_triangulation_error_px > 0.0)) {
     return fail("max_triangulation_error_px must be > 0 (infinity disables the check)");
   }
+  if (sweep_interval < 0) return fail("sweep_interval must be >= 0");
+  if (final_sweeps < 0) return fail("final_sweeps must be >= 0");
   return true;
 }
 
@@ -388,11 +395,10 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   growth.min_triangulation_conditioning = options.min_triangulation_conditioning;
   growth.max_triangulation_error_px = options.max_triangulation_error_px;
   growth.refine = options.refine;
-  growth.retriangulate_seen = getenv("RETRI") != nullptr;
-  growth.geometric = getenv("GEOM") != nullptr;
-  if (getenv("SWEEP")) growth.sweep_interval = atoi(getenv("SWEEP"));
-  if (getenv("OUTL")) growth.outlier_threshold_px = atof(getenv("OUTL"));
-  const int final_sweeps = getenv("FSW") ? atoi(getenv("FSW")) : 1;
+  growth.geometric = options.geometric_refinement;
+  growth.retriangulate_seen = options.retriangulate_seen;
+  growth.sweep_interval = options.sweep_interval;
+  growth.outlier_threshold_px = options.outlier_threshold_px;
   const ii::GrowthReport grown = ii::Grow(normalized, normalization, growth, &normalized_cameras, &P);
   summary.registration_order = {best->a, best->b};
   summary.registration_order.insert(summary.registration_order.end(), grown.added_frames.begin(),
@@ -407,10 +413,13 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   summary.registered_frames = F - static_cast<int>(summary.unregistered_frames.size());
 
   std::vector<TrackIndex> failed;
-  if (summary.unregistered_frames.empty() && options.final_pass) {
+  summary.sweeps = grown.sweeps;
+  if (summary.unregistered_frames.empty() && options.final_sweeps > 0) {
     ii::FinalPassReport final_pass;
-    for (int k = 0; k < final_sweeps; ++k) final_pass =
-        ii::ResectAndTriangulateAll(normalized, normalization, growth, &normalized_cameras, &P);
+    for (int k = 0; k < options.final_sweeps; ++k) {
+      final_pass =
+          ii::ResectAndTriangulateAll(normalized, normalization, growth, &normalized_cameras, &P);
+    }
     failed = final_pass.failed_tracks;
     summary.resection_outliers = final_pass.resection_outliers;
     if (!final_pass.kept_cameras.empty()) {

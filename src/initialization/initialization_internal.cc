@@ -4,7 +4,6 @@
 #include <cmath>
 #include <numeric>
 #include <sstream>
-#include <cstdlib>
 
 #include <Eigen/Dense>
 
@@ -384,6 +383,17 @@ constexpr int kRefinementIterations = 10;
 
 }  // namespace
 
+double PointCost(const std::vector<const Mat34*>& cameras, const std::vector<Vec2>& image_points,
+                 const std::vector<double>& weights, const Vec4& X) {
+  double c = 0.0;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const Vec3 y = *cameras[i] * X;
+    if (y(2) == 0.0) return std::numeric_limits<double>::infinity();
+    c += (weights[i] * (y.head<2>() / y(2) - image_points[i])).squaredNorm();
+  }
+  return std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
+}
+
 void RefinePoint(const std::vector<const Mat34*>& cameras, const std::vector<Vec2>& image_points,
                  const std::vector<double>& weights, Vec4* X) {
   const std::size_t n = cameras.size();
@@ -459,6 +469,18 @@ void RefineCamera(const std::vector<Vec4>& points, const std::vector<Vec2>& imag
   *M = unpack(m);
 }
 
+namespace {
+double CameraCost(const std::vector<Vec2>& x, const std::vector<Vec4>& P, const Mat34& M) {
+  double c = 0.0;
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    const Vec3 y = M * P[j];
+    if (y(2) == 0.0) return std::numeric_limits<double>::infinity();
+    c += (y.head<2>() / y(2) - x[j]).squaredNorm();
+  }
+  return std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
+}
+}  // namespace
+
 Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4& points,
                           double pixel_scale, const GrowthOptions& options, Sampler* sampler,
                           int* inliers, const Mat34* current) {
@@ -501,6 +523,11 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     if (!M.ok()) return M;
     Mat34 A = *M;
     polish(nullptr, &A);
+    if (options.geometric && current && current->allFinite()) {
+      Mat34 B = *current;
+      polish(nullptr, &B);
+      if (CameraCost(x, P, B) < CameraCost(x, P, A)) A = B;
+    }
     if (inliers) *inliers = n;
     return finish(A);
   }
@@ -572,6 +599,11 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     if (!M.ok()) break;
     Mat34 A = *M;
     polish(&best_mask, &A);
+    if (options.geometric && current && current->allFinite() && round == 0) {
+      Mat34 B = *current;
+      polish(&best_mask, &B);
+      if (CameraCost(xi, Pi, B) < CameraCost(xi, Pi, A)) A = B;
+    }
     const int count = count_inliers(A, &mask);
     if (have && count < best) break;
     M_best = A;
@@ -588,7 +620,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
 bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cameras,
                       const std::vector<char>& registered, const std::vector<double>& scales,
                       const GrowthOptions& options, bool drop_outliers, Vec4* X,
-                      double* conditioning, double* max_error_px) {
+                      double* conditioning, double* max_error_px, const Vec4* previous) {
   std::vector<const Mat34*> views;
   std::vector<Vec2> image_points;
   std::vector<double> weights;
@@ -603,7 +635,19 @@ bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cam
     Vec4 P;
     double c = 0.0;
     if (!TriangulateWithConditioning(views, image_points, &P, &c)) return false;
-    if (options.geometric) RefinePoint(views, image_points, weights, &P);
+    if (options.geometric) {
+      RefinePoint(views, image_points, weights, &P);
+      if (previous && previous->allFinite()) {
+        // The linear solution can start in another basin than the current
+        // point (with inconsistent cameras the algebraic minimizer may sit
+        // near a principal plane): keep the better of the two.
+        Vec4 Q = *previous;
+        RefinePoint(views, image_points, weights, &Q);
+        if (PointCost(views, image_points, weights, Q) < PointCost(views, image_points, weights, P)) {
+          P = Q;
+        }
+      }
+    }
     double worst = 0.0;
     std::size_t worst_view = 0;
     for (std::size_t i = 0; i < views.size(); ++i) {
@@ -641,8 +685,9 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
   auto try_triangulate = [&](TrackIndex t) {
     Vec4 X;
     double conditioning = 0.0, error = 0.0;
+    const Vec4 previous = points->col(t);
     if (!TriangulateTrack(normalized, t, *cameras, registered, scales, options, false, &X,
-                          &conditioning, &error)) {
+                          &conditioning, &error, &previous)) {
       return false;
     }
     if (conditioning < options.min_triangulation_conditioning ||
@@ -685,8 +730,7 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
   if (options.refine) run_refine();
   std::vector<int> attempted(F, -1);
   const int min_points = std::max(options.min_resection_points, kMinResectionPoints);
-  int since_sweep = 0, last_sweep_count = 0;
-  for (char r : registered) last_sweep_count += r;
+  int since_sweep = 0;
   while (true) {
     FrameIndex next = -1;
     for (FrameIndex f = 0; f < F; ++f) {
@@ -714,14 +758,8 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
         ++counts[normalized.observation(k).frame];
       }
     }
-    int registered_count = 0;
-    for (char r : registered) registered_count += r;
-    ++since_sweep;
-    const bool by_interval = options.sweep_interval > 0 && since_sweep >= options.sweep_interval;
-    const bool by_growth = getenv("SGROW") && registered_count >= atof(getenv("SGROW")) * last_sweep_count && since_sweep >= 2;
-    if (by_interval || by_growth) {
+    if (options.sweep_interval > 0 && ++since_sweep >= options.sweep_interval) {
       since_sweep = 0;
-      last_sweep_count = registered_count;
       ++report.sweeps;
       ResectAndTriangulateAll(normalized, normalization, options, cameras, points, true);
     }
@@ -784,8 +822,9 @@ FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
   *cameras = std::move(updated);
   for (TrackIndex t = 0; t < normalized.num_tracks(); ++t) {
     Vec4 X;
+    const Vec4 previous = points->col(t);
     if (TriangulateTrack(normalized, t, *cameras, registered, scales, options, true, &X, nullptr,
-                         nullptr)) {
+                         nullptr, &previous)) {
       points->col(t) = X;
     } else if (!keep_failed || !points->col(t).allFinite()) {
       points->col(t).setConstant(kNaN);

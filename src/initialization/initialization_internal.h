@@ -157,12 +157,14 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
                           int* inliers, const Mat34* current = nullptr);
 
 // Triangulates track t from its registered views: linear, polished when
-// options.geometric, views beyond options.outlier_threshold_px dropped when
-// drop_outliers. False when fewer than 2 views or degenerate.
+// options.geometric (also from `previous`, if finite, keeping the better),
+// views beyond options.outlier_threshold_px dropped when drop_outliers. False
+// when fewer than 2 views or degenerate.
 bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cameras,
                       const std::vector<char>& registered, const std::vector<double>& scales,
                       const GrowthOptions& options, bool drop_outliers, Vec4* X,
-                      double* conditioning, double* max_error_px);
+                      double* conditioning, double* max_error_px,
+                      const Vec4* previous = nullptr);
 
 // Levenberg–Marquardt on Σ |w_i (π(M_i X) − x_i)|² over X (unit norm kept),
 // or over M for fixed points; a few iterations, only improvements kept.

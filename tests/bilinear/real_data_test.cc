@@ -50,7 +50,9 @@ TEST_P(BilinearRealData, NoCollapseAndNearTheOptimum) {
   EXPECT_EQ(s.collapse.collapsed(options.trivial), false);
   std::cout << set.path << ": normalized cost after 200 iterations " << at_200 << " px\n";
   EXPECT_NEAR(at_200, set.after_200, 0.02 * set.after_200);
-  if (set.optimum > 0) EXPECT_LE(at_200, 1.5 * set.optimum);
+  if (set.optimum > 0) {
+    EXPECT_LE(at_200, 1.5 * set.optimum);
+  }
   const double final_cost = ReprojectionStats(*tracks, cameras, points).normalized_cost_px;
   EXPECT_LE(final_cost, 1.25 * at_200) << "drifted between iterations 200 and 1000";
 }

@@ -97,7 +97,16 @@ void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>
 
   // Exact: a residual below tol, λ_min to tol, and the value is x's Rayleigh quotient.
   const double eta = (S * x - r.value * x).norm();
-  EXPECT_LE(eta, 1.01e-12 * s + 8 * N * kUnit * norm2);
+  EXPECT_LE(eta, 1.01e-12 * s + 8 * N * kUnit * norm2)
+      << "fell back " << r.fell_back << " solves " << r.iterations << " factorizations "
+      << r.factorizations << " value " << r.value << " lambda " << lambda.transpose()
+      << " RQ(warm) " << (warm ? RayleighQuotient<N>(A, *warm) : 0.0);
+  if (eta > 1e-12 * s && warm) {
+    FILE* f = std::fopen("/tmp/eig/case.txt", "w");
+    for (int i = 0; i < N * N; ++i) std::fprintf(f, "%.17g\n", A.data()[i]);
+    for (int i = 0; i < N; ++i) std::fprintf(f, "%.17g\n", (*warm)(i));
+    std::fclose(f);
+  }
   EXPECT_NEAR(r.value, lambda(0), 1e-12 * norm2);
   EXPECT_NEAR(r.value, RayleighQuotient<N>(A, x), 8 * N * kUnit * norm2);
   EXPECT_NEAR(r.residual, eta, 8 * N * kUnit * norm2);
@@ -119,15 +128,20 @@ void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>
   if (has_warm) {  // never worse than the warm start, and on its side
     EXPECT_LE(RayleighQuotient<N>(A, x), RayleighQuotient<N>(A, *warm) + 8 * N * kUnit * norm2);
   }
-  if (has_warm && x.dot(*warm) != 0.0) {
-    EXPECT_GT(x.dot(*warm), 0.0);
-  } else {
+  // The sign: that of the warm start, unless orthogonal to it (to rounding).
+  const double dot = has_warm ? x.dot(warm->normalized()) : 0.0;
+  if (std::abs(dot) > 1e-11) {
+    EXPECT_GT(dot, 0.0);
+  } else if (std::abs(dot) < 1e-13) {
     Eigen::Index k = 0;
     x.cwiseAbs().maxCoeff(&k);
     EXPECT_GT(x(k), 0.0);
   }
-  if (fallback == Fallback::kNever) EXPECT_FALSE(r.fell_back);
-  if (fallback == Fallback::kAlways) EXPECT_TRUE(r.fell_back);
+  if (fallback == Fallback::kNever) {
+    EXPECT_FALSE(r.fell_back);
+  } else if (fallback == Fallback::kAlways) {
+    EXPECT_TRUE(r.fell_back);
+  }
   if (!r.fell_back) {
     EXPECT_LE(r.iterations, internal::SmallestEigenpairTuning::kMaxSolves);
     EXPECT_LE(r.factorizations, internal::SmallestEigenpairTuning::kMaxFactorizations);

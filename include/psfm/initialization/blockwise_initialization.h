@@ -12,14 +12,14 @@
 //     projective depths, in Hartley-normalized coordinates (as
 //     factorization/affine_factorization.h does for complete data);
 //  5. the block reconstructions are registered to each other by 4x4
-//     projective transforms estimated from the points they share (the paper
-//     registers consecutive blocks with affine transforms; here each block is
-//     registered to every point already placed, which includes those of the
-//     block before it), starting from the largest rectangle;
+//     projective transforms through the tracks they share, starting from the
+//     largest rectangle and taking next the block sharing the most tracks with
+//     what is placed (the paper registers consecutive blocks by affine
+//     transforms of their common points; see BlockRegistration);
 //  6. cameras of frames no rectangle covers are resected, points no rectangle
 //     covers triangulated (alternating until nothing more can be reached), and
-//     finally (final_pass) every camera is re-resected from the points and
-//     every point re-triangulated from the cameras.
+//     finally every camera is re-resected from the points and every point
+//     re-triangulated from the cameras (final_sweeps).
 //
 // Cameras are returned in pixels. Unit depths are an affine approximation:
 // the result is a start for the bilinear method or bundle adjustment, not an
@@ -37,6 +37,19 @@
 
 namespace psfm {
 
+enum class BlockRegistration {
+  // G = H^-1 minimizing the algebraic reprojection error of the placed points
+  // in the block's cameras (x ~ M_i G X_j, linear in G): a resection of the
+  // block's cameras as one rigid set. The default: it weighs the common
+  // points by how well the images determine them.
+  kReprojection,
+  // H minimizing the algebraic distance between the block's points and the
+  // placed ones in P^3 (X_global ~ H X_block): the paper's point-to-point
+  // registration, made projective. Poorly determined block points (short
+  // baselines) then weigh as much as the others.
+  kPointDistance,
+};
+
 struct BlockwiseInitializationOptions {
   // Tracks per block and tracks shared by consecutive blocks (the paper: 30
   // and 5 with affine registration on WILSHIRE, 100 and at least 50 on the
@@ -48,8 +61,12 @@ struct BlockwiseInitializationOptions {
   int min_frames_per_block = 3;
   int min_tracks_per_block = 10;
   // A block is registered when it shares at least this many tracks with the
-  // points already placed (a 4x4 homography needs 5).
+  // points already placed (a 4x4 homography needs 5). The shared tracks are
+  // its rectangle's and any other seen in >= 2 of its frames (triangulated in
+  // its cameras), so that consecutive blocks overlap even when their
+  // rectangles keep different tracks.
   int min_registration_tracks = 8;
+  BlockRegistration registration = BlockRegistration::kReprojection;
   // With at most this many frames the rectangle is the largest over every
   // subset of frames; with more, over every contiguous range of frames (then
   // extended by any other frame that sees all its tracks). At most 20.
@@ -59,8 +76,13 @@ struct BlockwiseInitializationOptions {
   // on each rectangle after its unit-depth start, kept when they lower the
   // rectangle's reprojection error. 0 = the paper's affine blocks.
   int block_projective_iterations = 0;
-  // Re-resect every frame and re-triangulate every track once at the end.
-  bool final_pass = true;
+  // Polish every linear resection and triangulation after the blocks by a few
+  // Levenberg–Marquardt steps on its reprojection error (pixels).
+  bool geometric_refinement = true;
+  // Resection–intersection sweeps at the end (every frame re-resected from the
+  // points, every track re-triangulated from the cameras); 0 = none, which
+  // leaves the registered block cameras and points as they are.
+  int final_sweeps = 1;
 
   bool Check(std::string* why) const;
 };

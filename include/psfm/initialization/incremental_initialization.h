@@ -17,6 +17,8 @@
 //     (linear DLT, by default inside RANSAC over 6-point samples), and the
 //     tracks it makes visible in >= 2 registered frames are triangulated when
 //     well conditioned and consistent with every view;
+//     every linear estimate is polished on its reprojection error, and every
+//     few frames one resection–intersection sweep re-estimates everything;
 //  4. every frame is resected once more from all the points, and every track
 //     triangulated once more from all its views.
 //
@@ -27,6 +29,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -55,7 +58,8 @@ struct IncrementalInitializationOptions {
   int min_parallax_tracks = 8;
 
   // --- RANSAC (pair, resection): adaptive number of samples for this
-  // confidence, between the two bounds.
+  // confidence, between the two bounds (the homography of a pair's score at
+  // most 200).
   int ransac_max_iterations = 1000;
   int ransac_min_iterations = 20;
   double ransac_confidence = 0.999;
@@ -65,16 +69,38 @@ struct IncrementalInitializationOptions {
   // A frame is resected when it sees at least this many reconstructed points.
   int min_resection_points = 6;
   // RANSAC over 6-point samples around the linear resection, inliers within
-  // resection_threshold_px (pixels); off = least squares on every point.
+  // resection_threshold_px (pixels); off = least squares on every point. The
+  // threshold is generous on purpose: it is there to keep gross outliers out,
+  // and the errors a drifting reconstruction accumulates on long sequences
+  // (several pixels) must stay in.
   bool robust_resection = true;
-  double resection_threshold_px = 4.0;
+  double resection_threshold_px = 16.0;
   // A track is triangulated during growth only when the linear system's
   // σ3/σ1 >= this (rays that nearly coincide are left for later views) and it
   // reprojects within max_triangulation_error_px in every registered view.
   double min_triangulation_conditioning = 1e-4;
   double max_triangulation_error_px = 8.0;
-  // Re-resect every frame and re-triangulate every track once at the end.
-  bool final_pass = true;
+  // Polish every linear resection (on its inliers) and every linear
+  // triangulation by a few Levenberg–Marquardt steps on its reprojection error
+  // in pixels, the camera (or the point) alone: the algebraic DLT error weights
+  // observations by their projective depths, the reprojection error does not.
+  bool geometric_refinement = true;
+  // After a frame is added, triangulate again the reconstructed points it sees
+  // (from all their registered views; the old point is kept when the checks
+  // above fail).
+  bool retriangulate_seen = true;
+  // After every this many added frames, one resection–intersection sweep over
+  // everything registered: every frame re-resected, every point
+  // re-triangulated. Bounds the drift of long sequences (and spreads the error
+  // of closing a loop) at O(observations) a sweep; 0 = never.
+  int sweep_interval = 5;
+  // In sweeps, a triangulation drops (one at a time, worst first, while more
+  // than two remain) the views farther than this from the point (pixels);
+  // infinity = least squares on every view.
+  double outlier_threshold_px = std::numeric_limits<double>::infinity();
+  // Sweeps once every frame is registered (the final re-resection of every
+  // frame and re-triangulation of every track); 0 = none.
+  int final_sweeps = 1;
 
   // Called after the initial pair and after every frame added, with the
   // cameras in pixels (NaN for frames not registered yet), the points (NaN
@@ -111,6 +137,7 @@ struct IncrementalInitializationSummary {
   int failed_tracks = 0;                     // NaN columns in the points
   std::vector<TrackIndex> failed_track_indices;
   int rejected_triangulations = 0;   // growth attempts refused (retried with more views)
+  int sweeps = 0;                    // resection–intersection sweeps during the growth
   int resection_outliers = 0;        // points left out by robust resection in the final pass
 
   std::vector<IterationRecord> iterations;  // one record: the result, pixels

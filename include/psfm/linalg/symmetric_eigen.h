@@ -30,6 +30,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#ifdef PSFM_EIGEN_TRACE
+#include <cstdio>
+#endif
 #include <limits>
 
 #include <Eigen/Core>
@@ -40,6 +43,11 @@ namespace psfm {
 // tol = kSmallestEigenpairTolerance · max |a_ij| (lower triangle): the bound on
 // the residual and on the Rayleigh quotient's excess over λ_min.
 inline constexpr double kSmallestEigenpairTolerance = 1e-12;
+
+namespace internal {
+// Below this |x · warm| the sign of the dot product is rounding.
+inline constexpr double kSignThreshold = 1e-12;
+}  // namespace internal
 
 template <int N>
 struct SmallestEigenpair {
@@ -53,11 +61,13 @@ struct SmallestEigenpair {
 
 // A symmetric, only its lower triangle read. `warm_start`: optional previous
 // vector, any norm; ignored when null, zero or not finite. The result
-//  - has Rayleigh quotient ≤ that of the warm start (computed alike): if the
-//    answer were worse, which only rounding could make it, the warm start is
-//    returned instead;
+//  - has Rayleigh quotient ≤ that of the warm start, to the rounding of their
+//    difference (N u |A| |x − w|, far below that of either): if the answer were
+//    worse, which only rounding could make it, the warm start is returned
+//    instead (as is, residual included);
 //  - has a positive dot product with the warm start, or without one (or when
-//    orthogonal to it) its largest-magnitude component positive (first on ties);
+//    orthogonal to it: |dot| ≤ 1e-12, rounding) its largest-magnitude component
+//    positive (the first on ties);
 //  - is deterministic.
 // A = 0: every unit vector is exact; returns the warm start (else e₀), no
 // fallback. Non-finite A: value and vector NaN, fell_back set.
@@ -281,9 +291,9 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   }
   auto apply_sign = [&](Vector* x) {
     const double d = has_warm ? x->dot(w) : 0.0;
-    if (d < 0.0) {
+    if (d < -internal::kSignThreshold) {
       *x = -*x;
-    } else if (d == 0.0) {
+    } else if (!(d > internal::kSignThreshold)) {
       Eigen::Index k = 0;
       x->cwiseAbs().maxCoeff(&k);
       if ((*x)[k] < 0.0) *x = -*x;
@@ -339,9 +349,13 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
     eta_warm = eta;
   }
 
-  // Everything the factorizations so far have proven about λ₁ ≤ λ₂ of S.
-  double lower1 = -kInf, lower2 = -kInf;  // λ₁ ≥ lower1, λ₂ ≥ lower2
-  double above1 = kInf, above2 = kInf;    // λ₁ < above1, λ₂ < above2
+  // What the factorizations so far have proven about λ₁ ≤ λ₂ of S: λ₁ ≥ lower1,
+  // λ₂ ≥ lower2 (the certificates); and the lowest shifts that gave at least one
+  // and at least two negative pivots (λ₁, resp. λ₂, lie below them, to rounding:
+  // higher shifts would not do better).
+  double lower1 = -kInf, lower2 = -kInf;
+  double above1 = kInf, above2 = kInf;
+  double below1 = -kInf;  // the highest shift with no negative pivot
   internal::ShiftedLdlt<N> factors[2];
   int current = -1;     // factors[current]: the latest usable for steps (≤ 1 negative pivot)
   bool fresh = false;   // not yet used for a step
@@ -365,11 +379,14 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
     internal::ShiftedLdlt<N>& f = factors[slot];
     if (!f.Factor(S, sigma)) return -1;
     const int negative = f.negative_pivots();
-    const double below = sigma - f.margin(), over = sigma + f.margin();
-    if (negative == 0) lower1 = std::max(lower1, below);
+#ifdef PSFM_EIGEN_TRACE
+    std::fprintf(stderr, "  factor at %.17g: negative %d margin %.3g\n", sigma, negative, f.margin());
+#endif
+    const double below = sigma - f.margin();
+    if (negative == 0) lower1 = std::max(lower1, below), below1 = std::max(below1, sigma);
     if (negative <= 1) lower2 = std::max(lower2, below);
-    if (negative >= 1) above1 = std::min(above1, over);
-    if (negative >= 2) above2 = std::min(above2, over);
+    if (negative >= 1) above1 = std::min(above1, sigma);
+    if (negative >= 2) above2 = std::min(above2, sigma);
     if (negative <= 1) {  // inverse iteration on it goes to λ₁ (or to λ₂ if x is far)
       current = slot;
       fresh = true;
@@ -415,6 +432,9 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   if (ok && !has_warm) cold();
   while (ok) {
     const bool pinned = value_certified();
+#ifdef PSFM_EIGEN_TRACE
+    std::fprintf(stderr, "  rho-l1? rho=%.17g eta=%.3g lower1=%.6g lower2=%.6g above1=%.6g above2=%.6g gap=%.3g cur=%d fresh=%d contr=%.3g pinned=%d f=%d s=%d\n", rho, eta, lower1, lower2, above1, above2, gap, current, fresh, contraction, pinned, factorizations, solves);
+#endif
     if (pinned && eta <= tol) break;
     if (solves >= Tuning::kMaxSolves || factorizations >= Tuning::kMaxFactorizations) {
       ok = false;
@@ -428,7 +448,7 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
     // ρ − λ₁ ≈ η²/gap is below it: then one factorization proves λ₁ > ρ − δ.
     const double delta = tol - 2.0 * rho_error(rho) - margin_bound(rho);
     if (delta > 0.0 && eta * eta <= 0.5 * delta * gap && rho - delta < above1 &&
-        !(current >= 0 && factors[current].shift() >= rho - delta)) {
+        rho - delta > below1) {
       if (factor(rho - delta) != 0) gap = std::min(gap, eta * eta / delta);  // it was not
       continue;
     }
@@ -445,7 +465,7 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
     // ρ − η is below λ₁ once x is near the smallest eigenspace (even a
     // repeated one), where ρ lies above two eigenvalues.
     const double safe = rho - std::max(eta, 0.25 * tol);
-    if (safe < above1 && !(current >= 0 && factors[current].shift() >= safe)) {
+    if (safe < above1 && safe > below1) {
       factor(safe);
       continue;
     }
@@ -471,10 +491,26 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
       rho = eta = kNaN;
     }
   }
-  if (has_warm && !(rho <= rho_warm)) {  // never worse than the warm start
-    x = w;
-    rho = rho_warm;
-    eta = eta_warm;
+  // Never worse than the warm start. The computed ρ carry errors up to
+  // rho_error (≈ 3N²u s), far more than the excess of a warm start close to
+  // the answer, so when they do not decide, the difference is computed as
+  // (x − w)ᵀ S (x + w) (corrected for |x|, |w| ≠ 1), accurate to N u s |x − w|.
+  if (has_warm && !(rho < rho_warm - rho_error(rho) - rho_error(rho_warm))) {
+    bool warm_better = !(rho == rho);  // NaN: the warm start
+    if (!warm_better) {
+      const Vector plus = x + w;
+      const double d = (x - w).dot(internal::Multiply<N>(S, plus)) -
+                       rho * (x.squaredNorm() - 1.0) + rho_warm * (w.squaredNorm() - 1.0);
+      warm_better = d > 0.0;
+#ifdef PSFM_EIGEN_TRACE
+      std::fprintf(stderr, "  guard: d %.6g rho %.17g rho_warm %.17g\n", d, rho, rho_warm);
+#endif
+    }
+    if (warm_better) {
+      x = w;
+      rho = rho_warm;
+      eta = eta_warm;
+    }
   }
   apply_sign(&x);
   out.vector = x;
