@@ -15,8 +15,16 @@
 
 namespace psfm {
 namespace {
-// TEMPORARY stand-in for linalg/symmetric_eigen.h while it is written.
-template <int N> struct SmallestEigenpair { Eigen::Matrix<double, N, 1> vector; double value = 0; };
+
+// The exact smallest eigenpair of a small symmetric matrix, by Eigen's dense
+// solver; the sign follows the warm start so that extrapolation between
+// iterates compares like with like. (Faster certified fixed-size kernels are
+// the next step: docs/bilinear.md.)
+template <int N>
+struct SmallestEigenpair {
+  Eigen::Matrix<double, N, 1> vector;
+  double value = 0;
+};
 template <int N>
 SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>& A,
                                               const Eigen::Matrix<double, N, 1>* warm) {
@@ -27,8 +35,10 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   if (warm && warm->dot(out.vector) < 0) out.vector = -out.vector;
   return out;
 }
+
 }  // namespace
 }  // namespace psfm
+
 
 namespace psfm {
 

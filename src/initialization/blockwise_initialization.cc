@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -98,24 +99,15 @@ Rectangle ExhaustiveRectangle(const Tracks& tracks, const std::vector<TrackIndex
 
 // The largest complete rectangle over contiguous ranges of frames [a, b]: a
 // track counts for [a, b] when one of its runs of consecutive frames covers
-// it; C(a, b) = #runs with start <= a and end >= b is a 2D cumulative sum,
-// O(W²) for the block's span of W frames. The range is then extended by any
-// frame outside it that sees every track of the rectangle.
+// it. For each start a, the ends e of the runs covering a, sorted
+// decreasingly, give the candidates b = e_k with k tracks: O(W R log R) for a
+// block spanning W frames with R runs. The range is then extended by any frame
+// outside it that sees every track of the rectangle.
 Rectangle IntervalRectangle(const Tracks& tracks, const std::vector<TrackIndex>& block,
                             const BlockwiseInitializationOptions& options) {
   Rectangle best;
+  std::vector<std::pair<FrameIndex, FrameIndex>> runs;
   FrameIndex lo = tracks.num_frames(), hi = -1;
-  for (TrackIndex t : block) {
-    const Span<std::int32_t> obs = tracks.track_observations(t);
-    if (obs.empty()) continue;
-    lo = std::min(lo, tracks.observation(obs.front()).frame);
-    hi = std::max(hi, tracks.observation(obs.back()).frame);
-  }
-  if (hi < lo) return best;
-  const int W = hi - lo + 1;
-  if (W < options.min_frames_per_block) return best;
-  std::vector<std::int32_t> C(static_cast<std::size_t>(W) * W, 0);
-  auto at = [&](int a, int b) -> std::int32_t& { return C[static_cast<std::size_t>(a) * W + b]; };
   for (TrackIndex t : block) {
     const Span<std::int32_t> obs = tracks.track_observations(t);
     std::size_t i = 0;
@@ -125,27 +117,28 @@ Rectangle IntervalRectangle(const Tracks& tracks, const std::vector<TrackIndex>&
              tracks.observation(obs[j + 1]).frame == tracks.observation(obs[j]).frame + 1) {
         ++j;
       }
-      ++at(tracks.observation(obs[i]).frame - lo, tracks.observation(obs[j]).frame - lo);
+      runs.emplace_back(tracks.observation(obs[i]).frame, tracks.observation(obs[j]).frame);
+      lo = std::min(lo, runs.back().first);
+      hi = std::max(hi, runs.back().second);
       i = j + 1;
     }
   }
-  // C(a, b) += C(a-1, b) + C(a, b+1) - C(a-1, b+1), a ascending, b descending.
-  for (int a = 0; a < W; ++a) {
-    for (int b = W - 1; b >= 0; --b) {
-      std::int32_t v = at(a, b);
-      if (a > 0) v += at(a - 1, b);
-      if (b + 1 < W) v += at(a, b + 1);
-      if (a > 0 && b + 1 < W) v -= at(a - 1, b + 1);
-      at(a, b) = v;
-    }
-  }
+  if (hi - lo + 1 < options.min_frames_per_block) return best;
   std::int64_t best_area = 0;
-  int best_a = 0, best_b = -1;
-  for (int a = 0; a < W; ++a) {
-    for (int b = a + options.min_frames_per_block - 1; b < W; ++b) {
-      const std::int32_t count = at(a, b);
-      if (count < options.min_tracks_per_block) break;  // C(a, b) falls as b grows
-      const std::int64_t area = static_cast<std::int64_t>(b - a + 1) * count;
+  FrameIndex best_a = 0, best_b = -1;
+  std::vector<FrameIndex> ends;
+  for (FrameIndex a = lo; a <= hi; ++a) {
+    ends.clear();
+    for (const auto& [s, e] : runs) {
+      if (s <= a && a <= e) ends.push_back(e);
+    }
+    std::sort(ends.begin(), ends.end(), std::greater<FrameIndex>());
+    for (std::size_t k = 1; k <= ends.size(); ++k) {
+      const FrameIndex b = ends[k - 1];
+      const int frames = b - a + 1;
+      if (frames < options.min_frames_per_block) break;  // b only falls with k
+      if (static_cast<int>(k) < options.min_tracks_per_block) continue;
+      const std::int64_t area = static_cast<std::int64_t>(frames) * static_cast<std::int64_t>(k);
       if (area > best_area || (area == best_area && b - a > best_b - best_a)) {
         best_area = area;
         best_a = a;
@@ -154,7 +147,7 @@ Rectangle IntervalRectangle(const Tracks& tracks, const std::vector<TrackIndex>&
     }
   }
   if (best_area == 0) return best;
-  const FrameIndex a = lo + best_a, b = lo + best_b;
+  const FrameIndex a = best_a, b = best_b;
   for (TrackIndex t : block) {
     const Span<std::int32_t> obs = tracks.track_observations(t);
     int covered = 0;
@@ -570,12 +563,9 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
                        sorted_errors.end());
       return sorted_errors[sorted_errors.size() / 2];
     };
+    // H maps the block's frame to the global one (X_global ~ H X_block), so
+    // its cameras become M H^-1.
     auto estimate = [&](Mat4* H, Mat4* H_inverse) -> Status {
-      std::vector<Vec4> from, to;
-      for (int j : common) {
-        from.push_back(model.points[j]);
-        to.push_back(global_points.col(model.tracks[j]));
-      }
       if (options.registration == BlockRegistration::kReprojection) {
         std::vector<TrackIndex> common_tracks;
         for (int j : common) common_tracks.push_back(model.tracks[j]);
@@ -583,15 +573,20 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
                                                       model.cameras, common_tracks, global_points);
         if (!g.ok()) return g.status();
         const Eigen::FullPivLU<Mat4> lu(*g);
-        if (!lu.isInvertible()) return Status::Failed("the homography of P^3 is singular");
+        if (!lu.isInvertible()) return Status::Failed("the registration is singular");
         *H_inverse = *g;
         *H = lu.inverse();
         return Status::Ok();
       }
+      std::vector<Vec4> from, to;
+      for (int j : common) {
+        from.push_back(model.points[j]);
+        to.push_back(global_points.col(model.tracks[j]));
+      }
       const Result<Mat4> h = ii::EstimateHomography3D(from, to);
       if (!h.ok()) return h.status();
       const Eigen::FullPivLU<Mat4> lu(*h);
-      if (!lu.isInvertible()) return Status::Failed("the homography of P^3 is singular");
+      if (!lu.isInvertible()) return Status::Failed("the registration is singular");
       *H = *h;
       *H_inverse = lu.inverse();
       return Status::Ok();
@@ -673,7 +668,7 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
       m << (i ? "; " : "") << "block " << unused[i] << ": " << summary.blocks[unused[i]].note;
     }
     if (unused.size() > 5) m << "; …";
-    m << "); their frames and tracks are reached by resection and triangulation";
+    m << "); their frames and tracks are left to resection and triangulation";
     summary.warnings.push_back({"unused_blocks", m.str()});
   }
   for (FrameIndex f = 0; f < F; ++f) summary.factorized_frames += global_cameras[f].allFinite();
@@ -722,29 +717,18 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   *points = std::move(global_points);
 
   if (!summary.unregistered_frames.empty()) {
-    const std::vector<FrameIndex>& u = summary.unregistered_frames;
-    std::vector<char> in_unreached(F, 0);
-    for (FrameIndex f : u) in_unreached[f] = 1;
-    int bridging = 0;
-    for (TrackIndex t = 0; t < N; ++t) {
-      bool seen_in = false, seen_out = false;
-      for (std::int32_t k : tracks.track_observations(t)) {
-        (in_unreached[tracks.observation(k).frame] ? seen_in : seen_out) = true;
-      }
-      bridging += seen_in && seen_out ? 1 : 0;
-    }
     std::ostringstream m;
-    m << method << ": " << u.size() << " of " << F << " frames could not be reached: "
-      << ii::DescribeFrames(tracks, u) << " (no registered block covers "
-      << (u.size() == 1 ? "it" : "them") << " and "
-      << (u.size() == 1 ? "it sees" : "they see") << " fewer than 6 placed points); "
-      << (u.size() == 1 ? "it shares " : "they share ") << bridging
-      << " tracks with the reached frames";
+    m << method << ": " << summary.unregistered_frames.size() << " of " << F
+      << " frames could not be reached (no registered block covers them): "
+      << ii::DescribeUnreachedFrames(tracks, *points, summary.unregistered_frames,
+                                     ii::kMinResectionPoints);
     if (!unused.empty()) m << "; " << unused.size() << " blocks could not be registered";
-    if (bridging < ii::kMinResectionPoints) {
-      m << ": the sequence is (nearly) disconnected there; reconstruct the parts on their own";
-    }
     summary.message = m.str();
+    summary.time_s = elapsed();
+    return summary;
+  }
+  if (const Status placed = ii::CheckPlacedTracks(tracks, failed, method); !placed.ok()) {
+    summary.message = placed.message();
     summary.time_s = elapsed();
     return summary;
   }

@@ -255,6 +255,9 @@ bool IncrementalInitializationOptions::Check(std::string* why) const {
     return fail("max_triangulation_error_px must be > 0 (infinity disables the check)");
   }
   if (sweep_interval < 0) return fail("sweep_interval must be >= 0");
+  if (!(outlier_threshold_px > 0.0)) {
+    return fail("outlier_threshold_px must be > 0 (infinity disables it)");
+  }
   if (final_sweeps < 0) return fail("final_sweeps must be >= 0");
   return true;
 }
@@ -449,39 +452,17 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   *points = std::move(P);
 
   if (!summary.unregistered_frames.empty()) {
-    std::ostringstream m;
-    const std::vector<FrameIndex>& u = summary.unregistered_frames;
-    m << method << ": " << u.size() << " of " << F << " frames could not be reached from the "
-      << "initial pair " << best->a << "-" << best->b << ": " << ii::DescribeFrames(tracks, u)
-      << " see";
-    // How many reconstructed points each sees, and how many tracks they share
-    // with the registered frames at all.
-    std::vector<char> in_unreached(F, 0);
-    for (FrameIndex f : u) in_unreached[f] = 1;
-    int bridging = 0;
-    for (TrackIndex t = 0; t < N; ++t) {
-      bool seen_in = false, seen_out = false;
-      for (std::int32_t k : tracks.track_observations(t)) {
-        (in_unreached[tracks.observation(k).frame] ? seen_in : seen_out) = true;
-      }
-      bridging += seen_in && seen_out ? 1 : 0;
-    }
-    m << " (";
-    for (std::size_t i = 0; i < u.size() && i < 10; ++i) {
-      int seen = 0;
-      for (const Observation& o : tracks.frame_observations(u[i])) {
-        seen += points->col(o.track).allFinite() ? 1 : 0;
-      }
-      m << (i ? ", " : "") << seen;
-    }
-    if (u.size() > 10) m << ", …";
-    m << ") reconstructed points, fewer than the " << options.min_resection_points
-      << " a resection needs; they share " << bridging
-      << " tracks with the registered frames";
-    if (bridging < options.min_resection_points) {
-      m << ": the sequence is (nearly) disconnected there; reconstruct the parts on their own";
-    }
-    summary.message = m.str();
+    summary.message = method + ": " + std::to_string(summary.unregistered_frames.size()) +
+                      " of " + std::to_string(F) + " frames could not be reached from the " +
+                      "initial pair " + std::to_string(best->a) + "-" + std::to_string(best->b) +
+                      ": " +
+                      ii::DescribeUnreachedFrames(tracks, *points, summary.unregistered_frames,
+                                                  options.min_resection_points);
+    summary.time_s = elapsed();
+    return summary;
+  }
+  if (const Status placed = ii::CheckPlacedTracks(tracks, failed, method); !placed.ok()) {
+    summary.message = placed.message();
     summary.time_s = elapsed();
     return summary;
   }

@@ -210,6 +210,69 @@ Status CheckInitializationInput(const Tracks& tracks, int min_tracks, const std:
   return Status::Ok();
 }
 
+std::string DescribeUnreachedFrames(const Tracks& tracks, const Points4& points,
+                                    const std::vector<FrameIndex>& unreached, int min_points) {
+  const int F = tracks.num_frames();
+  std::vector<char> in_unreached(F, 0);
+  for (FrameIndex f : unreached) in_unreached[f] = 1;
+  int bridging = 0;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+    bool seen_in = false, seen_out = false;
+    for (std::int32_t k : tracks.track_observations(t)) {
+      (in_unreached[tracks.observation(k).frame] ? seen_in : seen_out) = true;
+    }
+    bridging += seen_in && seen_out ? 1 : 0;
+  }
+  int too_few = 0;
+  std::vector<int> seen(unreached.size(), 0);
+  for (std::size_t i = 0; i < unreached.size(); ++i) {
+    for (const Observation& o : tracks.frame_observations(unreached[i])) {
+      seen[i] += points.cols() > o.track && points.col(o.track).allFinite() ? 1 : 0;
+    }
+    too_few += seen[i] < min_points ? 1 : 0;
+  }
+  const bool one = unreached.size() == 1;
+  std::ostringstream m;
+  m << DescribeFrames(tracks, unreached) << " (seeing ";
+  for (std::size_t i = 0; i < unreached.size() && i < 10; ++i) {
+    if (i) m << (i + 1 == unreached.size() ? " and " : ", ");
+    m << seen[i];
+  }
+  if (unreached.size() > 10) m << ", …";
+  m << " reconstructed points; ";
+  if (too_few > 0) {
+    m << (one ? "it sees" : std::to_string(too_few) + " see") << " fewer than the " << min_points
+      << " a resection needs";
+  }
+  const int resection_failed = static_cast<int>(unreached.size()) - too_few;
+  if (resection_failed > 0) {
+    m << (too_few > 0 ? ", " : "")
+      << (one ? "it" : std::to_string(resection_failed))
+      << " could not be resected from " << (resection_failed == 1 && one ? "its" : "theirs")
+      << " (a degenerate or inconsistent configuration)";
+  }
+  m << "); " << (one ? "it shares " : "they share ") << bridging
+    << " tracks with the reached frames";
+  if (bridging < kMinResectionPoints) {
+    m << ": the sequence is (nearly) disconnected there; reconstruct the parts on their own";
+  }
+  return m.str();
+}
+
+Status CheckPlacedTracks(const Tracks& tracks, const std::vector<TrackIndex>& failed,
+                         const std::string& method) {
+  int usable = 0, usable_failed = 0;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) usable += tracks.track_length(t) >= 2;
+  for (TrackIndex t : failed) usable_failed += tracks.track_length(t) >= 2;
+  if (2 * usable_failed <= usable) return Status::Ok();
+  return Status::Failed(method + ": " + std::to_string(usable_failed) + " of " +
+                        std::to_string(usable) +
+                        " tracks could not be triangulated from the cameras (their rays "
+                        "coincide): the frames have no baseline between them (repeated "
+                        "images, a camera rotating about its centre) or the configuration is "
+                        "degenerate");
+}
+
 std::vector<double> PixelScales(const HartleyNormalization& normalization) {
   std::vector<double> scales(normalization.num_frames());
   for (FrameIndex f = 0; f < normalization.num_frames(); ++f) {

@@ -56,7 +56,7 @@ std::vector<std::vector<std::pair<FrameIndex, int>>> SharedTrackCounts(const Tra
 // added where they differ from the index).
 std::string DescribeFrames(const Tracks& tracks, const std::vector<FrameIndex>& frames,
                            int max_listed = 10);
-// A frame range list for groups: "0–14" style when contiguous.
+// A frame set as ranges: "0-14, 20, 22-25".
 std::string DescribeFrameSet(const std::vector<FrameIndex>& frames);
 
 // What every initializer needs of its input, checked before any work:
@@ -66,6 +66,20 @@ std::string DescribeFrameSet(const std::vector<FrameIndex>& frames);
 // shared tracks (else the status names the groups). `method` starts messages.
 Status CheckInitializationInput(const Tracks& tracks, int min_tracks, const std::string& method,
                                 std::vector<FrameIndex>* weak_frames);
+
+// Why the frames `unreached` got no camera: "frames 15, 16 and 17 (seeing 3,
+// 0 and 0 reconstructed points; 3 see fewer than the 6 a resection needs);
+// they share 3 tracks with the reached frames: the sequence is (nearly)
+// disconnected there; reconstruct the parts on their own". `points` holds the
+// placed points (NaN columns for the others).
+std::string DescribeUnreachedFrames(const Tracks& tracks, const Points4& points,
+                                    const std::vector<FrameIndex>& unreached, int min_points);
+
+// Failed when more than half of the tracks seen twice could not be
+// triangulated: the cameras then do not determine the points (coincident
+// centres, a degenerate configuration) and the result is no start.
+Status CheckPlacedTracks(const Tracks& tracks, const std::vector<TrackIndex>& failed,
+                         const std::string& method);
 
 // Per-frame scale of the normalization (normalized = scale · pixels + shift):
 // an error e in normalized coordinates is e / scale pixels.

@@ -68,7 +68,7 @@ INSTANTIATE_TEST_SUITE_P(
                       RealSet{"oxford_dinosaur_trimmed/dinosaur_trimmed.measurements.txt", 1.114493, 1.3103},
                       RealSet{"oxford_library/library.measurements.txt", 0, 0.2079},
                       RealSet{"oxford_merton1/merton_1.measurements.txt", 0, 0.1340},
-                      RealSet{"bal_ladybug49/problem-49-7776-pre.txt.bz2", 0, 0.7561}),
+                      RealSet{"bal_ladybug49/problem-49-7776-pre.txt.bz2", 0, 0.7136}),
     [](const auto& info) {
       std::string name = info.param.path;
       name = name.substr(name.find('/') + 1);

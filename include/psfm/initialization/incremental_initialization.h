@@ -14,11 +14,13 @@
 //     Hartley-normalized coordinates) and linear triangulation of the shared
 //     tracks;
 //  3. repeatedly the frame seeing the most reconstructed points is resected
-//     (linear DLT, by default inside RANSAC over 6-point samples), and the
-//     tracks it makes visible in >= 2 registered frames are triangulated when
-//     well conditioned and consistent with every view;
-//     every linear estimate is polished on its reprojection error, and every
-//     few frames one resection–intersection sweep re-estimates everything;
+//     (linear DLT, by default inside RANSAC over 6-point samples), the tracks
+//     it makes visible in >= 2 registered frames are triangulated when well
+//     conditioned and consistent with every view, and the points it sees are
+//     triangulated again with it; beyond the textbook loop, every linear
+//     estimate is polished on its own reprojection error, and every few frames
+//     one resection–intersection sweep re-estimates everything (the drift of
+//     long sequences otherwise grows without bound);
 //  4. every frame is resected once more from all the points, and every track
 //     triangulated once more from all its views.
 //
@@ -94,9 +96,11 @@ struct IncrementalInitializationOptions {
   // re-triangulated. Bounds the drift of long sequences (and spreads the error
   // of closing a loop) at O(observations) a sweep; 0 = never.
   int sweep_interval = 5;
-  // In sweeps, a triangulation drops (one at a time, worst first, while more
-  // than two remain) the views farther than this from the point (pixels);
-  // infinity = least squares on every view.
+  // In sweeps (the final ones too), a triangulation drops (one at a time,
+  // worst first, while more than two remain) the views farther than this from
+  // the point (pixels); infinity = least squares on every view. Worth setting
+  // (e.g. 16) on data with gross outliers: they then no longer pull the
+  // points; on clean data it raises the least-squares cost of the start.
   double outlier_threshold_px = std::numeric_limits<double>::infinity();
   // Sweeps once every frame is registered (the final re-resection of every
   // frame and re-triangulation of every track); 0 = none.
@@ -107,8 +111,8 @@ struct IncrementalInitializationOptions {
   // columns for tracks not triangulated yet) and which frames are registered:
   // the place for a few iterations of the bilinear method or of bundle
   // adjustment between additions. It may change cameras of registered frames
-  // and points (a point set to NaN is triangulated again when possible), not
-  // the sizes. Empty by default.
+  // and points (a point set to NaN is triangulated again by a later addition
+  // or sweep), not the sizes. Empty by default.
   std::function<void(Cameras* cameras, Points4* points, const std::vector<char>& frame_registered)>
       refine;
 
