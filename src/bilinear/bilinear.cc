@@ -12,33 +12,7 @@
 #include "psfm/core/parallel.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
-
-namespace psfm {
-namespace {
-
-// The exact smallest eigenpair of a small symmetric matrix, by Eigen's dense
-// solver; the sign follows the warm start so that extrapolation between
-// iterates compares like with like. (Faster certified fixed-size kernels are
-// the next step: docs/bilinear.md.)
-template <int N>
-struct SmallestEigenpair {
-  Eigen::Matrix<double, N, 1> vector;
-  double value = 0;
-};
-template <int N>
-SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>& A,
-                                              const Eigen::Matrix<double, N, 1>* warm) {
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, N, N>> eig(A);
-  SmallestEigenpair<N> out;
-  out.vector = eig.eigenvectors().col(0);
-  out.value = eig.eigenvalues()(0);
-  if (warm && warm->dot(out.vector) < 0) out.vector = -out.vector;
-  return out;
-}
-
-}  // namespace
-}  // namespace psfm
-
+#include "psfm/linalg/symmetric_eigen.h"
 
 namespace psfm {
 
