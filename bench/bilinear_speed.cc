@@ -6,9 +6,12 @@
 // million observation-iterations per second. Conditioning and extrapolation
 // are timed separately (on, as by default, and off: the paper's iteration).
 //
-//   bench_bilinear_speed [--iterations 30]
+// Each also with the portable kernels (PSFM_SIMD=portable) for the ratio.
+//
+//   bench_bilinear_speed [--iterations 30] [--repeats 3]
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -26,9 +29,10 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int iterations = 30;
+  int iterations = 30, repeats = 3;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::string(argv[i]) == "--iterations") iterations = std::atoi(argv[i + 1]);
+    if (std::string(argv[i]) == "--repeats") repeats = std::atoi(argv[i + 1]);
   }
   struct Case {
     const char* name;
@@ -37,7 +41,18 @@ int main(int argc, char** argv) {
   };
   const std::vector<Case> cases = {{"teddy-bear size", 192, 2480, 1000.0 / 2480},
                                    {"dinosaur size", 36, 4983, 0.0916}};
-  std::printf("case,frames,tracks,observations,threads,variant,ms_per_iteration,Mobs_iter_per_s\n");
+  struct Config {
+    int threads;
+    bool paper;
+    bool portable;  // the portable kernels instead of AVX2 (PSFM_SIMD=portable)
+  };
+  std::vector<Config> configs;
+  for (int threads : {1, 2}) {
+    for (bool paper : {true, false}) {
+      for (bool portable : {false, true}) configs.push_back({threads, paper, portable});
+    }
+  }
+  std::printf("case,frames,tracks,observations,threads,variant,kernels,ms_per_iteration,Mobs_iter_per_s\n");
   for (const Case& c : cases) {
     psfm::RingSceneOptions options;
     options.num_frames = c.frames;
@@ -45,16 +60,26 @@ int main(int argc, char** argv) {
     options.visible_fraction = c.visible;
     options.noise_px = 0.5;
     const psfm::SyntheticScene scene = psfm::MakeRingScene(options, 1);
-    for (int threads : {1, 2}) {
-      for (bool paper : {true, false}) {
+    // Every configuration once per round, rounds repeated: the least median
+    // over the rounds, so that load from other processes, which only slows
+    // runs down, touches all configurations alike.
+    std::vector<double> best(configs.size(), 1e300);
+    for (int round = 0; round < repeats; ++round) {
+      for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+        const Config& config = configs[ci];
+        if (config.portable) {
+          setenv("PSFM_SIMD", "portable", 1);
+        } else {
+          unsetenv("PSFM_SIMD");
+        }
         psfm::Cameras cameras = scene.cameras;
         psfm::Points4 points = psfm::HomogeneousPoints(scene.points);
         psfm::BilinearOptions bilinear;
         bilinear.max_iterations = iterations;
         bilinear.function_tolerance = 0;
-        bilinear.num_threads = threads;
+        bilinear.num_threads = config.threads;
         bilinear.record_reprojection_errors = false;
-        if (paper) {
+        if (config.paper) {
           bilinear.conditioning_interval = 0;
           bilinear.extrapolation = false;
         }
@@ -66,13 +91,18 @@ int main(int argc, char** argv) {
           return psfm::CallbackReturn::kContinue;
         };
         psfm::RunBilinear(bilinear, scene.tracks, &cameras, &points);
-        const double ms = Median(per_iteration);
-        const double p = static_cast<double>(scene.tracks.num_observations());
-        std::printf("%s,%d,%d,%.0f,%d,%s,%.3f,%.1f\n", c.name, c.frames, c.tracks, p, threads,
-                    paper ? "paper" : "default", ms, p / (ms * 1e3));
-        std::fflush(stdout);
+        best[ci] = std::min(best[ci], Median(per_iteration));
       }
     }
+    unsetenv("PSFM_SIMD");
+    for (std::size_t ci = 0; ci < configs.size(); ++ci) {
+      const Config& config = configs[ci];
+      const double p = static_cast<double>(scene.tracks.num_observations());
+      std::printf("%s,%d,%d,%.0f,%d,%s,%s,%.3f,%.1f\n", c.name, c.frames, c.tracks, p,
+                  config.threads, config.paper ? "paper" : "default",
+                  config.portable ? "portable" : "avx2", best[ci], p / (best[ci] * 1e3));
+    }
+    std::fflush(stdout);
   }
   return 0;
 }

@@ -13,6 +13,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/linalg/symmetric_eigen.h"
+#include "bilinear_kernels.h"
 
 namespace psfm {
 
@@ -61,22 +62,28 @@ Vec12 AsVector(const Mat34& M) {
 }
 
 // The unknowns in normalized coordinates: unit 12-vectors m_i, unit 4-vectors P_j.
+using Cameras12 = std::vector<Vec12, Eigen::aligned_allocator<Vec12>>;
 struct Iterate {
-  std::vector<Vec12, Eigen::aligned_allocator<Vec12>> m;
+  Cameras12 m;  // contiguous: the kernels read them as 12 doubles a camera
   std::vector<Vec4, Eigen::aligned_allocator<Vec4>> P;
 };
 
 class BilinearProblem {
  public:
   BilinearProblem(const Tracks& tracks, const HartleyNormalization& normalization, int threads)
-      : tracks_(tracks), pool_(threads) {
-    p_.resize(static_cast<std::size_t>(tracks.num_observations()));
-    p_norm2_.resize(p_.size());
+      : tracks_(tracks), pool_(threads), kernels_(bilinear_kernels::SelectKernels()) {
     const Span<Observation> obs = tracks.observations();
-    for (std::size_t k = 0; k < obs.size(); ++k) {
+    const std::size_t p = obs.size();
+    frame_track_.resize(p);
+    frame_pw_.resize(4 * p);
+    frame_pp_.resize(6 * p);
+    p_norm2_.resize(p);
+    for (std::size_t k = 0; k < p; ++k) {
       const Vec3 q = normalization.transform(obs[k].frame) * Vec3(obs[k].x, obs[k].y, 1.0);
       p_norm2_[k] = q.squaredNorm();
-      p_[k] = q.normalized();
+      const Vec3 unit = q.normalized();
+      frame_track_[k] = obs[k].track;
+      for (int a = 0; a < 3; ++a) frame_pw_[4 * k + a] = unit(a);
     }
     frame_begin_.resize(tracks.num_frames() + 1);
     std::int64_t offset = 0;
@@ -85,56 +92,68 @@ class BilinearProblem {
       offset += tracks.frame_size(f);
     }
     frame_begin_[tracks.num_frames()] = offset;
-    w_.assign(p_.size(), 1.0);
+    track_begin_.resize(tracks.num_tracks() + 1);
+    track_frame_.resize(p);
+    track_pw_.resize(4 * p);
+    position_.resize(p);
+    std::int64_t t = 0;
+    for (TrackIndex j = 0; j < tracks.num_tracks(); ++j) {
+      track_begin_[j] = t;
+      for (std::int32_t k : tracks.track_observations(j)) {
+        position_[k] = static_cast<std::int32_t>(t);
+        track_frame_[t] = obs[k].frame;
+        ++t;
+      }
+    }
+    track_begin_[tracks.num_tracks()] = t;
+    for (std::size_t k = 0; k < p; ++k) SetWeight(static_cast<std::int64_t>(k), 1.0);
     point_energy_.resize(tracks.num_tracks());
     frame_cost_.resize(tracks.num_frames());
     frame_energy_.resize(tracks.num_frames());
+    track_energy_.resize(p);
+    gram_.resize(12 * static_cast<std::size_t>(tracks.num_frames()));
   }
 
   int num_frames() const { return tracks_.num_frames(); }
   int num_tracks() const { return tracks_.num_tracks(); }
 
-  // Camera step for frames [begin, end): m_i ← argmin over unit m of mᵀ C_iᵀC_i m,
-  // C_iᵀC_i = I₃ ⊗ S − Σ_j q qᵀ with S = Σ_j P_j P_jᵀ and q = p ⊗ P_j.
+  // Camera step: m_i ← argmin over unit m of mᵀ C_iᵀC_i m, C_iᵀC_i = I₃ ⊗ S −
+  // Σ_j w (p pᵀ) ⊗ (P_j P_jᵀ) with S = Σ_j w P_j P_jᵀ (unit p). With
+  // only_nonfinite, just the cameras the start lacks, from the points it has.
   void CameraStep(Iterate* x, bool only_nonfinite) {
+    std::vector<Vec4, Eigen::aligned_allocator<Vec4>> known;
+    if (only_nonfinite) {  // points the start lacks count for nothing
+      known = x->P;
+      for (Vec4& P : known) {
+        if (!P.allFinite()) P.setZero();
+      }
+    }
+    const double* points = (only_nonfinite ? known : x->P).data()->data();
     pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t i = begin; i < end; ++i) {
         if (only_nonfinite && x->m[i].allFinite()) continue;
-        // Σ_j w (p pᵀ) ⊗ (P Pᵀ) through its 6 x 10 distinct products: the upper
-        // triangles of p pᵀ and of P Pᵀ, accumulated as an outer product (plain
-        // arrays: the compiler vectorizes the 10-wide rows).
-        alignas(32) double T[6][10] = {};
+        const std::int64_t first = frame_begin_[i], count = frame_begin_[i + 1] - first;
         int used = 0;
-        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
-          const Vec4& P = x->P[tracks_.observation(k).track];
-          if (!P.allFinite()) continue;
-          ++used;
-          const Vec3& p = p_[k];
-          const double w = w_[k];
-          const double PP[10] = {w * P(0) * P(0), w * P(0) * P(1), w * P(0) * P(2), w * P(0) * P(3),
-                                 w * P(1) * P(1), w * P(1) * P(2), w * P(1) * P(3), w * P(2) * P(2),
-                                 w * P(2) * P(3), w * P(3) * P(3)};
-          const double pp[6] = {p(0) * p(0), p(0) * p(1), p(0) * p(2),
-                                p(1) * p(1), p(1) * p(2), p(2) * p(2)};
-          for (int c = 0; c < 6; ++c) {
-            for (int a = 0; a < 10; ++a) T[c][a] += pp[c] * PP[a];
-          }
+        for (std::int64_t k = first; k < first + count; ++k) {
+          used += only_nonfinite ? x->P[frame_track_[k]].allFinite() : 1;
         }
         // 11 degrees of freedom, 2 equations a point: fewer than 6 leave the camera undetermined.
         if (used < 6) continue;
-        // C_iᵀC_i = I₃ ⊗ S − Σ (p pᵀ) ⊗ (P Pᵀ), S = Σ P Pᵀ = Σ |p|² P Pᵀ (unit p).
+        alignas(64) double T[6 * 12];
+        kernels_.camera_normal_products(&frame_pp_[6 * first], &frame_track_[first], points,
+                                               count, T);
         static constexpr int kPair[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
         static constexpr int kSym[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
         double S[10];
-        for (int a = 0; a < 10; ++a) S[a] = T[0][a] + T[3][a] + T[5][a];
+        for (int a = 0; a < 10; ++a) S[a] = T[0 * 12 + a] + T[3 * 12 + a] + T[5 * 12 + a];
         Mat12 A;
         for (int r = 0; r < 3; ++r) {
           for (int c = 0; c < 3; ++c) {
-            const int pc = kPair[r][c];
+            const double* Tpc = T + 12 * kPair[r][c];
             for (int a = 0; a < 4; ++a) {
               for (int b = 0; b < 4; ++b) {
                 const int ab = kSym[a][b];
-                A(4 * r + a, 4 * c + b) = (r == c ? S[ab] : 0.0) - T[pc][ab];
+                A(4 * r + a, 4 * c + b) = (r == c ? S[ab] : 0.0) - Tpc[ab];
               }
             }
           }
@@ -147,39 +166,40 @@ class BilinearProblem {
     });
   }
 
-  // Point step for all tracks: P_j ← argmin over unit P of Pᵀ D_jᵀD_j P,
-  // D_jᵀD_j = Σ_i G_i − r rᵀ with G_i = M_iᵀ M_i and r = M_iᵀ p.
+  // Point step: P_j ← argmin over unit P of Pᵀ D_jᵀD_j P, D_jᵀD_j = Σ_i w (G_i
+  // − r rᵀ) with G_i = M_iᵀ M_i and r = M_iᵀ p. With only_nonfinite, just the
+  // points the start lacks, from the cameras it has.
   void PointStep(Iterate* x, bool only_nonfinite) {
-    std::vector<std::array<double, 10>> G10(num_frames());  // distinct entries of M_iᵀ M_i
-    std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
-    finite_.resize(num_frames());
+    Cameras12 cameras;
+    if (only_nonfinite) {  // cameras the start lacks count for nothing
+      cameras = x->m;
+      for (Vec12& m : cameras) {
+        if (!m.allFinite()) m.setZero();
+      }
+    }
+    const Cameras12& m = only_nonfinite ? cameras : x->m;
     for (int i = 0; i < num_frames(); ++i) {
-      M[i] = AsMatrix(x->m[i]);
-      finite_[i] = M[i].allFinite();
-      const Mat4 G = M[i].transpose() * M[i];
-      G10[i] = {G(0, 0), G(0, 1), G(0, 2), G(0, 3), G(1, 1), G(1, 2), G(1, 3), G(2, 2), G(2, 3), G(3, 3)};
+      const Mat34 M = AsMatrix(m[i]);
+      const Mat4 G = M.transpose() * M;
+      const double g[12] = {G(0, 0), G(0, 1), G(0, 2), G(0, 3), G(1, 1), G(1, 2),
+                            G(1, 3), G(2, 2), G(2, 3), G(3, 3), 0.0,     0.0};
+      std::copy(g, g + 12, &gram_[12 * i]);
     }
     pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t j = begin; j < end; ++j) {
         if (only_nonfinite && x->P[j].allFinite()) continue;
-        // Σ_i w (G_i − r rᵀ) on the 10 distinct entries of the symmetric 4x4.
-        double D10[10] = {};
+        const std::int64_t first = track_begin_[j], count = track_begin_[j + 1] - first;
         int used = 0;
-        for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) {
-          const FrameIndex i = tracks_.observation(k).frame;
-          if (!finite_[i]) continue;
-          ++used;
-          const Vec4 r = M[i].transpose() * p_[k];
-          const double w = w_[k];
-          const double* g = G10[i].data();
-          const double rr[10] = {r(0) * r(0), r(0) * r(1), r(0) * r(2), r(0) * r(3), r(1) * r(1),
-                                 r(1) * r(2), r(1) * r(3), r(2) * r(2), r(2) * r(3), r(3) * r(3)};
-          for (int a = 0; a < 10; ++a) D10[a] += w * (g[a] - rr[a]);
+        for (std::int64_t t = first; t < first + count; ++t) {
+          used += only_nonfinite ? x->m[track_frame_[t]].allFinite() : 1;
         }
+        if (used < 2) continue;  // one view does not fix a point
+        double D10[10];
+        kernels_.point_normal_products(&track_frame_[first], &track_pw_[4 * first],
+                                              m.data()->data(), gram_.data(), count, D10);
         Mat4 D;
         D << D10[0], D10[1], D10[2], D10[3], D10[1], D10[4], D10[5], D10[6], D10[2], D10[5], D10[7],
             D10[8], D10[3], D10[6], D10[8], D10[9];
-        if (used < 2) continue;  // one view does not fix a point
         const Vec4 warm = x->P[j];
         const SmallestEigenpair<4> e =
             ComputeSmallestEigenpair<4>(D, warm.allFinite() ? &warm : nullptr);
@@ -189,48 +209,35 @@ class BilinearProblem {
   }
 
   // E, summed per frame in a fixed order so that the total is the same for
-  // any thread count (the frame's observations are contiguous in memory).
-  double Cost(const Iterate& x) {
+  // any thread count. With `energies`, also the mean |M_i P_j|² over each
+  // frame's and each track's observations (collapse detection), in the same
+  // pass.
+  double Cost(const Iterate& x, bool energies = false) {
+    const double* points = x.P.data()->data();
     pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t i = begin; i < end; ++i) {
-        const Mat34 Mi = AsMatrix(x.m[i]);
-        double cost = 0.0;
-        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
-          const Vec3 MP = Mi * x.P[tracks_.observation(k).track];
-          cost += w_[k] * p_[k].cross(MP).squaredNorm();
-        }
-        frame_cost_[i] = cost;
+        const std::int64_t first = frame_begin_[i], count = frame_begin_[i + 1] - first;
+        double energy = 0.0;
+        frame_cost_[i] = kernels_.frame_cost(
+            &frame_track_[first], &frame_pw_[4 * first], x.m[i].data(), points, count,
+            &position_[first], energies ? track_energy_.data() : nullptr, &energy);
+        if (energies) frame_energy_[i] = count > 0 ? energy / static_cast<double>(count) : 0.0;
       }
     });
+    if (energies) {
+      pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
+        for (std::int64_t j = begin; j < end; ++j) {
+          double energy = 0.0;
+          for (std::int64_t t = track_begin_[j]; t < track_begin_[j + 1]; ++t) energy += track_energy_[t];
+          point_energy_[j] = energy / static_cast<double>(track_begin_[j + 1] - track_begin_[j]);
+        }
+      });
+    }
     double total = 0.0;
     for (double c : frame_cost_) total += c;
     return total;
   }
-
-  // Mean |M_i P_j|² over each frame's and each track's observations, for
-  // collapse detection.
-  void DepthEnergies(const Iterate& x) {
-    obs_energy_.resize(p_.size());
-    pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t i = begin; i < end; ++i) {
-        const Mat34 Mi = AsMatrix(x.m[i]);
-        double energy = 0.0;
-        for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
-          obs_energy_[k] = (Mi * x.P[tracks_.observation(k).track]).squaredNorm();
-          energy += obs_energy_[k];
-        }
-        const double count = static_cast<double>(frame_begin_[i + 1] - frame_begin_[i]);
-        frame_energy_[i] = count > 0 ? energy / count : 0.0;
-      }
-    });
-    pool_.ParallelFor(num_tracks(), [&](std::int64_t begin, std::int64_t end) {
-      for (std::int64_t j = begin; j < end; ++j) {
-        double energy = 0.0;
-        for (std::int32_t k : tracks_.track_observations(static_cast<TrackIndex>(j))) energy += obs_energy_[k];
-        point_energy_[j] = energy / tracks_.track_length(static_cast<TrackIndex>(j));
-      }
-    });
-  }
+  // Of the last Cost(x, true).
   const std::vector<double>& frame_energies() const { return frame_energy_; }
   const std::vector<double>& point_energies() const { return point_energy_; }
 
@@ -242,30 +249,45 @@ class BilinearProblem {
   // weighs each observation by its depth² and so rewards points sinking into
   // camera kernels (Mahamud §6).
   void Reweight(const Iterate& x) {
-    std::vector<Mat34, Eigen::aligned_allocator<Mat34>> M(num_frames());
-    for (int i = 0; i < num_frames(); ++i) M[i] = AsMatrix(x.m[i]);
     pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t i = begin; i < end; ++i) {
+        const Mat34 M = AsMatrix(x.m[i]);
         for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
-          const Vec3 MP = M[i] * x.P[tracks_.observation(k).track];
+          const Vec3 MP = M * x.P[frame_track_[k]];
           // Depths near zero (a point near a camera's principal plane) would get
           // unbounded weights: cap at 1e6 times that of a ray along the axis.
-          w_[k] = p_norm2_[k] / std::max(MP(2) * MP(2), 1e-6 * MP.squaredNorm() + 1e-300);
+          SetWeight(k, p_norm2_[k] / std::max(MP(2) * MP(2), 1e-6 * MP.squaredNorm() + 1e-300));
         }
       }
     });
   }
 
-
  private:
+  // The weight of frame-ordered observation k, in all three copies.
+  void SetWeight(std::int64_t k, double w) {
+    const double* q = &frame_pw_[4 * k];
+    frame_pw_[4 * k + 3] = w;
+    const double pp[6] = {q[0] * q[0], q[0] * q[1], q[0] * q[2], q[1] * q[1], q[1] * q[2], q[2] * q[2]};
+    for (int c = 0; c < 6; ++c) frame_pp_[6 * k + c] = w * pp[c];
+    double* r = &track_pw_[4 * static_cast<std::int64_t>(position_[k])];
+    for (int a = 0; a < 4; ++a) r[a] = q[a];
+  }
+
   const Tracks& tracks_;
   ThreadPool pool_;
-  std::vector<Vec3, Eigen::aligned_allocator<Vec3>> p_;  // unit normalized image points
-  std::vector<double> p_norm2_;  // |p|² before the scaling to unit norm
-  std::vector<char> finite_;     // per frame, in the point step
-  std::vector<double> w_;        // per-observation weights of E (1: the paper's E)
+  const bilinear_kernels::Kernels& kernels_;
+  // Frame order (that of Tracks): track index; unit normalized point and weight
+  // (p0, p1, p2, w); w (p pᵀ) upper triangle; |p|² before the scaling to unit norm.
+  std::vector<std::int32_t> frame_track_;
+  std::vector<double> frame_pw_, frame_pp_, p_norm2_;
   std::vector<std::int64_t> frame_begin_;
-  std::vector<double> point_energy_, frame_cost_, frame_energy_, obs_energy_;
+  // Track order: frame index and (p0, p1, p2, w); position_[k]: the track-order
+  // slot of frame-ordered observation k.
+  std::vector<std::int32_t> track_frame_, position_;
+  std::vector<double> track_pw_;
+  std::vector<std::int64_t> track_begin_;
+  std::vector<double> gram_;  // per frame, the 10 entries of M_iᵀ M_i, padded to 12
+  std::vector<double> point_energy_, frame_cost_, frame_energy_, track_energy_;
 };
 
 // Re-chooses the projective frame so that Σ_j P_j P_jᵀ / n = I: P ← H P,
@@ -358,9 +380,10 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   };
 
   if (options.depth_reweighting) problem.Reweight(x);
-  double cost = problem.Cost(x);
+  double cost = problem.Cost(x, true);
   std::optional<int> warned_at;
-  auto record = [&](int iteration, bool with_errors) {
+  // energies_current: the last Cost pass with energies was of x itself.
+  auto record = [&](int iteration, bool with_errors, bool energies_current) {
     IterationRecord r;
     r.iteration = iteration;
     r.cost = cost;
@@ -378,7 +401,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     if (options.observer) options.observer(r, pixel_cameras, pixel_points);
     Cameras normalized_cameras(m);
     for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
-    problem.DepthEnergies(x);
+    if (!energies_current) problem.Cost(x, true);
     const CollapseMeasures collapse = MeasureCollapseFromEnergies(
         problem.frame_energies(), problem.point_energies(), normalized_cameras,
         options.trivial.point_quantile);
@@ -392,7 +415,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   };
 
   summary.initial_cost = cost;
-  bool stopped = record(0, true) == CallbackReturn::kStop;
+  bool stopped = record(0, true, true) == CallbackReturn::kStop;
   summary.termination = Termination::kMaxIterations;
   Iterate previous = x;
   bool have_previous = false;
@@ -407,7 +430,8 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     problem.CameraStep(&x, false);
     if (options.record_half_steps) summary.camera_step_costs.push_back(problem.Cost(x));
     problem.PointStep(&x, false);
-    cost = problem.Cost(x);
+    cost = problem.Cost(x, true);
+    bool energies_current = true;
 
     if (options.extrapolation && have_previous) {
       ++summary.extrapolations_tried;
@@ -417,6 +441,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
         ++summary.extrapolations_accepted;
         x = std::move(y);
         cost = extrapolated;
+        energies_current = false;
         omega = std::min(2.0 * omega, options.max_extrapolation);
       } else {
         omega = 1.0;
@@ -425,8 +450,8 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     summary.iterations = k;
     const bool last = k == options.max_iterations;
     const bool converged = std::abs(before - cost) <= options.function_tolerance * before;
-    stopped = record(k, options.record_reprojection_errors || last || converged) ==
-              CallbackReturn::kStop;
+    stopped = record(k, options.record_reprojection_errors || last || converged,
+                     energies_current) == CallbackReturn::kStop;
     if (stopped) {
       summary.termination = Termination::kUserStopped;
       break;

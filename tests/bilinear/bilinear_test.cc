@@ -114,6 +114,31 @@ TEST(Bilinear, SameResultForAnyThreadCount) {
   EXPECT_EQ(p1, p2);
 }
 
+// The AVX2 kernels and the portable ones compute the same sums in other
+// orders: the iterations agree to rounding (on a CPU without AVX2 both runs use
+// the portable kernels and agree exactly).
+TEST(Bilinear, VectorizedKernelsAgreeWithPortableOnes) {
+  const SyntheticScene scene = Ring(8, 0.5, 30, 500);
+  Cameras c0;
+  Points4 p0;
+  PerturbedTruth(scene, 0.05, &c0, &p0);
+  BilinearOptions options;
+  options.max_iterations = 25;
+  Cameras c1 = c0, c2 = c0;
+  Points4 p1 = p0, p2 = p0;
+  const BilinearSummary a = RunBilinear(options, scene.tracks, &c1, &p1);
+  setenv("PSFM_SIMD", "portable", 1);
+  const BilinearSummary b = RunBilinear(options, scene.tracks, &c2, &p2);
+  unsetenv("PSFM_SIMD");
+  ASSERT_EQ(a.history.size(), b.history.size());
+  for (std::size_t k = 0; k < a.history.size(); ++k) {
+    EXPECT_NEAR(a.history[k].cost, b.history[k].cost, 1e-9 * b.history[k].cost) << k;
+  }
+  EXPECT_NEAR(a.history.back().normalized_cost_px, b.history.back().normalized_cost_px,
+              1e-9 * b.history.back().normalized_cost_px);
+  EXPECT_EQ(a.extrapolations_accepted, b.extrapolations_accepted);
+}
+
 TEST(Bilinear, FillsMissingCamerasAndPointsFromTheOthers) {
   const SyntheticScene scene = Ring(9, 0.0);
   Cameras cameras;
