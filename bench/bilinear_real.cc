@@ -7,6 +7,7 @@
 //   bench_bilinear_real [DATA_DIR] [--iterations 1000]
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,8 @@ int main(int argc, char** argv) {
       options.function_tolerance = 0;
       options.extrapolation = v.extrapolation;
       options.conditioning_interval = v.conditioning;
+      // The paper's iteration has no safeguard either.
+      if (v.conditioning == 0) options.max_reprojection_growth = std::numeric_limits<double>::infinity();
       const psfm::BilinearSummary s = psfm::RunBilinear(options, *tracks, &cameras, &points);
       auto at = [&](int k) {
         return k < static_cast<int>(s.history.size()) ? s.history[k].normalized_cost_px : NAN;

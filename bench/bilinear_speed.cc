@@ -11,6 +11,7 @@
 //   bench_bilinear_speed [--iterations 30] [--repeats 3]
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -82,6 +83,7 @@ int main(int argc, char** argv) {
         if (config.paper) {
           bilinear.conditioning_interval = 0;
           bilinear.extrapolation = false;
+          bilinear.max_reprojection_growth = std::numeric_limits<double>::infinity();
         }
         std::vector<double> per_iteration;
         double last = 0;

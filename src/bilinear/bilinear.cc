@@ -27,6 +27,7 @@ bool BilinearOptions::Check(std::string* why) const {
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (conditioning_interval < 0) return fail("conditioning_interval must be >= 0");
   if (!(max_extrapolation >= 1)) return fail("max_extrapolation must be >= 1");
+  if (!(max_reprojection_growth > 1)) return fail("max_reprojection_growth must be > 1 (infinity: off)");
   return trivial.Check(why);
 }
 
@@ -109,6 +110,13 @@ class BilinearProblem {
     for (std::size_t k = 0; k < p; ++k) SetWeight(static_cast<std::int64_t>(k), 1.0);
     point_energy_.resize(tracks.num_tracks());
     frame_cost_.resize(tracks.num_frames());
+    frame_reprojection_.resize(tracks.num_frames());
+    // Normalization scales pixels isotropically: an error of e normalized units is e / s pixels.
+    pixels_per_unit2_.resize(tracks.num_frames());
+    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+      const double scale = normalization.transform(f)(0, 0);
+      pixels_per_unit2_[f] = 1.0 / (scale * scale);
+    }
     frame_energy_.resize(tracks.num_frames());
     track_energy_.resize(p);
     gram_.resize(12 * static_cast<std::size_t>(tracks.num_frames()));
@@ -217,10 +225,11 @@ class BilinearProblem {
     pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t i = begin; i < end; ++i) {
         const std::int64_t first = frame_begin_[i], count = frame_begin_[i + 1] - first;
-        double energy = 0.0;
+        double energy = 0.0, reprojection = 0.0;
         frame_cost_[i] = kernels_.frame_cost(
             &frame_track_[first], &frame_pw_[4 * first], x.m[i].data(), points, count,
-            &position_[first], energies ? track_energy_.data() : nullptr, &energy);
+            &position_[first], energies ? track_energy_.data() : nullptr, &energy, &reprojection);
+        frame_reprojection_[i] = reprojection * pixels_per_unit2_[i];
         if (energies) frame_energy_[i] = count > 0 ? energy / static_cast<double>(count) : 0.0;
       }
     });
@@ -233,10 +242,20 @@ class BilinearProblem {
         }
       });
     }
-    double total = 0.0;
+    double total = 0.0, reprojection = 0.0;
     for (double c : frame_cost_) total += c;
+    for (double r : frame_reprojection_) reprojection += r;
+    const double p = static_cast<double>(frame_track_.size());
+    normalized_cost_px_ = std::sqrt(reprojection / (2.0 * p));
+    // 0/0 (a point at a camera's centre) is as bad as a point on its principal plane.
+    if (!(normalized_cost_px_ <= std::numeric_limits<double>::infinity())) {
+      normalized_cost_px_ = std::numeric_limits<double>::infinity();
+    }
     return total;
   }
+  // The normalized cost √(Σ|r|² / 2p) in pixels of the iterate of the last
+  // Cost pass: the same figure as ReprojectionStats', from the same pass as E.
+  double normalized_cost_px() const { return normalized_cost_px_; }
   // Of the last Cost(x, true).
   const std::vector<double>& frame_energies() const { return frame_energy_; }
   const std::vector<double>& point_energies() const { return point_energy_; }
@@ -288,6 +307,8 @@ class BilinearProblem {
   std::vector<std::int64_t> track_begin_;
   std::vector<double> gram_;  // per frame, the 10 entries of M_iᵀ M_i, padded to 12
   std::vector<double> point_energy_, frame_cost_, frame_energy_, track_energy_;
+  std::vector<double> frame_reprojection_, pixels_per_unit2_;
+  double normalized_cost_px_ = 0.0;
 };
 
 // Re-chooses the projective frame so that Σ_j P_j P_jᵀ / n = I: P ← H P,
@@ -381,12 +402,14 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
 
   if (options.depth_reweighting) problem.Reweight(x);
   double cost = problem.Cost(x, true);
+  double cost_px = problem.normalized_cost_px();
   std::optional<int> warned_at;
   // energies_current: the last Cost pass with energies was of x itself.
   auto record = [&](int iteration, bool with_errors, bool energies_current) {
     IterationRecord r;
     r.iteration = iteration;
     r.cost = cost;
+    r.normalized_cost_px = cost_px;
     Cameras pixel_cameras;
     Points4 pixel_points;
     if (with_errors || options.observer) to_pixels(x, &pixel_cameras, &pixel_points);
@@ -417,6 +440,10 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   summary.initial_cost = cost;
   bool stopped = record(0, true, true) == CallbackReturn::kStop;
   summary.termination = Termination::kMaxIterations;
+  // The iterate with the lowest normalized cost, for the safeguard.
+  Iterate best = x;
+  double best_px = cost_px, best_cost = cost;
+  int best_iteration = 0;
   Iterate previous = x;
   bool have_previous = false;
   double omega = 1.0;
@@ -431,6 +458,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     if (options.record_half_steps) summary.camera_step_costs.push_back(problem.Cost(x));
     problem.PointStep(&x, false);
     cost = problem.Cost(x, true);
+    cost_px = problem.normalized_cost_px();
     bool energies_current = true;
 
     if (options.extrapolation && have_previous) {
@@ -441,6 +469,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
         ++summary.extrapolations_accepted;
         x = std::move(y);
         cost = extrapolated;
+        cost_px = problem.normalized_cost_px();
         energies_current = false;
         omega = std::min(2.0 * omega, options.max_extrapolation);
       } else {
@@ -454,6 +483,24 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
                      energies_current) == CallbackReturn::kStop;
     if (stopped) {
       summary.termination = Termination::kUserStopped;
+      break;
+    }
+    if (cost_px < best_px) {
+      best = x;
+      best_px = cost_px;
+      best_cost = cost;
+      best_iteration = k;
+    } else if (!(cost_px <= options.max_reprojection_growth * best_px)) {
+      summary.warnings.push_back(
+          {"reprojection_growth",
+           "iteration " + std::to_string(k) + ": normalized cost " + std::to_string(cost_px) +
+               " px, above " + std::to_string(options.max_reprojection_growth) +
+               " times the lowest (" + std::to_string(best_px) + " px at iteration " +
+               std::to_string(best_iteration) + "): stopped, the iterate of iteration " +
+               std::to_string(best_iteration) + " returned"});
+      x = best;
+      cost = best_cost;
+      summary.termination = Termination::kSafeguard;
       break;
     }
     if (converged) {
@@ -470,6 +517,20 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
         cost = problem.Cost(x);
       }
     }
+  }
+  summary.returned_iteration = summary.iterations;
+  if (summary.termination == Termination::kSafeguard) {
+    // A last record repeats the returned iterate's, so that history.back()
+    // always describes what the caller gets.
+    summary.returned_iteration = best_iteration;
+    IterationRecord r = summary.history[static_cast<std::size_t>(best_iteration)];
+    r.time_s = Seconds(start);
+    summary.history.push_back(r);
+    problem.Cost(x, true);
+    Cameras normalized_cameras(m);
+    for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
+    summary.collapse = MeasureCollapseFromEnergies(problem.frame_energies(), problem.point_energies(),
+                                                   normalized_cameras, options.trivial.point_quantile);
   }
   if (!std::isfinite(summary.history.back().mean_error_px)) {
     Cameras c;

@@ -46,8 +46,8 @@ void PointNormalProducts(const std::int32_t* frame, const double* pw, const doub
 
 double FrameCost(const std::int32_t* track, const double* pw, const double* m,
                  const double* points, std::int64_t count, const std::int32_t* position,
-                 double* energy, double* energy_sum) {
-  double cost = 0.0, total = 0.0;
+                 double* energy, double* energy_sum, double* reprojection_sq) {
+  double cost = 0.0, total = 0.0, reprojection = 0.0;
   for (std::int64_t k = 0; k < count; ++k) {
     const double* P = points + 4 * static_cast<std::int64_t>(track[k]);
     const double* q = pw + 4 * k;
@@ -59,6 +59,10 @@ double FrameCost(const std::int32_t* track, const double* pw, const double* m,
     const double c1 = q[2] * MP[0] - q[0] * MP[2];
     const double c2 = q[0] * MP[1] - q[1] * MP[0];
     cost += q[3] * (c0 * c0 + c1 * c1 + c2 * c2);
+    // (p_xy (MP)_z − (MP)_xy p_z) / (p_z (MP)_z): one division, not two.
+    const double dx = q[0] * MP[2] - MP[0] * q[2], dy = q[1] * MP[2] - MP[1] * q[2];
+    const double den = q[2] * MP[2];
+    reprojection += (dx * dx + dy * dy) / (den * den);
     if (energy) {
       const double e = MP[0] * MP[0] + MP[1] * MP[1] + MP[2] * MP[2];
       energy[position[k]] = e;
@@ -66,6 +70,7 @@ double FrameCost(const std::int32_t* track, const double* pw, const double* m,
     }
   }
   if (energy_sum) *energy_sum = total;
+  *reprojection_sq = reprojection;
   return cost;
 }
 

@@ -35,12 +35,15 @@ struct Kernels {
   // row) into D10 (overwritten). G12: the 10 entries of each G_i, padded to 12.
   void (*point_normal_products)(const std::int32_t* frame, const double* pw, const double* cameras,
                                 const double* G12, std::int64_t count, double* D10);
-  // A frame's share of E, Σ w |p × M P|², and, when `energy` is not null,
-  // |M P|² of each observation written to energy[position[k]] (its slot in
-  // track order), with their sum in *energy_sum.
+  // A frame's share of E, Σ w |p × M P|²; in *reprojection_sq the sum of the
+  // squared reprojection errors in the frame's normalized coordinates,
+  // |p_xy / p_z − (M P)_xy / (M P)_z|² (infinite for a point on the principal
+  // plane); and, when `energy` is not null, |M P|² of each observation written
+  // to energy[position[k]] (its slot in track order), with their sum in
+  // *energy_sum.
   double (*frame_cost)(const std::int32_t* track, const double* pw, const double* m,
                        const double* points, std::int64_t count, const std::int32_t* position,
-                       double* energy, double* energy_sum);
+                       double* energy, double* energy_sum, double* reprojection_sq);
   const char* name;
 };
 

@@ -86,11 +86,11 @@ PSFM_AVX2 void PointNormalProducts(const std::int32_t* frame, const double* pw,
 
 PSFM_AVX2 double FrameCost(const std::int32_t* track, const double* pw, const double* m,
                            const double* points, std::int64_t count, const std::int32_t* position,
-                           double* energy, double* energy_sum) {
+                           double* energy, double* energy_sum, double* reprojection_sq) {
   // The columns of M (lane 3 zero), so that M P is four multiply-adds.
   __m256d col[4];
   for (int a = 0; a < 4; ++a) col[a] = _mm256_setr_pd(m[a], m[4 + a], m[8 + a], 0.0);
-  __m256d cost = _mm256_setzero_pd();
+  __m256d cost = _mm256_setzero_pd(), reprojection = _mm256_setzero_pd();
   double total = 0.0;
   for (std::int64_t k = 0; k < count; ++k) {
     const double* P = points + 4 * static_cast<std::int64_t>(track[k]);
@@ -104,6 +104,11 @@ PSFM_AVX2 double FrameCost(const std::int32_t* track, const double* pw, const do
     const __m256d m_yzx = _mm256_permute4x64_pd(MP, 0xC9), m_zxy = _mm256_permute4x64_pd(MP, 0xD2);
     const __m256d cross = _mm256_fmsub_pd(q_yzx, m_zxy, _mm256_mul_pd(q_zxy, m_yzx));
     cost = _mm256_fmadd_pd(_mm256_permute4x64_pd(q, 0xFF), _mm256_mul_pd(cross, cross), cost);
+    // Lanes 0-1: p_xy (MP)_z − (MP)_xy p_z, over (p_z (MP)_z)² (lanes 2-3 unread).
+    const __m256d qz = _mm256_permute4x64_pd(q, 0xAA), mz = _mm256_permute4x64_pd(MP, 0xAA);
+    const __m256d d = _mm256_fmsub_pd(q, mz, _mm256_mul_pd(MP, qz));
+    const __m256d den = _mm256_mul_pd(qz, mz);
+    reprojection = _mm256_add_pd(reprojection, _mm256_div_pd(_mm256_mul_pd(d, d), _mm256_mul_pd(den, den)));
     if (energy) {
       const __m256d e2 = _mm256_mul_pd(MP, MP);
       const __m128d lo = _mm256_castpd256_pd128(e2), hi = _mm256_extractf128_pd(e2, 1);
@@ -113,6 +118,8 @@ PSFM_AVX2 double FrameCost(const std::int32_t* track, const double* pw, const do
     }
   }
   alignas(32) double lanes[4];
+  _mm256_store_pd(lanes, reprojection);
+  *reprojection_sq = lanes[0] + lanes[1];
   _mm256_store_pd(lanes, cost);
   if (energy_sum) *energy_sum = total;
   return (lanes[0] + lanes[1]) + lanes[2];

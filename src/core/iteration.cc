@@ -8,6 +8,7 @@ const char* ToString(Termination termination) {
     case Termination::kConverged: return "converged";
     case Termination::kMaxIterations: return "max_iterations";
     case Termination::kUserStopped: return "user_stopped";
+    case Termination::kSafeguard: return "safeguard";
     case Termination::kFailed: return "failed";
   }
   return "unknown";

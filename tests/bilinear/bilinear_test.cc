@@ -139,6 +139,26 @@ TEST(Bilinear, VectorizedKernelsAgreeWithPortableOnes) {
   EXPECT_EQ(a.extrapolations_accepted, b.extrapolations_accepted);
 }
 
+// The normalized cost every record carries comes from the pass that computes
+// E; it must be ReprojectionStats' figure.
+TEST(Bilinear, RecordedNormalizedCostIsTheReprojectionStatsOne) {
+  const SyntheticScene scene = Ring(9, 1.0, 20, 300);
+  Cameras cameras;
+  Points4 points;
+  PerturbedTruth(scene, 0.02, &cameras, &points);
+  BilinearOptions options;
+  options.max_iterations = 10;
+  options.record_reprojection_errors = false;
+  std::vector<double> recorded, measured;
+  options.observer = [&](const IterationRecord& r, const Cameras& c, const Points4& p) {
+    recorded.push_back(r.normalized_cost_px);
+    measured.push_back(ReprojectionStats(scene.tracks, c, p).normalized_cost_px);
+  };
+  RunBilinear(options, scene.tracks, &cameras, &points);
+  ASSERT_EQ(recorded.size(), measured.size());
+  for (std::size_t k = 0; k < recorded.size(); ++k) EXPECT_NEAR(recorded[k], measured[k], 1e-9 * measured[k]);
+}
+
 TEST(Bilinear, FillsMissingCamerasAndPointsFromTheOthers) {
   const SyntheticScene scene = Ring(9, 0.0);
   Cameras cameras;

@@ -6,6 +6,7 @@
 #include "psfm/bilinear/bilinear.h"
 
 #include <iostream>
+#include <limits>
 
 #include "psfm/core/validation.h"
 #include "psfm/eval/reprojection.h"
@@ -57,10 +58,43 @@ TEST_P(BilinearRealData, NoCollapseAndNearTheOptimum) {
   EXPECT_LE(final_cost, 1.25 * at_200) << "drifted between iterations 200 and 1000";
 }
 
+// The unwrap-mosaic boy (Rav-Acha et al.'s "Unwrap Mosaics") tracks a
+// non-rigid scene: the incremental start fits it to 1.62 px, and minimizing
+// the algebraic E from there sinks points toward camera centres at once (5.6 px
+// after one iteration, 640 px after ten, a collapsed frame by 50). The
+// safeguard stops at the first such step and returns the best iterate.
+TEST(BilinearRealDataSafeguard, StopsBeforeTheNonRigidBoyCollapses) {
+  const char* path = "unwrap_mosaic_boy/um_boy.measurements.txt";
+  PSFM_REQUIRE_SHARED_DATA(path);
+  Result<RawTracks> raw = io::ReadRawTracks(testing::SharedDataPath(path));
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
+  ASSERT_TRUE(tracks.ok());
+  Cameras cameras;
+  Points4 points;
+  ASSERT_TRUE(RunIncrementalInitialization({}, *tracks, &cameras, &points).IsSolutionUsable());
+  const double start = ReprojectionStats(*tracks, cameras, points).normalized_cost_px;
+  BilinearOptions options;
+  options.max_iterations = 1000;
+  options.function_tolerance = 0;
+  const BilinearSummary s = RunBilinear(options, *tracks, &cameras, &points);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  EXPECT_EQ(s.termination, Termination::kSafeguard);
+  ASSERT_FALSE(s.warnings.empty());
+  EXPECT_EQ(s.warnings.back().code, "reprojection_growth");
+  EXPECT_FALSE(s.collapse.collapsed(options.trivial));
+  const double final_cost = ReprojectionStats(*tracks, cameras, points).normalized_cost_px;
+  EXPECT_LE(final_cost, start * (1 + 1e-12));
+  EXPECT_DOUBLE_EQ(s.history.back().normalized_cost_px, final_cost);
+  // Without it, the paper's iteration collapses (the measure of the issue).
+  options.max_reprojection_growth = std::numeric_limits<double>::infinity();
+  options.max_iterations = 50;
+  const BilinearSummary plain = RunBilinear(options, *tracks, &cameras, &points);
+  EXPECT_GT(plain.history.back().normalized_cost_px, 10 * start);
+}
+
 // after_200: measured with the defaults (conditioning every iteration,
-// extrapolation, no reweighting). Not here: unwrap_mosaic_boy, tracks of a
-// non-rigid scene (Rav-Acha et al.'s "Unwrap Mosaics"), which no projective
-// camera model explains; the incremental start ends at 396 px on it.
+// extrapolation, no reweighting, the safeguard, which never fires on these).
 INSTANTIATE_TEST_SUITE_P(
     Sets, BilinearRealData,
     ::testing::Values(RealSet{"oxford_house/house.measurements.txt", 0.441660, 0.512},

@@ -48,7 +48,20 @@ struct BilinearOptions {
   double max_extrapolation = 8.0;  // cap on ω (doubled on success, reset on failure)
   // Record E after each camera pass too (one more O(p) pass per iteration).
   bool record_half_steps = false;
+  // Mean and max reprojection errors in every record (one more pass over the
+  // observations per iteration); the normalized cost is recorded regardless.
   bool record_reprojection_errors = true;
+  // E is algebraic: it weighs each observation by its depth², and lower E can
+  // be had by sinking a frame's points toward its camera centre (Mahamud §6)
+  // while their reprojection errors grow without bound — on tracks that no
+  // projective model fits well (the non-rigid unwrap-mosaic boy: 1.6 → 640 px
+  // in 10 iterations) the iterates head there at once. Stop as soon as the
+  // normalized cost exceeds this multiple of the lowest of the run, and return
+  // the iterate that had the lowest (termination kSafeguard, warning
+  // `reprojection_growth`). Infinity: never (the paper's algorithm). E's own
+  // rise of the normalized cost from a pixel-optimal start is ≤ 1.2× on the
+  // shared real sets (docs/bilinear.md).
+  double max_reprojection_growth = 2.0;
   TrivialSolutionOptions trivial;
   IterationCallback callback;
   IterateObserver observer;
@@ -77,6 +90,9 @@ struct BilinearSummary {
   int cameras_filled = 0;  // given as non-finite, estimated by a camera step first
   int points_filled = 0;   // given as non-finite, estimated by a point step first
   CollapseMeasures collapse;
+  // The iteration whose iterate was returned: `iterations`, except after the
+  // safeguard (the one with the lowest normalized cost).
+  int returned_iteration = 0;
   std::vector<Warning> warnings;
   double time_s = 0.0;
 

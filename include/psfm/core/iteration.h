@@ -39,6 +39,7 @@ enum class Termination {
   kConverged,      // a stopping tolerance was met
   kMaxIterations,  // the iteration cap was reached first
   kUserStopped,    // a callback asked to stop
+  kSafeguard,      // a safeguard stopped a run heading somewhere bad; the best iterate is kept
   kFailed,         // no usable result; the summary's message says why
 };
 const char* ToString(Termination termination);
