@@ -59,4 +59,22 @@ Mat3 CrossProductMatrix(const Vec3& v) {
   return m;
 }
 
+void CanonicCameras(const Mat3& F, Mat34* P1, Mat34* P2) {
+  PSFM_CHECK(P1 != nullptr && P2 != nullptr);
+  const Vec3 e2 = EpipoleInSecondView(F);
+  *P1 = Mat34::Zero();
+  P1->leftCols<3>().setIdentity();
+  P2->leftCols<3>() = CrossProductMatrix(e2) * F;
+  P2->col(3) = e2;
+}
+
+Mat3 FundamentalFromCameras(const Mat34& P1, const Mat34& P2) {
+  Eigen::JacobiSVD<Mat34> svd(P1, Eigen::ComputeFullV);
+  const Vec4 C1 = svd.matrixV().col(3);
+  const Eigen::Matrix<double, 4, 3> pinv =
+      P1.transpose() * (P1 * P1.transpose()).inverse();
+  const Mat3 F = CrossProductMatrix(P2 * C1) * P2 * pinv;
+  return F / F.norm();
+}
+
 }  // namespace psfm

@@ -19,6 +19,14 @@ Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::v
 Vec3 EpipoleInFirstView(const Mat3& F);
 Vec3 EpipoleInSecondView(const Mat3& F);
 
+// The canonic camera pair of F (Hartley & Zisserman, Result 9.14; Bartoli §5):
+// P1 = [I | 0], P2 = [[e2]x F | e2], with e2 the epipole of the second view.
+// Any pair with this F differs from it by a 4 x 4 homography.
+void CanonicCameras(const Mat3& F, Mat34* P1, Mat34* P2);
+
+// F of a camera pair (x2ᵀ F x1 = 0): [e2]x P2 P1⁺, e2 = P2 C1, unit norm.
+Mat3 FundamentalFromCameras(const Mat34& P1, const Mat34& P2);
+
 // Skew-symmetric [v]x with [v]x w = v x w.
 Mat3 CrossProductMatrix(const Vec3& v);
 
