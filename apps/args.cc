@@ -1,5 +1,6 @@
 #include "args.h"
 
+#include <cmath>
 #include <sstream>
 
 #include "psfm/io/text_input.h"
@@ -25,6 +26,16 @@ void ArgParser::AddInt(const std::string& name, int* value, const std::string& m
                        const std::string& help) {
   options_.push_back({name, metavar, help,
                       [value](const std::string& v) { return io::ParseInt(v, value); }});
+}
+
+void ArgParser::AddDouble(const std::string& name, double* value, const std::string& metavar,
+                          const std::string& help) {
+  options_.push_back({name, metavar, help, [value](const std::string& v) {
+                        double parsed = 0.0;
+                        if (!io::ParseDouble(v, &parsed) || !std::isfinite(parsed)) return false;
+                        *value = parsed;
+                        return true;
+                      }});
 }
 
 const ArgParser::Option* ArgParser::Find(const std::string& name) const {

@@ -18,6 +18,9 @@ class ArgParser {
                  const std::string& help);
   void AddInt(const std::string& name, int* value, const std::string& metavar,
               const std::string& help);
+  // Finite numbers only.
+  void AddDouble(const std::string& name, double* value, const std::string& metavar,
+                 const std::string& help);
 
   // False with `error` set on unknown options, missing or malformed values.
   // `help_requested` is set for -h/--help.

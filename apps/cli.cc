@@ -206,10 +206,23 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   bool quiet = false, verbose = false;
   std::string methods;
   for (const std::string& m : ReconstructionOptions::Methods()) methods += (methods.empty() ? "" : ", ") + m;
-  parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default affine; sturm-triggs and factorization need complete tracks)");
+  parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default auto: the best route for the data, ending in bundle adjustment; affine, sturm-triggs and factorization need complete tracks)");
   parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
   parser.AddString("init", &options.initialization, "I",
-                   "start of the bilinear method: incremental (default) or blockwise");
+                   "start of the bilinear method and of bundle adjustment: incremental (default), "
+                   "blockwise or two-view");
+  std::string gauge = ToString(options.bundle_adjustment.gauge);
+  parser.AddString("gauge", &gauge, "G",
+                   "bundle adjustment gauge: ortho (default, Bartoli's minimal parameters), free, "
+                   "normalized or parfree");
+  std::string loss = ToString(options.bundle_adjustment.loss);
+  parser.AddString("loss", &loss, "L", "bundle adjustment robust loss: none (default), huber or cauchy");
+  parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
+                   "scale of the robust loss, pixels of reprojection error (default 1)");
+  std::string linear_solver = ToString(options.bundle_adjustment.linear_solver);
+  parser.AddString("linear-solver", &linear_solver, "S",
+                   "bundle adjustment linear solver: dense_schur, sparse_schur or iterative_schur "
+                   "(default " + linear_solver + ")");
   int drop_last = 0;
   parser.AddInt("drop-last", &drop_last, "K",
                 "drop the last K observations of every track (Mahamud 5.4), then tracks "
@@ -242,6 +255,19 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
       options.initial_depths == InitialDepths::kGiven) {
     err << "psfm reconstruct: --initial-depths must be unit or epipolar, not '" << initial_depths
         << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseGauge(gauge, &options.bundle_adjustment.gauge)) {
+    err << "psfm reconstruct: --gauge must be ortho, free, normalized or parfree, not '" << gauge << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseRobustLoss(loss, &options.bundle_adjustment.loss)) {
+    err << "psfm reconstruct: --loss must be none, huber or cauchy, not '" << loss << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseBundleLinearSolver(linear_solver, &options.bundle_adjustment.linear_solver)) {
+    err << "psfm reconstruct: --linear-solver must be dense_schur, sparse_schur or "
+           "iterative_schur, not '" << linear_solver << "'\n";
     return kExitUsage;
   }
   if (!options.Check(&error)) {

@@ -50,7 +50,7 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
     m << "affine factorization needs tracks seen in every frame: " << summary.complete_tracks
       << " of " << tracks.num_tracks() << " tracks are complete (" << 100.0 * tracks.missing_fraction()
       << " % of the data is missing), fewer than " << options.min_complete_tracks
-      << "; use a method for missing data (--method bilinear)";
+      << "; use a method for missing data (--method auto or bilinear)";
     summary.message = m.str();
     return summary;
   }
@@ -102,7 +102,7 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
     } else {
       summary.failed_tracks = static_cast<int>(incomplete.size());
     }
-    m << "; a missing-data method (--method bilinear) uses every track";
+    m << "; a missing-data method (--method auto or bilinear) uses every track";
     summary.warnings.push_back({"missing_data", m.str()});
   }
 

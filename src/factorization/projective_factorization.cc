@@ -170,7 +170,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
     out << "the factorization methods need every track in every frame, but "
         << tracks.CompleteTracks().size() << " of " << n << " tracks are complete ("
         << 100.0 * tracks.missing_fraction()
-        << " % of the data is missing); use the bilinear method (--method bilinear), which "
+        << " % of the data is missing); use the default route (--method auto) or the bilinear method (--method bilinear), which "
            "handles missing data";
     summary.message = out.str();
     return summary;

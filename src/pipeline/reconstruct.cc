@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "psfm/factorization/affine_factorization.h"
@@ -9,11 +11,12 @@
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
+#include "psfm/initialization/two_view_initialization.h"
 
 namespace psfm {
 
 std::vector<std::string> ReconstructionOptions::Methods() {
-  return {"affine", "sturm-triggs", "factorization", "bilinear"};
+  return {"auto", "ba", "affine", "sturm-triggs", "factorization", "bilinear"};
 }
 
 bool ReconstructionOptions::Check(std::string* why) const {
@@ -29,9 +32,12 @@ bool ReconstructionOptions::Check(std::string* why) const {
   }
   if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
-  if (initialization != "incremental" && initialization != "blockwise") {
-    return fail("unknown initialization '" + initialization + "' (incremental, blockwise)");
+  if (initialization != "incremental" && initialization != "blockwise" &&
+      initialization != "two-view") {
+    return fail("unknown initialization '" + initialization + "' (incremental, blockwise, two-view)");
   }
+  std::string ba_why;
+  if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }
@@ -54,8 +60,10 @@ std::string ReconstructionSummary::BriefReport() const {
 
 std::string ReconstructionSummary::FullReport() const {
   std::ostringstream out;
+  if (!route.empty()) out << "route: " << route << "\n";
   for (const StageSummary& s : stages) {
-    out << s.name << " (" << s.method << "): " << ToString(s.termination) << " after "
+    out << s.name << " (" << s.method << (s.start.empty() ? "" : ", from " + s.start)
+        << "): " << ToString(s.termination) << " after "
         << s.iterations << " iterations, " << s.time_s << " s, normalized cost "
         << s.stats.normalized_cost_px << " px, mean " << s.stats.mean_px << " px, max "
         << s.stats.max_px << " px";
@@ -91,6 +99,43 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
       if (options.callback) options.callback(r);
     }
   };
+  if (method == "two-view") {
+    stage.name = "initialization";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    const TwoViewInitializationSummary s = RunTwoViewInitialization(
+        TwoViewInitializationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
+    stage.termination = s.termination;
+    stage.message = s.message;
+    stage.time_s = s.time_s;
+    if (s.IsSolutionUsable()) {
+      IterationRecord r;
+      const ErrorStats stats =
+          ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+      r.normalized_cost_px = stats.normalized_cost_px;
+      r.mean_error_px = stats.mean_px;
+      r.max_error_px = stats.max_px;
+      r.time_s = s.time_s;
+      stage.history = {r};
+    }
+    report_records();
+    return stage;
+  }
+  if (method == "bundle_adjustment") {
+    stage.name = "bundle_adjustment";
+    BundleAdjustmentOptions b = options.bundle_adjustment;
+    stage.method = ToString(b.gauge);
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    if (options.max_iterations >= 0) b.max_iterations = options.max_iterations;
+    b.num_threads = options.num_threads;
+    b.callback = options.callback;
+    const BundleAdjustmentSummary s =
+        RunBundleAdjustment(b, tracks, &reconstruction->cameras, &reconstruction->points);
+    take(s);
+    if (stage.message.empty()) stage.message = s.ceres_message;
+    stage.history = s.history;
+    stage.iterations = s.iterations;
+    return stage;
+  }
   if (method == "affine" || method == "blockwise" || method == "incremental") {
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
@@ -156,15 +201,51 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();
 
-  // The bilinear method refines what an initialization for missing data gives.
   std::vector<std::string> stages;
-  if (options.method == "bilinear") {
+  if (options.method == "auto") {
+    const std::int64_t cells =
+        static_cast<std::int64_t>(tracks.num_frames()) * tracks.num_tracks();
+    const bool complete = tracks.num_observations() == cells;
+    std::ostringstream route;
+    if (complete) {
+      stages = {"factorization", "bundle_adjustment"};
+      route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
+               "bundle adjustment (" << ToString(options.bundle_adjustment.gauge) << ")";
+    } else {
+      stages = {options.initialization, "bilinear", "bundle_adjustment"};
+      const double missing = 100.0 * (1.0 - static_cast<double>(tracks.num_observations()) /
+                                                 static_cast<double>(std::max<std::int64_t>(cells, 1)));
+      route << "auto: " << static_cast<int>(std::round(missing)) << " % missing data, so the "
+            << options.initialization << " initialization, the bilinear method (Mahamud Table IV), "
+            << "then bundle adjustment (" << ToString(options.bundle_adjustment.gauge)
+            << ") from the better of the two";
+    }
+    summary.route = route.str();
+  } else if (options.method == "bilinear") {
     stages = {options.initialization, "bilinear"};
+  } else if (options.method == "ba") {
+    stages = {options.initialization, "bundle_adjustment"};
   } else {
     stages = {options.method};
   }
+  if (summary.route.empty()) {
+    for (const std::string& s : stages) summary.route += (summary.route.empty() ? "" : ", ") + s;
+  }
+  // The lowest normalized cost so far: where bundle adjustment starts. The
+  // bilinear E is algebraic and can end above a start that already minimized
+  // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
+  Reconstruction best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  std::string best_stage;
   for (const std::string& method : stages) {
+    std::string started_from;
+    if (method == "bundle_adjustment" && !summary.stages.empty() &&
+        best_cost < summary.stages.back().stats.normalized_cost_px) {
+      *reconstruction = best;
+      started_from = best_stage;
+    }
     StageSummary stage = RunStage(options, method, tracks, reconstruction, &summary.warnings);
+    stage.start = started_from;
     if (stage.termination == Termination::kFailed) {
       summary.stages.push_back(stage);
       summary.message = stage.message;
@@ -172,6 +253,11 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       return summary;
     }
     stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+    if (stage.stats.normalized_cost_px < best_cost) {
+      best_cost = stage.stats.normalized_cost_px;
+      best = *reconstruction;
+      best_stage = stage.name;
+    }
     summary.stages.push_back(stage);
     if (stage.termination == Termination::kUserStopped) break;
   }

@@ -77,6 +77,7 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
     io::Json stage = io::Json::MakeObject();
     stage["name"] = s.name;
     stage["method"] = s.method;
+    if (!s.start.empty()) stage["start"] = s.start;
     stage["iterations"] = s.iterations;
     stage["termination"] = ToString(s.termination);
     stage["message"] = s.message;
@@ -98,6 +99,7 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
     stage["history"] = std::move(history);
     stages.push_back(std::move(stage));
   }
+  report["route"] = summary.route;
   report["stages"] = std::move(stages);
   io::Json final_errors = ErrorStatsJson(summary.final_stats);
   if (summary.has_resected_stats) final_errors["resected"] = ErrorStatsJson(summary.resected_stats);

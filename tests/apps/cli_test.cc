@@ -46,32 +46,72 @@ TEST(Cli, ReconstructsTheBundledSampleWithoutInput) {
   EXPECT_NEAR(input.at("missing_fraction").as_number(), 1 - 1675.0 / (3 * 717), 1e-12);
   EXPECT_EQ(input.at("dropped_tracks").as_number(), 0);
   EXPECT_EQ(input.at("dropped_observations").as_number(), 0);
-  ASSERT_EQ(report.at("stages").size(), 1u);
-  const io::Json& stage = report.at("stages")[0];
-  for (const char* key : {"name", "method", "iterations", "termination", "time_s",
-                          "normalized_cost_px", "mean_error_px", "max_error_px", "history"}) {
-    EXPECT_TRUE(stage.contains(key)) << key;
+  // The default (auto) route on missing data: initialization, bilinear, BA.
+  EXPECT_THAT(report.at("route").as_string(), HasSubstr("missing data"));
+  ASSERT_EQ(report.at("stages").size(), 3u);
+  const std::vector<std::string> names = {"initialization", "bilinear", "bundle_adjustment"};
+  for (std::size_t k = 0; k < 3; ++k) {
+    const io::Json& stage = report.at("stages")[k];
+    for (const char* key : {"name", "method", "iterations", "termination", "time_s",
+                            "normalized_cost_px", "mean_error_px", "max_error_px", "history"}) {
+      EXPECT_TRUE(stage.contains(key)) << key;
+    }
+    EXPECT_EQ(stage.at("name").as_string(), names[k]);
+    ASSERT_GE(stage.at("history").size(), 1u);
+    for (const char* key : {"iteration", "cost", "normalized_cost_px", "mean_error_px",
+                            "max_error_px", "time_s"}) {
+      EXPECT_TRUE(stage.at("history")[0].contains(key)) << key;
+    }
   }
-  EXPECT_EQ(stage.at("method").as_string(), "affine");
-  ASSERT_GE(stage.at("history").size(), 1u);
-  for (const char* key : {"iteration", "cost", "normalized_cost_px", "mean_error_px",
-                          "max_error_px", "time_s"}) {
-    EXPECT_TRUE(stage.at("history")[0].contains(key)) << key;
-  }
+  EXPECT_EQ(report.at("stages")[2].at("method").as_string(), "ortho");
   for (const char* key : {"normalized_cost_px", "mean_error_px", "max_error_px"}) {
     ASSERT_TRUE(report.at("final").at(key).is_number()) << key;
   }
+  // Oxford's own reconstruction of Merton I has normalized cost 0.1185 px.
+  EXPECT_LE(report.at("final").at("normalized_cost_px").as_number(), 0.1185);
   EXPECT_TRUE(report.at("warnings").is_array());
   EXPECT_TRUE(report.at("total_time_s").is_number());
-  // Merton I has 22 % missing data: the affine method says what it did.
-  bool warned = false;
-  for (const io::Json& w : report.at("warnings").as_array()) warned |= w.at("code").as_string() == "missing_data";
-  EXPECT_TRUE(warned);
 
   Result<Cameras> cameras = io::ReadCameras(dir + "/cameras.txt");
   ASSERT_TRUE(cameras.ok()) << cameras.status().ToString();
   EXPECT_EQ(cameras->size(), 3u);
   EXPECT_TRUE(testing::PathExists(dir + "/points.ply"));
+}
+
+TEST(Cli, AffineMethodSaysWhatItDidWithMissingData) {
+  const std::string dir = testing::TempDir("out");
+  const Output r = RunCli({"reconstruct", "--quiet", "--method", "affine", "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  const io::Json report = ReadJson(dir + "/report.json");
+  ASSERT_EQ(report.at("stages").size(), 1u);
+  EXPECT_EQ(report.at("stages")[0].at("method").as_string(), "affine");
+  // Merton I has 22 % missing data: the affine method says what it did.
+  bool warned = false;
+  for (const io::Json& w : report.at("warnings").as_array()) warned |= w.at("code").as_string() == "missing_data";
+  EXPECT_TRUE(warned);
+}
+
+TEST(Cli, BundleAdjustmentOptionsAreCheckedByName) {
+  const std::string dir = testing::TempDir("out");
+  Output r = RunCli({"reconstruct", "--quiet", "--gauge", "sideways", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  EXPECT_THAT(r.err, HasSubstr("--gauge must be ortho, free, normalized or parfree"));
+  r = RunCli({"reconstruct", "--quiet", "--loss", "l1", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  EXPECT_THAT(r.err, HasSubstr("--loss"));
+  r = RunCli({"reconstruct", "--quiet", "--loss-scale", "nan", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  r = RunCli({"reconstruct", "--quiet", "--linear-solver", "magic", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  EXPECT_THAT(r.err, HasSubstr("--linear-solver"));
+  for (const char* gauge : {"free", "normalized", "parfree"}) {
+    r = RunCli({"reconstruct", "--quiet", "--method", "ba", "--gauge", gauge, "--loss", "huber",
+                "--loss-scale", "2", "--out", dir});
+    ASSERT_EQ(r.code, kExitOk) << gauge << ": " << r.err;
+    const io::Json report = ReadJson(dir + "/report.json");
+    ASSERT_EQ(report.at("stages").size(), 2u);
+    EXPECT_EQ(report.at("stages")[1].at("method").as_string(), gauge);
+  }
 }
 
 TEST(Cli, ReportOptionMovesTheReport) {
@@ -124,9 +164,9 @@ TEST(Cli, MissingDataBeyondTheAffineMethodFailsWithAPointer) {
   PSFM_REQUIRE_SHARED_DATA("oxford_house/house.measurements.txt");
   const std::string dir = testing::TempDir("house");
   const Output r = RunCli({"reconstruct", testing::SharedDataPath("oxford_house/house.measurements.txt"),
-                           "--out", dir});
+                           "--method", "affine", "--out", dir});
   EXPECT_EQ(r.code, kExitFailure);
-  EXPECT_THAT(r.err, HasSubstr("--method bilinear"));
+  EXPECT_THAT(r.err, HasSubstr("--method auto or bilinear"));
   // The report still says what happened.
   const io::Json report = ReadJson(dir + "/report.json");
   EXPECT_FALSE(report.at("success").as_bool());

@@ -102,7 +102,7 @@ TEST(AffineFactorization, TooFewCompleteTracksFailsAndPointsToBilinear) {
   EXPECT_FALSE(s.IsSolutionUsable());
   EXPECT_EQ(s.termination, Termination::kFailed);
   EXPECT_THAT(s.message, HasSubstr("5 of 20 tracks are complete"));
-  EXPECT_THAT(s.message, HasSubstr("--method bilinear"));
+  EXPECT_THAT(s.message, HasSubstr("--method auto or bilinear"));
 }
 
 TEST(AffineFactorization, OptionsCheck) {

@@ -1,5 +1,7 @@
 #include "psfm/pipeline/reconstruct.h"
 
+#include "psfm/eval/reprojection.h"
+#include "psfm/geometry/camera.h"
 #include "psfm/synthetic/scenes.h"
 #include "support/test_support.h"
 
@@ -9,6 +11,7 @@ namespace {
 TEST(Reconstruct, AffineOnCompleteSyntheticData) {
   const SyntheticScene scene = MakeMahamudScene({}, 3);
   ReconstructionOptions options;
+  options.method = "affine";
   int calls = 0;
   options.callback = [&](const IterationRecord&) {
     ++calls;
@@ -27,13 +30,59 @@ TEST(Reconstruct, AffineOnCompleteSyntheticData) {
   EXPECT_THAT(summary.FullReport(), ::testing::HasSubstr("initialization (affine)"));
 }
 
+// The default route on complete data: the convergent factorization, then
+// bundle adjustment, which ends at or below the factorization's cost and at
+// or below the cost of the truth.
+TEST(Reconstruct, AutoOnCompleteDataFactorizesThenAdjusts) {
+  const SyntheticScene scene = MakeMahamudScene({}, 4);
+  ReconstructionOptions options;
+  Reconstruction result;
+  const ReconstructionSummary summary = Reconstruct(options, scene.tracks, &result);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_THAT(summary.route, ::testing::HasSubstr("complete tracks"));
+  ASSERT_EQ(summary.stages.size(), 2u);
+  EXPECT_EQ(summary.stages[0].method, "factorization");
+  EXPECT_EQ(summary.stages[1].name, "bundle_adjustment");
+  EXPECT_LE(summary.final_stats.normalized_cost_px,
+            summary.stages[0].stats.normalized_cost_px * (1 + 1e-9));
+  const double truth =
+      ReprojectionStats(scene.tracks, scene.cameras, HomogeneousPoints(scene.points)).normalized_cost_px;
+  EXPECT_LE(summary.final_stats.normalized_cost_px, truth * (1 + 1e-6));
+}
+
+// Bundle adjustment starts from the lowest normalized cost so far, and says so.
+TEST(Reconstruct, AutoOnMissingDataStartsAdjustmentFromTheBetterStage) {
+  RingSceneOptions ring;
+  ring.num_frames = 20;
+  ring.num_tracks = 300;
+  ring.visible_fraction = 0.3;
+  ring.noise_px = 1.0;
+  const SyntheticScene scene = MakeRingScene(ring, 77);
+  ReconstructionOptions options;
+  Reconstruction result;
+  const ReconstructionSummary summary = Reconstruct(options, scene.tracks, &result);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  ASSERT_EQ(summary.stages.size(), 3u);
+  const StageSummary& init = summary.stages[0];
+  const StageSummary& bilinear = summary.stages[1];
+  const StageSummary& ba = summary.stages[2];
+  if (init.stats.normalized_cost_px < bilinear.stats.normalized_cost_px) {
+    EXPECT_EQ(ba.start, "initialization");
+  } else {
+    EXPECT_EQ(ba.start, "");
+  }
+  EXPECT_LE(summary.final_stats.normalized_cost_px,
+            std::min(init.stats.normalized_cost_px, bilinear.stats.normalized_cost_px));
+  EXPECT_THAT(summary.FullReport(), ::testing::HasSubstr("route: auto"));
+}
+
 TEST(Reconstruct, OptionsCheckNamesTheProblem) {
   ReconstructionOptions options;
   std::string why;
   EXPECT_TRUE(options.Check(&why));
   options.method = "nope";
   EXPECT_FALSE(options.Check(&why));
-  EXPECT_THAT(why, ::testing::HasSubstr("affine"));
+  EXPECT_THAT(why, ::testing::HasSubstr("auto"));
   options.method = "affine";
   options.num_threads = 0;
   EXPECT_FALSE(options.Check(&why));

@@ -11,21 +11,34 @@
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 #include "psfm/eval/reprojection.h"
+#include "psfm/ba/bundle_adjustment.h"
 #include "psfm/factorization/projective_factorization.h"
 
 namespace psfm {
 
 struct ReconstructionOptions {
-  // One of Methods(): "affine" (rank-4 Tomasi–Kanade), "sturm-triggs"
-  // (Mahamud Table I), "factorization" (the convergent factorization, Table III),
-  // "bilinear" (Table IV, missing data; after `initialization`).
-  std::string method = "affine";
+  // One of Methods():
+  //  "auto" (default): the best route psfm knows for the data — complete
+  //    tracks: the convergent factorization (Table III), then bundle
+  //    adjustment; missing data: `initialization`, the bilinear method (Table
+  //    IV), then bundle adjustment from the better of the two (by normalized
+  //    cost); the summary's `route` says what it chose and why;
+  //  "ba": `initialization`, then bundle adjustment;
+  //  "affine" (rank-4 Tomasi–Kanade), "sturm-triggs" (Mahamud Table I),
+  //  "factorization" (Table III): one stage each, complete data;
+  //  "bilinear": `initialization`, then Table IV.
+  std::string method = "auto";
   // Iteration cap of the iterative stages; -1 = each stage's own default.
   int max_iterations = -1;
   int num_threads = 1;
-  // The start of the bilinear method: "incremental" (pair by parallax, then
-  // resection and triangulation) or "blockwise" (Mahamud §5.3).
+  // The start of the bilinear method and of bundle adjustment: "incremental"
+  // (pair by parallax, then resection and triangulation), "blockwise"
+  // (Mahamud §5.3) or "two-view" (Bartoli §5: 8-point F, canonic cameras,
+  // optimal triangulation, resection; for complete, outlier-free data).
   std::string initialization = "incremental";
+  // The bundle adjustment stage (gauge, solver, loss, tolerances). Its
+  // max_iterations, num_threads and callback are overridden by the ones here.
+  BundleAdjustmentOptions bundle_adjustment;
   // Starting depths of the factorization methods (sturm-triggs, factorization).
   InitialDepths initial_depths = InitialDepths::kUnit;
   // Called with every iteration record of every stage.
@@ -45,6 +58,9 @@ struct StageSummary {
   std::string message;
   double time_s = 0.0;
   ErrorStats stats;  // at the end of the stage, own cameras, original pixels
+  // The stage whose result this one started from, when not the one before it
+  // (bundle adjustment starts from the lowest normalized cost so far).
+  std::string start;
   std::vector<IterationRecord> history;
 };
 
@@ -54,6 +70,8 @@ struct Reconstruction {
 };
 
 struct ReconstructionSummary {
+  // The stages run, and why (for "auto": what it saw in the data).
+  std::string route;
   std::vector<StageSummary> stages;
   // Errors of the result with its own cameras, and (Mahamud §5's protocol)
   // with cameras re-estimated by linear resection from its points.

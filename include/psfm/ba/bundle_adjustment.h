@@ -1,0 +1,176 @@
+// Projective bundle adjustment on Ceres: minimizes the reprojection error in
+// pixels, Σ_ij ρ(‖π(M_i P_j) − x_ij‖²), over every camera and point, with the
+// gauge (the 15-dimensional projective ambiguity and the scale of each camera
+// and point) handled in one of the four ways Bartoli (2002, §5–6) compares:
+//
+//  kOrtho      minimal: camera `first` fixed at [I | 0], camera `second` on
+//              the orthonormal two-view manifold (7 parameters), every other
+//              camera on the orthonormal one-view manifold (11);
+//  kFree       every camera's 12 entries free: the gauge drifts, LM's damping
+//              takes care of the rank deficiency;
+//  kNormalized every camera's 12 entries free, plus the hallucinated
+//              measurement w (‖m_i‖² − 1) per camera;
+//  kParfree    camera `first` constant, the others 12 free ("partially free").
+//
+// Points are unit 4-vectors on ceres::SphereManifold<4> (3 parameters) in every
+// gauge. Cameras and observations are Hartley-normalized per frame inside
+// (geometry/normalization.h) with the residual scaled back to pixels
+// (ba/reprojection_cost.h), so costs, tolerances and the robust loss scale are
+// in pixels. docs/bundle_adjustment.md gives the choices and the measurements.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "psfm/core/iteration.h"
+#include "psfm/core/tracks.h"
+#include "psfm/core/types.h"
+#include "psfm/eval/reprojection.h"
+
+namespace psfm {
+
+enum class Gauge { kOrtho, kFree, kNormalized, kParfree };
+// "ortho", "free", "normalized", "parfree".
+const char* ToString(Gauge gauge);
+// The inverse of ToString; false (and *gauge untouched) for any other name.
+bool ParseGauge(const std::string& name, Gauge* gauge);
+
+// How Ceres solves the reduced camera system (points are always eliminated).
+enum class BundleLinearSolver {
+  kDenseSchur,      // dense Cholesky of the Schur complement: small problems
+  kSparseSchur,     // sparse Cholesky of the Schur complement (SuiteSparse)
+  kIterativeSchur,  // conjugate gradients on it, Schur-Jacobi preconditioner
+};
+// "dense_schur", "sparse_schur", "iterative_schur".
+const char* ToString(BundleLinearSolver solver);
+bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver);
+// kSparseSchur when this Ceres was built with SuiteSparse, else kDenseSchur.
+BundleLinearSolver DefaultBundleLinearSolver();
+bool IsAvailable(BundleLinearSolver solver);
+
+// ρ applied to each observation's squared residual norm s = ‖r‖² (px²), with
+// scale a in pixels (Ceres' definitions):
+//   kNone    ρ(s) = s
+//   kHuber   ρ(s) = s for ‖r‖ <= a, 2 a ‖r‖ − a² beyond
+//   kCauchy  ρ(s) = a² log(1 + s / a²)
+enum class RobustLoss { kNone, kHuber, kCauchy };
+// "none", "huber", "cauchy".
+const char* ToString(RobustLoss loss);
+bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
+
+struct BundleAdjustmentOptions {
+  Gauge gauge = Gauge::kOrtho;
+  BundleLinearSolver linear_solver = DefaultBundleLinearSolver();
+  int num_threads = 1;
+
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale_px = 1.0;  // a above, pixels of reprojection error
+
+  // Ceres' Levenberg–Marquardt stopping rules (Solver::Options), on the cost
+  // ½ Σ ρ in px²: |Δcost| <= function_tolerance · cost, max-norm of the
+  // projected gradient <= gradient_tolerance, ‖Δx‖ <= parameter_tolerance ·
+  // (‖x‖ + parameter_tolerance). max_iterations = 0 evaluates the start only.
+  int max_iterations = 200;
+  double function_tolerance = 1e-10;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
+
+  // kNormalized: the weight w of the hallucinated measurement
+  // w (‖m_i‖² − 1) / s_i added per camera (m_i in the normalized coordinates
+  // of frame i, s_i its Hartley scale): a change of 1 in ‖m_i‖² then weighs
+  // like an image error of one normalized unit, 1/s_i pixels (about the spread
+  // of the frame's points), whatever the image size. The gauge lets every
+  // ‖m_i‖ be 1 without changing a projection, so the optimum is the same for
+  // any w > 0: w only shapes the path (docs/bundle_adjustment.md measures it).
+  double normalization_weight = 1.0;
+
+  // The two reference frames: kOrtho fixes the first at [I | 0] and puts the
+  // second on the two-view manifold; kParfree holds the first constant (the
+  // second is unused). {-1, -1} = automatic: the pair of frames sharing the
+  // most adjusted tracks (ties to the lower frames), the lower frame first;
+  // should BringToOrthoGauge refuse that pair (no parallax, rank-deficient
+  // fundamental matrix), the next pairs are tried, with a warning.
+  std::array<FrameIndex, 2> reference_frames = {-1, -1};
+
+  // kFree, kNormalized, kParfree: start in a projective frame where the unit
+  // points' second-moment matrix is the identity (P ← T P, M ← M T⁻¹,
+  // projections unchanged), undone on return so that the result is in the
+  // frame of the start. Keeps LM's scaling meaningful when the start is badly
+  // conditioned (points near the plane at infinity). kOrtho chooses its own
+  // frame, and returns in it.
+  bool condition_projective_frame = true;
+
+  // Evaluate the normalized cost, mean and max error in pixels after every
+  // iteration (O(observations) each); off: only the first and last records
+  // carry them.
+  bool record_normalized_cost = true;
+
+  // Called with record 0 (the start, before Ceres runs) and after every Ceres
+  // iteration. kStop ends the run through a ceres::IterationCallback returning
+  // SOLVER_TERMINATE_SUCCESSFULLY, not SOLVER_ABORT: Ceres then keeps the
+  // current iterate, the best so far (steps that raise the cost are never
+  // taken), and the summary says kUserStopped.
+  IterationCallback callback;
+
+  bool Check(std::string* why) const;
+};
+
+struct BundleAdjustmentSummary {
+  Termination termination = Termination::kFailed;
+  std::string message;        // psfm's: why it failed, or how it ended
+  std::string ceres_message;  // Solver::Summary::message, empty if Ceres did not run
+  Gauge gauge = Gauge::kOrtho;
+  std::array<FrameIndex, 2> reference_frames = {-1, -1};  // as used (-1: none)
+
+  int iterations = 0;  // Ceres iterations (accepted and rejected steps)
+  int successful_steps = 0;
+  int unsuccessful_steps = 0;
+  // Record 0 is the start; record k follows Ceres' iteration k. `cost` is
+  // Ceres' ½ Σ ρ(‖r‖²) in px² (plus ½ Σ (w (‖m_i‖² − 1) / s_i)² for kNormalized);
+  // normalized_cost_px, mean_error_px and max_error_px are over the adjusted
+  // observations, in pixels.
+  std::vector<IterationRecord> history;
+  double initial_cost = 0.0;  // Ceres cost at the start
+  double final_cost = 0.0;
+
+  // psfm's ReprojectionStats of the whole input (every observation, the
+  // tracks left out included), in pixels: the figures comparable to other
+  // stages. Infinite if a track left out has no finite point.
+  ErrorStats initial_stats;
+  ErrorStats final_stats;
+  double initial_normalized_cost_px = 0.0;  // initial_stats.normalized_cost_px
+  double final_normalized_cost_px = 0.0;
+
+  // Sizes of the problem Ceres solved.
+  std::int64_t num_residuals = 0;  // 2 per observation (+1 per camera, kNormalized)
+  int num_parameters = 0;          // effective (tangent) parameters, constant blocks excluded
+  int num_adjusted_frames = 0;
+  int num_adjusted_tracks = 0;
+  std::int64_t num_adjusted_observations = 0;
+  // Tracks not adjusted, by reason; their points are returned as given (kOrtho:
+  // moved into its frame with the others).
+  int tracks_nonfinite = 0;     // point not finite, or zero
+  int tracks_single_view = 0;   // fewer than 2 observations
+  int tracks_at_infinity = 0;   // the start projects to infinity in one of its views
+  std::int64_t observations_left_out = 0;
+
+  std::vector<Warning> warnings;
+  double time_s = 0.0;        // the whole call
+  double solver_time_s = 0.0;  // inside ceres::Solve
+
+  bool IsSolutionUsable() const { return termination != Termination::kFailed; }
+  std::string BriefReport() const;
+};
+
+// cameras (one per frame, pixels) and points (one column per track) hold the
+// start and receive the result. kFailed (bad data: a camera that is not
+// finite, fewer than 2 frames with adjusted tracks, Ceres failing) leaves both
+// as given and says why in the message; nothing is thrown for bad data.
+// Options that fail Check, and outputs of the wrong size, throw UsageError.
+BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
+                                            const Tracks& tracks, Cameras* cameras,
+                                            Points4* points);
+
+}  // namespace psfm

@@ -1,0 +1,752 @@
+#include "psfm/ba/bundle_adjustment.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <numeric>
+#include <sstream>
+#include <utility>
+
+#include <ceres/ceres.h>
+#include <Eigen/LU>
+
+#include "psfm/ba/ortho_manifolds.h"
+#include "psfm/ba/reprojection_cost.h"
+#include "psfm/core/check.h"
+#include "psfm/geometry/camera.h"
+#include "psfm/geometry/normalization.h"
+
+namespace psfm {
+
+const char* ToString(Gauge gauge) {
+  switch (gauge) {
+    case Gauge::kOrtho: return "ortho";
+    case Gauge::kFree: return "free";
+    case Gauge::kNormalized: return "normalized";
+    case Gauge::kParfree: return "parfree";
+  }
+  return "unknown";
+}
+
+bool ParseGauge(const std::string& name, Gauge* gauge) {
+  for (Gauge g : {Gauge::kOrtho, Gauge::kFree, Gauge::kNormalized, Gauge::kParfree}) {
+    if (name == ToString(g)) {
+      *gauge = g;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* ToString(BundleLinearSolver solver) {
+  switch (solver) {
+    case BundleLinearSolver::kDenseSchur: return "dense_schur";
+    case BundleLinearSolver::kSparseSchur: return "sparse_schur";
+    case BundleLinearSolver::kIterativeSchur: return "iterative_schur";
+  }
+  return "unknown";
+}
+
+bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver) {
+  for (BundleLinearSolver s : {BundleLinearSolver::kDenseSchur, BundleLinearSolver::kSparseSchur,
+                               BundleLinearSolver::kIterativeSchur}) {
+    if (name == ToString(s)) {
+      *solver = s;
+      return true;
+    }
+  }
+  return false;
+}
+
+BundleLinearSolver DefaultBundleLinearSolver() {
+  return ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
+             ? BundleLinearSolver::kSparseSchur
+             : BundleLinearSolver::kDenseSchur;
+}
+
+bool IsAvailable(BundleLinearSolver solver) {
+  return solver != BundleLinearSolver::kSparseSchur ||
+         ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE);
+}
+
+const char* ToString(RobustLoss loss) {
+  switch (loss) {
+    case RobustLoss::kNone: return "none";
+    case RobustLoss::kHuber: return "huber";
+    case RobustLoss::kCauchy: return "cauchy";
+  }
+  return "unknown";
+}
+
+bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
+  for (RobustLoss l : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
+    if (name == ToString(l)) {
+      *loss = l;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool BundleAdjustmentOptions::Check(std::string* why) const {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = "BundleAdjustmentOptions: " + m;
+    return false;
+  };
+  auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0; };
+  switch (gauge) {
+    case Gauge::kOrtho:
+    case Gauge::kFree:
+    case Gauge::kNormalized:
+    case Gauge::kParfree: break;
+    default: return fail("unknown gauge");
+  }
+  switch (linear_solver) {
+    case BundleLinearSolver::kDenseSchur:
+    case BundleLinearSolver::kSparseSchur:
+    case BundleLinearSolver::kIterativeSchur: break;
+    default: return fail("unknown linear solver");
+  }
+  if (!IsAvailable(linear_solver)) {
+    return fail(std::string(ToString(linear_solver)) +
+                " needs a Ceres built with SuiteSparse; use dense_schur or iterative_schur");
+  }
+  switch (loss) {
+    case RobustLoss::kNone:
+    case RobustLoss::kHuber:
+    case RobustLoss::kCauchy: break;
+    default: return fail("unknown robust loss");
+  }
+  if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (!(std::isfinite(loss_scale_px) && loss_scale_px > 0)) {
+    return fail("loss_scale_px must be finite and > 0");
+  }
+  if (max_iterations < 0) return fail("max_iterations must be >= 0");
+  if (!finite_nonnegative(function_tolerance)) return fail("function_tolerance must be finite and >= 0");
+  if (!finite_nonnegative(gradient_tolerance)) return fail("gradient_tolerance must be finite and >= 0");
+  if (!finite_nonnegative(parameter_tolerance)) {
+    return fail("parameter_tolerance must be finite and >= 0");
+  }
+  if (!(std::isfinite(normalization_weight) && normalization_weight > 0)) {
+    return fail("normalization_weight must be finite and > 0");
+  }
+  const bool automatic = reference_frames[0] == -1 && reference_frames[1] == -1;
+  const bool given = reference_frames[0] >= 0 && reference_frames[1] >= 0 &&
+                     reference_frames[0] != reference_frames[1];
+  if (!automatic && !given) {
+    return fail("reference_frames must be {-1, -1} (automatic) or two distinct frames");
+  }
+  return true;
+}
+
+std::string BundleAdjustmentSummary::BriefReport() const {
+  std::ostringstream out;
+  out << "bundle adjustment (" << ToString(gauge) << ", " << num_adjusted_frames << " frames, "
+      << num_adjusted_tracks << " tracks, " << num_parameters << " parameters): "
+      << ToString(termination) << " after " << iterations << " iterations";
+  if (termination != Termination::kFailed) {
+    out << ", normalized cost " << initial_normalized_cost_px << " -> " << final_normalized_cost_px
+        << " px";
+  }
+  const int left_out = tracks_nonfinite + tracks_single_view + tracks_at_infinity;
+  if (left_out > 0) out << ", " << left_out << " tracks left out";
+  out << ", " << time_s << " s";
+  if (!message.empty()) out << " (" << message << ")";
+  return out.str();
+}
+
+namespace {
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+using CameraBlocks = std::vector<Vec12, Eigen::aligned_allocator<Vec12>>;
+
+Vec12 RowsOf(const Mat34& M) {
+  Vec12 m;
+  for (int r = 0; r < 3; ++r) m.segment<4>(4 * r) = M.row(r).transpose();
+  return m;
+}
+
+Mat34 FromRows(const Vec12& m) {
+  Mat34 M;
+  for (int r = 0; r < 3; ++r) M.row(r) = m.segment<4>(4 * r).transpose();
+  return M;
+}
+
+// An adjusted observation in the normalized coordinates of its frame.
+struct Term {
+  FrameIndex frame;
+  TrackIndex track;
+  double x, y;
+};
+
+// The hallucinated measurement of kNormalized: w (‖m‖² − 1), w in pixels.
+class CameraNormResidual final : public ceres::SizedCostFunction<1, 12> {
+ public:
+  explicit CameraNormResidual(double weight) : weight_(weight) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const double* m = parameters[0];
+    double squared = 0.0;
+    for (int k = 0; k < 12; ++k) squared += m[k] * m[k];
+    residuals[0] = weight_ * (squared - 1.0);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      for (int k = 0; k < 12; ++k) jacobians[0][k] = 2.0 * weight_ * m[k];
+    }
+    return std::isfinite(residuals[0]);
+  }
+
+ private:
+  double weight_;
+};
+
+// The state Ceres works on and the errors of it in pixels.
+struct State {
+  CameraBlocks m;                // normalized cameras, row-major
+  Points4 P;                     // unit points (adjusted columns)
+  std::vector<double> scale;     // per frame: normalized = scale · pixels + t
+  std::vector<Term> terms;
+
+  // Normalized cost, mean and max over the adjusted observations, in pixels;
+  // an observation projecting to infinity makes all three infinite (as
+  // ReprojectionStats does).
+  void Errors(IterationRecord* record) const {
+    double sum = 0.0, sum_squared = 0.0, max = 0.0;
+    bool invalid = false;
+    for (const Term& t : terms) {
+      const Vec12& c = m[t.frame];
+      const double* p = P.col(t.track).data();
+      const double u = c(0) * p[0] + c(1) * p[1] + c(2) * p[2] + c(3) * p[3];
+      const double v = c(4) * p[0] + c(5) * p[1] + c(6) * p[2] + c(7) * p[3];
+      const double w = c(8) * p[0] + c(9) * p[1] + c(10) * p[2] + c(11) * p[3];
+      const double dx = (u / w - t.x) / scale[t.frame];
+      const double dy = (v / w - t.y) / scale[t.frame];
+      const double e2 = dx * dx + dy * dy;
+      if (!std::isfinite(e2)) {
+        invalid = true;
+        continue;
+      }
+      sum += std::sqrt(e2);
+      sum_squared += e2;
+      max = std::max(max, std::sqrt(e2));
+    }
+    const double n = static_cast<double>(terms.size());
+    if (invalid) {
+      record->normalized_cost_px = record->mean_error_px = record->max_error_px =
+          std::numeric_limits<double>::infinity();
+    } else if (n > 0) {
+      record->normalized_cost_px = std::sqrt(sum_squared / (2.0 * n));
+      record->mean_error_px = sum / n;
+      record->max_error_px = max;
+    }
+  }
+};
+
+class RecordingCallback final : public ceres::IterationCallback {
+ public:
+  RecordingCallback(const BundleAdjustmentOptions& options, const State& state,
+                    std::chrono::steady_clock::time_point start,
+                    std::vector<IterationRecord>* history)
+      : options_(options), state_(state), start_(start), history_(history) {}
+
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    // Record 0 is made before Solve: Ceres skips its callbacks for iteration 0
+    // when the start already meets a tolerance.
+    if (s.iteration == 0) return ceres::SOLVER_CONTINUE;
+    IterationRecord r;
+    r.iteration = s.iteration;
+    r.cost = s.cost;
+    if (options_.record_normalized_cost) state_.Errors(&r);
+    r.time_s = Seconds(start_);
+    history_->push_back(r);
+    if (options_.callback && options_.callback(r) == CallbackReturn::kStop) {
+      stopped_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
+    return ceres::SOLVER_CONTINUE;
+  }
+
+  bool stopped() const { return stopped_; }
+
+ private:
+  const BundleAdjustmentOptions& options_;
+  const State& state_;
+  std::chrono::steady_clock::time_point start_;
+  std::vector<IterationRecord>* history_;
+  bool stopped_ = false;
+};
+
+// Frame pairs ranked by the number of adjusted tracks both see (ties to the
+// lower frames), the lower frame first. Exact over all pairs when that costs
+// at most kPairBudget increments; beyond (long tracks, many frames) only the
+// pairs of the frame with the most adjusted observations are ranked, an O(p)
+// approximation.
+std::vector<std::array<FrameIndex, 2>> RankReferencePairs(
+    const Tracks& tracks, const std::vector<char>& adjusted, const std::vector<int>& frame_terms) {
+  constexpr std::int64_t kPairBudget = 20'000'000;
+  constexpr int kMaxDenseFrames = 1500;
+  const int F = tracks.num_frames();
+  std::int64_t pair_work = 0;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+    if (!adjusted[t]) continue;
+    const std::int64_t L = tracks.track_length(t);
+    pair_work += L * (L - 1) / 2;
+  }
+  std::vector<std::pair<int, std::array<FrameIndex, 2>>> ranked;
+  if (F <= kMaxDenseFrames && pair_work <= kPairBudget) {
+    std::vector<int> shared(static_cast<std::size_t>(F) * F, 0);
+    std::vector<FrameIndex> frames;
+    for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+      if (!adjusted[t]) continue;
+      frames.clear();
+      for (std::int32_t k : tracks.track_observations(t)) frames.push_back(tracks.observation(k).frame);
+      for (std::size_t a = 0; a < frames.size(); ++a) {
+        for (std::size_t b = a + 1; b < frames.size(); ++b) {
+          ++shared[static_cast<std::size_t>(frames[a]) * F + frames[b]];
+        }
+      }
+    }
+    for (FrameIndex a = 0; a < F; ++a) {
+      for (FrameIndex b = a + 1; b < F; ++b) {
+        const int n = shared[static_cast<std::size_t>(a) * F + b];
+        if (n > 0) ranked.push_back({n, {a, b}});
+      }
+    }
+  } else {
+    const FrameIndex hub = static_cast<FrameIndex>(
+        std::max_element(frame_terms.begin(), frame_terms.end()) - frame_terms.begin());
+    std::vector<int> shared(F, 0);
+    for (const Observation& o : tracks.frame_observations(hub)) {
+      if (!adjusted[o.track]) continue;
+      for (std::int32_t k : tracks.track_observations(o.track)) {
+        const FrameIndex f = tracks.observation(k).frame;
+        if (f != hub) ++shared[f];
+      }
+    }
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (shared[f] > 0) ranked.push_back({shared[f], {std::min(hub, f), std::max(hub, f)}});
+    }
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::array<FrameIndex, 2>> pairs;
+  pairs.reserve(ranked.size());
+  for (const auto& r : ranked) pairs.push_back(r.second);
+  return pairs;
+}
+
+ceres::LinearSolverType CeresSolver(BundleLinearSolver solver) {
+  switch (solver) {
+    case BundleLinearSolver::kDenseSchur: return ceres::DENSE_SCHUR;
+    case BundleLinearSolver::kSparseSchur: return ceres::SPARSE_SCHUR;
+    case BundleLinearSolver::kIterativeSchur: return ceres::ITERATIVE_SCHUR;
+  }
+  return ceres::DENSE_SCHUR;
+}
+
+Termination FromCeres(ceres::TerminationType type) {
+  switch (type) {
+    case ceres::CONVERGENCE: return Termination::kConverged;
+    case ceres::NO_CONVERGENCE: return Termination::kMaxIterations;
+    case ceres::USER_SUCCESS: return Termination::kUserStopped;
+    default: return Termination::kFailed;
+  }
+}
+
+}  // namespace
+
+BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
+                                            const Tracks& tracks, Cameras* cameras,
+                                            Points4* points) {
+  std::string why;
+  PSFM_CHECK_MSG(options.Check(&why), why);
+  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
+                     points->cols() == tracks.num_tracks() && points->rows() == 4,
+                 "start has " << cameras->size() << " cameras and " << points->cols()
+                              << " points for " << tracks.num_frames() << " frames and "
+                              << tracks.num_tracks() << " tracks");
+  const int F = tracks.num_frames();
+  const int N = tracks.num_tracks();
+  for (FrameIndex f : options.reference_frames) {
+    PSFM_CHECK_MSG(f < F, "reference frame " << f << " of " << F << " frames");
+  }
+  const auto start = std::chrono::steady_clock::now();
+  BundleAdjustmentSummary summary;
+  summary.gauge = options.gauge;
+  auto fail = [&](const std::string& message) {
+    summary.termination = Termination::kFailed;
+    summary.message = message;
+    summary.time_s = Seconds(start);
+    return summary;
+  };
+
+  for (FrameIndex f = 0; f < F; ++f) {
+    const Mat34& M = (*cameras)[f];
+    if (!M.allFinite() || M.isZero(0.0)) {
+      return fail("the camera of frame " + std::to_string(tracks.frame_info(f).label) +
+                  (M.allFinite() ? " is zero" : " is not finite"));
+    }
+  }
+
+  summary.initial_stats = ReprojectionStats(tracks, *cameras, *points);
+  summary.initial_normalized_cost_px = summary.initial_stats.normalized_cost_px;
+
+  const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
+  State state;
+  state.m.resize(F);
+  state.scale.resize(F);
+  for (FrameIndex f = 0; f < F; ++f) {
+    state.m[f] = RowsOf(NormalizedCamera(normalization.NormalizeCamera(f, (*cameras)[f])));
+    state.scale[f] = normalization.transform(f)(0, 0);
+  }
+
+  // Which tracks are adjusted: a finite non-zero point, >= 2 views, and a
+  // finite projection in each of them at the start (Ceres cannot start from
+  // a residual that does not exist).
+  std::vector<char> adjusted(N, 0);
+  state.P = *points;
+  for (TrackIndex t = 0; t < N; ++t) {
+    const Vec4 P = points->col(t);
+    const double norm = P.norm();
+    if (!P.allFinite() || !(norm > 0.0) || !std::isfinite(norm)) {
+      ++summary.tracks_nonfinite;
+      summary.observations_left_out += tracks.track_length(t);
+      continue;
+    }
+    state.P.col(t) = P / norm;
+    if (tracks.track_length(t) < 2) {
+      ++summary.tracks_single_view;
+      summary.observations_left_out += tracks.track_length(t);
+      continue;
+    }
+    bool at_infinity = false;
+    for (std::int32_t k : tracks.track_observations(t)) {
+      const Vec12& m = state.m[tracks.observation(k).frame];
+      const double w = m.segment<4>(8).dot(state.P.col(t));
+      const double u = m.segment<4>(0).dot(state.P.col(t));
+      const double v = m.segment<4>(4).dot(state.P.col(t));
+      if (w == 0.0 || !std::isfinite(u / w) || !std::isfinite(v / w)) at_infinity = true;
+    }
+    if (at_infinity) {
+      ++summary.tracks_at_infinity;
+      summary.observations_left_out += tracks.track_length(t);
+      continue;
+    }
+    adjusted[t] = 1;
+  }
+  std::vector<int> frame_terms(F, 0);
+  for (const Observation& o : tracks.observations()) {
+    if (!adjusted[o.track]) continue;
+    const Vec2 p = normalization.NormalizePoint(o.frame, Vec2(o.x, o.y));
+    state.terms.push_back({o.frame, o.track, p.x(), p.y()});
+    ++frame_terms[o.frame];
+  }
+  for (char a : adjusted) summary.num_adjusted_tracks += a;
+  summary.num_adjusted_observations = static_cast<std::int64_t>(state.terms.size());
+  for (int n : frame_terms) summary.num_adjusted_frames += n > 0;
+  const int left_out = summary.tracks_nonfinite + summary.tracks_single_view +
+                       summary.tracks_at_infinity;
+  if (left_out > 0) {
+    summary.warnings.push_back(
+        {"tracks_left_out", std::to_string(left_out) + " tracks not adjusted (" +
+                                std::to_string(summary.tracks_nonfinite) + " without a finite point, " +
+                                std::to_string(summary.tracks_single_view) + " seen once, " +
+                                std::to_string(summary.tracks_at_infinity) +
+                                " projecting to infinity at the start)"});
+  }
+  if (summary.num_adjusted_frames < 2) {
+    return fail("needs at least 2 frames with adjusted tracks, the input has " +
+                std::to_string(summary.num_adjusted_frames));
+  }
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (frame_terms[f] > 0 && frame_terms[f] < 6) {
+      summary.warnings.push_back(
+          {"weak_frame", "frame " + std::to_string(tracks.frame_info(f).label) + " has only " +
+                             std::to_string(frame_terms[f]) +
+                             " adjusted observations: its camera is not determined"});
+    }
+  }
+
+  // The reference frames, checked against the adjusted problem.
+  std::vector<std::array<FrameIndex, 2>> candidates;
+  const bool uses_reference = options.gauge == Gauge::kOrtho || options.gauge == Gauge::kParfree;
+  if (uses_reference) {
+    if (options.reference_frames[0] >= 0) {
+      const std::array<FrameIndex, 2> given = options.reference_frames;
+      const int needed = options.gauge == Gauge::kOrtho ? 2 : 1;
+      for (int k = 0; k < needed; ++k) {
+        if (frame_terms[given[k]] == 0) {
+          return fail("reference frame " + std::to_string(tracks.frame_info(given[k]).label) +
+                      " has no adjusted observations");
+        }
+      }
+      candidates.push_back(given);
+    } else {
+      candidates = RankReferencePairs(tracks, adjusted, frame_terms);
+      if (candidates.empty()) return fail("no two frames share an adjusted track");
+    }
+  }
+
+  // Gauge-specific starting frame.
+  Mat4 conditioning = Mat4::Identity();
+  bool conditioned = false;
+  if (options.gauge == Gauge::kOrtho) {
+    // Every finite point moves with the frame, the left-out ones too, so that
+    // they stay consistent with the returned cameras.
+    std::vector<TrackIndex> finite_tracks;
+    for (TrackIndex t = 0; t < N; ++t) {
+      if (state.P.col(t).allFinite() && !state.P.col(t).isZero(0.0)) finite_tracks.push_back(t);
+    }
+    constexpr std::size_t kMaxPairsTried = 10;
+    bool placed = false;
+    std::string refusals;
+    for (std::size_t c = 0; c < candidates.size() && c < kMaxPairsTried && !placed; ++c) {
+      Cameras gauge_cameras(F);
+      for (FrameIndex f = 0; f < F; ++f) gauge_cameras[f] = FromRows(state.m[f]);
+      Points4 gauge_points(4, static_cast<Eigen::Index>(finite_tracks.size()));
+      for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
+        gauge_points.col(static_cast<Eigen::Index>(j)) = state.P.col(finite_tracks[j]);
+      }
+      std::string refusal;
+      if (!BringToOrthoGauge(candidates[c][0], candidates[c][1], &gauge_cameras, &gauge_points,
+                             &refusal)) {
+        refusals += (refusals.empty() ? "" : "; ") + std::string("frames ") +
+                    std::to_string(tracks.frame_info(candidates[c][0]).label) + ", " +
+                    std::to_string(tracks.frame_info(candidates[c][1]).label) + ": " + refusal;
+        continue;
+      }
+      bool finite = true;
+      for (const Mat34& M : gauge_cameras) finite = finite && M.allFinite();
+      finite = finite && gauge_points.allFinite();
+      if (!finite) {
+        refusals += (refusals.empty() ? "" : "; ") + std::string("frames ") +
+                    std::to_string(tracks.frame_info(candidates[c][0]).label) + ", " +
+                    std::to_string(tracks.frame_info(candidates[c][1]).label) +
+                    ": the gauge transform gave non-finite values";
+        continue;
+      }
+      for (FrameIndex f = 0; f < F; ++f) state.m[f] = RowsOf(gauge_cameras[f]);
+      for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
+        state.P.col(finite_tracks[j]) = gauge_points.col(static_cast<Eigen::Index>(j)).normalized();
+      }
+      summary.reference_frames = candidates[c];
+      placed = true;
+      if (c > 0) {
+        summary.warnings.push_back(
+            {"reference_pair_refused", "the ortho gauge refused " + refusals});
+      }
+    }
+    if (!placed) return fail("no reference pair for the ortho gauge: " + refusals);
+  } else {
+    if (options.gauge == Gauge::kParfree) summary.reference_frames = {candidates[0][0], -1};
+    if (options.condition_projective_frame) {
+      std::vector<Vec4> unit;
+      unit.reserve(static_cast<std::size_t>(summary.num_adjusted_tracks));
+      for (TrackIndex t = 0; t < N; ++t) {
+        if (adjusted[t]) unit.push_back(state.P.col(t));
+      }
+      double spread = 0.0;
+      const Mat4 T = ProjectiveConditioning3D(unit, &spread);
+      // Coplanar points leave T clamped, nearly singular: keep the frame then.
+      if (spread > 1e-8 && T.allFinite()) {
+        const Mat4 T_inverse = T.fullPivLu().inverse();
+        if (T_inverse.allFinite()) {
+          conditioning = T;
+          conditioned = true;
+          for (TrackIndex t = 0; t < N; ++t) {
+            if (adjusted[t]) state.P.col(t) = (T * state.P.col(t)).normalized();
+          }
+          for (FrameIndex f = 0; f < F; ++f) {
+            state.m[f] = RowsOf(NormalizedCamera(FromRows(state.m[f]) * T_inverse));
+          }
+        }
+      }
+    }
+  }
+
+  // The problem.
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  std::unique_ptr<ceres::LossFunction> loss;
+  const double a = options.loss_scale_px;
+  if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(a);
+  if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(a);
+  for (const Term& t : state.terms) {
+    problem.AddResidualBlock(new ProjectiveReprojectionError(t.x, t.y, state.scale[t.frame]),
+                             loss.get(), state.m[t.frame].data(), state.P.col(t.track).data());
+  }
+  ceres::SphereManifold<4> sphere;
+  for (TrackIndex t = 0; t < N; ++t) {
+    if (adjusted[t]) problem.SetManifold(state.P.col(t).data(), &sphere);
+  }
+  std::vector<std::unique_ptr<ceres::Manifold>> camera_manifolds;
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (frame_terms[f] == 0) continue;
+    double* block = state.m[f].data();
+    switch (options.gauge) {
+      case Gauge::kFree: break;
+      case Gauge::kNormalized:
+        problem.AddResidualBlock(
+            new CameraNormResidual(options.normalization_weight / state.scale[f]), nullptr, block);
+        break;
+      case Gauge::kParfree:
+        if (f == summary.reference_frames[0]) problem.SetParameterBlockConstant(block);
+        break;
+      case Gauge::kOrtho:
+        if (f == summary.reference_frames[0]) {
+          problem.SetParameterBlockConstant(block);
+        } else if (f == summary.reference_frames[1]) {
+          camera_manifolds.push_back(std::make_unique<OrthoTwoViewManifold>());
+          problem.SetManifold(block, camera_manifolds.back().get());
+        } else {
+          camera_manifolds.push_back(std::make_unique<OrthoViewManifold>());
+          problem.SetManifold(block, camera_manifolds.back().get());
+        }
+        break;
+    }
+  }
+  summary.num_residuals = problem.NumResiduals();
+
+  // Points first in the elimination order: they never share a residual.
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (TrackIndex t = 0; t < N; ++t) {
+    if (adjusted[t]) ordering->AddElementToGroup(state.P.col(t).data(), 0);
+  }
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (frame_terms[f] > 0) ordering->AddElementToGroup(state.m[f].data(), 1);
+  }
+
+  // Record 0.
+  double initial_cost = 0.0;
+  if (!problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr,
+                        nullptr) ||
+      !std::isfinite(initial_cost)) {
+    return fail("the cost is not finite at the start");
+  }
+  summary.initial_cost = summary.final_cost = initial_cost;
+  {
+    IterationRecord r;
+    r.iteration = 0;
+    r.cost = initial_cost;
+    state.Errors(&r);
+    r.time_s = Seconds(start);
+    summary.history.push_back(r);
+  }
+  int parameters = 0;
+  for (TrackIndex t = 0; t < N; ++t) parameters += adjusted[t] ? 3 : 0;
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (frame_terms[f] == 0) continue;
+    const double* block = state.m[f].data();
+    if (!problem.IsParameterBlockConstant(block)) parameters += problem.ParameterBlockTangentSize(block);
+  }
+  summary.num_parameters = parameters;
+
+  // What Ceres changes goes back to pixels, in the frame of the start unless
+  // the gauge chose its own.
+  auto write_back = [&]() {
+    const Mat4& T = conditioning;
+    for (FrameIndex f = 0; f < F; ++f) {
+      Mat34 M = FromRows(state.m[f]);
+      if (conditioned) M = M * T;
+      (*cameras)[f] = normalization.DenormalizeCamera(f, M);
+    }
+    const Mat4 T_inverse = conditioned ? Mat4(T.fullPivLu().inverse()) : Mat4::Identity();
+    for (TrackIndex t = 0; t < N; ++t) {
+      if (adjusted[t]) {
+        points->col(t) = conditioned ? Vec4((T_inverse * state.P.col(t)).normalized())
+                                     : Vec4(state.P.col(t));
+      } else if (options.gauge == Gauge::kOrtho && state.P.col(t).allFinite() &&
+                 !state.P.col(t).isZero(0.0)) {
+        points->col(t) = state.P.col(t);
+      }
+    }
+  };
+
+  const bool stop_at_start =
+      options.callback && options.callback(summary.history[0]) == CallbackReturn::kStop;
+  if (stop_at_start || options.max_iterations == 0) {
+    summary.termination = stop_at_start ? Termination::kUserStopped : Termination::kMaxIterations;
+    summary.message = stop_at_start ? "stopped by the callback at the start" : "max_iterations is 0";
+  } else {
+    ceres::Solver::Options solver_options;
+    solver_options.minimizer_type = ceres::TRUST_REGION;
+    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    solver_options.linear_solver_type = CeresSolver(options.linear_solver);
+    if (options.linear_solver == BundleLinearSolver::kSparseSchur) {
+      solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    }
+    if (options.linear_solver == BundleLinearSolver::kIterativeSchur) {
+      solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
+    }
+    solver_options.linear_solver_ordering = ordering;
+    solver_options.num_threads = options.num_threads;
+    solver_options.max_num_iterations = options.max_iterations;
+    solver_options.function_tolerance = options.function_tolerance;
+    solver_options.gradient_tolerance = options.gradient_tolerance;
+    solver_options.parameter_tolerance = options.parameter_tolerance;
+    solver_options.max_solver_time_in_seconds = 1e9;
+    // Keeps LM's damping above 1e-10 of diag(JᵀJ): the free gauges leave the
+    // normal equations singular along the gauge, and with Ceres' default cap
+    // (1e16) the damped system loses positive definiteness near the optimum
+    // (failed Cholesky steps, measured with robust losses); the minimal gauge
+    // does not notice the cap.
+    solver_options.max_trust_region_radius = 1e10;
+    solver_options.logging_type = ceres::SILENT;
+    solver_options.minimizer_progress_to_stdout = false;
+    // The callback reads the iterate; Ceres keeps it at the best one so far.
+    solver_options.update_state_every_iteration = true;
+    RecordingCallback recorder(options, state, start, &summary.history);
+    solver_options.callbacks.push_back(&recorder);
+    std::string invalid;
+    if (!solver_options.IsValid(&invalid)) return fail("Ceres options: " + invalid);
+
+    // Ceres leaves the parameter blocks as they end; keep the start to give
+    // back on failure.
+    const CameraBlocks start_m = state.m;
+    const Points4 start_P = state.P;
+    ceres::Solver::Summary ceres_summary;
+    const auto solve_start = std::chrono::steady_clock::now();
+    ceres::Solve(solver_options, &problem, &ceres_summary);
+    summary.solver_time_s = Seconds(solve_start);
+    summary.ceres_message = ceres_summary.message;
+    summary.iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
+    summary.successful_steps = ceres_summary.num_successful_steps;
+    summary.unsuccessful_steps = ceres_summary.num_unsuccessful_steps;
+    summary.termination = FromCeres(ceres_summary.termination_type);
+    if (recorder.stopped()) summary.termination = Termination::kUserStopped;
+    if (summary.termination == Termination::kFailed) {
+      state.m = start_m;
+      state.P = start_P;
+      summary.history.resize(1);
+      return fail("Ceres failed: " + ceres_summary.message);
+    }
+    summary.final_cost = ceres_summary.final_cost;
+    // Ceres runs no callback for the iteration that meets a tolerance.
+    const int last = summary.iterations;
+    if (summary.history.back().iteration != last) {
+      IterationRecord r;
+      r.iteration = last;
+      r.cost = ceres_summary.final_cost;
+      r.time_s = Seconds(start);
+      summary.history.push_back(r);
+    }
+    summary.message = ceres_summary.message;
+  }
+  IterationRecord& final_record = summary.history.back();
+  if (!std::isfinite(final_record.normalized_cost_px)) state.Errors(&final_record);
+
+  write_back();
+  summary.final_stats = ReprojectionStats(tracks, *cameras, *points);
+  summary.final_normalized_cost_px = summary.final_stats.normalized_cost_px;
+  summary.time_s = Seconds(start);
+  return summary;
+}
+
+}  // namespace psfm
