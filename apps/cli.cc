@@ -221,8 +221,8 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                    "scale of the robust loss, pixels of reprojection error (default 1)");
   std::string linear_solver = ToString(options.bundle_adjustment.linear_solver);
   parser.AddString("linear-solver", &linear_solver, "S",
-                   "bundle adjustment linear solver: dense_schur, sparse_schur or iterative_schur "
-                   "(default " + linear_solver + ")");
+                   "bundle adjustment linear solver: auto (default: by the problem's size and "
+                   "visibility), dense_schur, sparse_schur or iterative_schur");
   int drop_last = 0;
   parser.AddInt("drop-last", &drop_last, "K",
                 "drop the last K observations of every track (Mahamud 5.4), then tracks "
@@ -266,7 +266,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitUsage;
   }
   if (!ParseBundleLinearSolver(linear_solver, &options.bundle_adjustment.linear_solver)) {
-    err << "psfm reconstruct: --linear-solver must be dense_schur, sparse_schur or "
+    err << "psfm reconstruct: --linear-solver must be auto, dense_schur, sparse_schur or "
            "iterative_schur, not '" << linear_solver << "'\n";
     return kExitUsage;
   }

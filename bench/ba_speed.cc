@@ -30,6 +30,8 @@
 
 namespace {
 
+char g_breakdown[128];  // of the last naive run: Jacobian s, linear solver s, its iterations
+
 // The first thing one writes: pixels, cameras as 12 row-major entries.
 struct NaiveResidual {
   NaiveResidual(double x, double y) : x(x), y(y) {}
@@ -77,6 +79,10 @@ double NaiveSecondsPerIteration(const psfm::Tracks& tracks, const psfm::Cameras&
   ceres::Solve(options, &problem, &summary);
   if (std::getenv("PSFM_BENCH_CERES_REPORT")) std::fprintf(stderr, "%s\n", summary.FullReport().c_str());
   *final_cost = std::sqrt(2 * summary.final_cost / (2.0 * tracks.num_observations()));
+  int linear_iterations = 0;
+  for (const ceres::IterationSummary& it : summary.iterations) linear_iterations += it.linear_solver_iterations;
+  std::snprintf(g_breakdown, sizeof g_breakdown, "%.4f,%.4f,%d", summary.jacobian_evaluation_time_in_seconds,
+                summary.linear_solver_time_in_seconds, linear_iterations);
   return summary.total_time_in_seconds / std::max(1, summary.num_successful_steps + summary.num_unsuccessful_steps);
 }
 
@@ -84,7 +90,7 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
          const psfm::Points4& points, int iterations) {
   std::printf("%s: %d frames, %d tracks, %lld observations\n", name, tracks.num_frames(),
               tracks.num_tracks(), static_cast<long long>(tracks.num_observations()));
-  std::printf("implementation,gauge,linear_solver,s_per_iteration,iterations,final_normalized_px\n");
+  std::printf("implementation,gauge,linear_solver,s_per_iteration,iterations,jacobian_s,linear_solver_s,linear_iterations,final_normalized_px\n");
   const std::pair<ceres::LinearSolverType, const char*> naive[] = {
       {ceres::ITERATIVE_SCHUR, "iterative_schur"},
       {ceres::DENSE_SCHUR, "dense_schur"},
@@ -93,12 +99,12 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
     if (solver == ceres::DENSE_SCHUR && tracks.num_frames() > 400) continue;
     double cost = 0;
     const double s = NaiveSecondsPerIteration(tracks, cameras, points, solver, iterations, &cost);
-    std::printf("ceres-autodiff-free,free,%s,%.4f,%d,%.6f\n", solver_name, s, iterations, cost);
+    std::printf("ceres-autodiff-free,free,%s,%.4f,%d,%s,%.6f\n", solver_name, s, iterations, g_breakdown, cost);
     std::fflush(stdout);
   }
   for (psfm::Gauge gauge : {psfm::Gauge::kOrtho, psfm::Gauge::kFree, psfm::Gauge::kNormalized,
                             psfm::Gauge::kParfree}) {
-    for (int solver = -1; solver < 3; ++solver) {
+    for (int solver = -1; solver < 3; ++solver) {  // -1: the automatic choice
       psfm::BundleAdjustmentOptions options;
       options.gauge = gauge;
       if (solver >= 0) options.linear_solver = static_cast<psfm::BundleLinearSolver>(solver);
@@ -110,10 +116,10 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
       psfm::Cameras c = cameras;
       psfm::Points4 p = points;
       const psfm::BundleAdjustmentSummary s = psfm::RunBundleAdjustment(options, tracks, &c, &p);
-      std::printf("psfm,%s,%s%s,%.4f,%d,%.6f%s\n", psfm::ToString(gauge),
-                  solver < 0 ? "default=" : "", psfm::ToString(options.linear_solver),
-                  s.solver_time_s / std::max(1, s.iterations), s.iterations,
-                  s.final_normalized_cost_px, s.IsSolutionUsable() ? "" : (" FAILED: " + s.message).c_str());
+      std::printf("psfm,%s,%s%s,%.4f,%d,%.4f,%.4f,%d,%.6f%s\n", psfm::ToString(gauge),
+                  solver < 0 ? "auto=" : "", psfm::ToString(s.linear_solver_used),
+                  s.solver_time_s / std::max(1, s.iterations), s.iterations, s.jacobian_time_s,
+                  s.linear_solver_time_s, s.linear_solver_iterations, s.final_normalized_cost_px, s.IsSolutionUsable() ? "" : (" FAILED: " + s.message).c_str());
       std::fflush(stdout);
     }
   }

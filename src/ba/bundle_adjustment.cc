@@ -45,13 +45,14 @@ const char* ToString(BundleLinearSolver solver) {
     case BundleLinearSolver::kDenseSchur: return "dense_schur";
     case BundleLinearSolver::kSparseSchur: return "sparse_schur";
     case BundleLinearSolver::kIterativeSchur: return "iterative_schur";
+    case BundleLinearSolver::kAuto: return "auto";
   }
   return "unknown";
 }
 
 bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver) {
   for (BundleLinearSolver s : {BundleLinearSolver::kDenseSchur, BundleLinearSolver::kSparseSchur,
-                               BundleLinearSolver::kIterativeSchur}) {
+                               BundleLinearSolver::kIterativeSchur, BundleLinearSolver::kAuto}) {
     if (name == ToString(s)) {
       *solver = s;
       return true;
@@ -60,10 +61,18 @@ bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver
   return false;
 }
 
-BundleLinearSolver DefaultBundleLinearSolver() {
-  return ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
-             ? BundleLinearSolver::kSparseSchur
-             : BundleLinearSolver::kDenseSchur;
+BundleLinearSolver DefaultBundleLinearSolver() { return BundleLinearSolver::kAuto; }
+
+BundleLinearSolver ChooseBundleLinearSolver(int frames, const std::vector<int>& track_lengths) {
+  double pairs = 0.0, observations = 0.0;
+  for (int k : track_lengths) {
+    pairs += static_cast<double>(k) * k;
+    observations += k;
+  }
+  if (pairs > 16.0 * observations) return BundleLinearSolver::kIterativeSchur;
+  if (frames <= 300) return BundleLinearSolver::kDenseSchur;
+  return IsAvailable(BundleLinearSolver::kSparseSchur) ? BundleLinearSolver::kSparseSchur
+                                                       : BundleLinearSolver::kIterativeSchur;
 }
 
 bool IsAvailable(BundleLinearSolver solver) {
@@ -106,8 +115,13 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
   switch (linear_solver) {
     case BundleLinearSolver::kDenseSchur:
     case BundleLinearSolver::kSparseSchur:
-    case BundleLinearSolver::kIterativeSchur: break;
+    case BundleLinearSolver::kIterativeSchur:
+    case BundleLinearSolver::kAuto: break;
     default: return fail("unknown linear solver");
+  }
+  if (iterative_preconditioner != IterativePreconditioner::kJacobi &&
+      iterative_preconditioner != IterativePreconditioner::kSchurJacobi) {
+    return fail("unknown iterative preconditioner");
   }
   if (!IsAvailable(linear_solver)) {
     return fail(std::string(ToString(linear_solver)) +
@@ -344,6 +358,7 @@ ceres::LinearSolverType CeresSolver(BundleLinearSolver solver) {
     case BundleLinearSolver::kDenseSchur: return ceres::DENSE_SCHUR;
     case BundleLinearSolver::kSparseSchur: return ceres::SPARSE_SCHUR;
     case BundleLinearSolver::kIterativeSchur: return ceres::ITERATIVE_SCHUR;
+    case BundleLinearSolver::kAuto: break;  // resolved before
   }
   return ceres::DENSE_SCHUR;
 }
@@ -678,12 +693,21 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     ceres::Solver::Options solver_options;
     solver_options.minimizer_type = ceres::TRUST_REGION;
     solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = CeresSolver(options.linear_solver);
-    if (options.linear_solver == BundleLinearSolver::kSparseSchur) {
+    BundleLinearSolver solver = options.linear_solver;
+    if (solver == BundleLinearSolver::kAuto) {
+      std::vector<int> lengths(N, 0);
+      for (const Term& t : state.terms) ++lengths[t.track];
+      solver = ChooseBundleLinearSolver(summary.num_adjusted_frames, lengths);
+    }
+    summary.linear_solver_used = solver;
+    solver_options.linear_solver_type = CeresSolver(solver);
+    if (solver == BundleLinearSolver::kSparseSchur) {
       solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
     }
-    if (options.linear_solver == BundleLinearSolver::kIterativeSchur) {
-      solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
+    if (solver == BundleLinearSolver::kIterativeSchur) {
+      solver_options.preconditioner_type =
+          options.iterative_preconditioner == IterativePreconditioner::kJacobi ? ceres::JACOBI
+                                                                               : ceres::SCHUR_JACOBI;
     }
     solver_options.linear_solver_ordering = ordering;
     solver_options.num_threads = options.num_threads;
@@ -716,6 +740,13 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     ceres::Solve(solver_options, &problem, &ceres_summary);
     summary.solver_time_s = Seconds(solve_start);
     summary.ceres_message = ceres_summary.message;
+    summary.ceres_report = ceres_summary.FullReport();
+    summary.jacobian_time_s = ceres_summary.jacobian_evaluation_time_in_seconds;
+    summary.residual_time_s = ceres_summary.residual_evaluation_time_in_seconds;
+    summary.linear_solver_time_s = ceres_summary.linear_solver_time_in_seconds;
+    for (const ceres::IterationSummary& it : ceres_summary.iterations) {
+      summary.linear_solver_iterations += it.linear_solver_iterations;
+    }
     summary.iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
     summary.successful_steps = ceres_summary.num_successful_steps;
     summary.unsuccessful_steps = ceres_summary.num_unsuccessful_steps;

@@ -532,8 +532,31 @@ TEST(BundleAdjustment, NamesRoundTrip) {
     EXPECT_EQ(parsed, l);
   }
   EXPECT_EQ(BundleAdjustmentOptions().gauge, Gauge::kOrtho);
-  EXPECT_EQ(DefaultBundleLinearSolver() == BundleLinearSolver::kSparseSchur,
-            IsAvailable(BundleLinearSolver::kSparseSchur));
+  EXPECT_EQ(DefaultBundleLinearSolver(), BundleLinearSolver::kAuto);
+}
+
+// kAuto: long tracks (a tracked video) make the Schur complement dear to form,
+// so conjugate gradients; short ones a direct factorization, dense while the
+// reduced camera system is small.
+TEST(BundleAdjustment, AutomaticLinearSolverFollowsTheVisibility) {
+  EXPECT_EQ(ChooseBundleLinearSolver(192, std::vector<int>(2480, 77)), BundleLinearSolver::kIterativeSchur);
+  EXPECT_EQ(ChooseBundleLinearSolver(49, std::vector<int>(7776, 4)), BundleLinearSolver::kDenseSchur);
+  EXPECT_EQ(ChooseBundleLinearSolver(36, std::vector<int>(319, 8)), BundleLinearSolver::kDenseSchur);
+  EXPECT_EQ(ChooseBundleLinearSolver(1000, std::vector<int>(50000, 4)),
+            IsAvailable(BundleLinearSolver::kSparseSchur) ? BundleLinearSolver::kSparseSchur
+                                                          : BundleLinearSolver::kIterativeSchur);
+  // And a run says what it used.
+  BartoliSceneOptions o;
+  o.num_views = 5;
+  const SyntheticScene scene = MakeBartoliScene(o, 2);
+  Cameras cameras = scene.cameras;
+  Points4 points = HomogeneousPoints(scene.points);
+  BundleAdjustmentOptions options;
+  options.gauge = Gauge::kFree;
+  const BundleAdjustmentSummary s = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  EXPECT_EQ(s.linear_solver_used, BundleLinearSolver::kDenseSchur);
+  EXPECT_FALSE(s.ceres_report.empty());
 }
 
 // Real sets from the incremental initializer: every gauge reaches the best

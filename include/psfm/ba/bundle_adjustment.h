@@ -41,14 +41,30 @@ bool ParseGauge(const std::string& name, Gauge* gauge);
 enum class BundleLinearSolver {
   kDenseSchur,      // dense Cholesky of the Schur complement: small problems
   kSparseSchur,     // sparse Cholesky of the Schur complement (SuiteSparse)
-  kIterativeSchur,  // conjugate gradients on it, Schur-Jacobi preconditioner
+  kIterativeSchur,  // conjugate gradients on it (preconditioner: iterative_preconditioner)
+  kAuto,            // one of the three, by the problem's size and visibility (ChooseBundleLinearSolver)
 };
-// "dense_schur", "sparse_schur", "iterative_schur".
+// "dense_schur", "sparse_schur", "iterative_schur", "auto".
 const char* ToString(BundleLinearSolver solver);
 bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver);
-// kSparseSchur when this Ceres was built with SuiteSparse, else kDenseSchur.
+// kAuto.
 BundleLinearSolver DefaultBundleLinearSolver();
 bool IsAvailable(BundleLinearSolver solver);
+
+// kAuto's rule, from the number of adjusted frames and each adjusted track's
+// number of views k_j. Forming the Schur complement costs Σ_j k_j² camera-pair
+// blocks: when that exceeds 16 per observation (tracks longer than about 16
+// views, as in a tracked video), conjugate gradients on the implicit Schur
+// complement win by far; otherwise DENSE_SCHUR up to 300 frames and
+// SPARSE_SCHUR beyond (ITERATIVE_SCHUR without SuiteSparse).
+// docs/bundle_adjustment.md has the measurements behind the thresholds.
+BundleLinearSolver ChooseBundleLinearSolver(int frames, const std::vector<int>& track_lengths);
+
+// The preconditioner of kIterativeSchur.
+enum class IterativePreconditioner {
+  kJacobi,       // block Jacobi of the cameras' normal matrix: cheap to build
+  kSchurJacobi,  // block Jacobi of the Schur complement: fewer CG iterations, dearer
+};
 
 // ρ applied to each observation's squared residual norm s = ‖r‖² (px²), with
 // scale a in pixels (Ceres' definitions):
@@ -63,6 +79,9 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;
   BundleLinearSolver linear_solver = DefaultBundleLinearSolver();
+  // Measured per LM iteration at 192 000 observations (bench_ba_speed): the
+  // same steps with half the linear-solver time of kSchurJacobi.
+  IterativePreconditioner iterative_preconditioner = IterativePreconditioner::kJacobi;
   int num_threads = 1;
 
   RobustLoss loss = RobustLoss::kNone;
@@ -159,6 +178,15 @@ struct BundleAdjustmentSummary {
   std::vector<Warning> warnings;
   double time_s = 0.0;        // the whole call
   double solver_time_s = 0.0;  // inside ceres::Solve
+  // Where Ceres spent it, and how hard the linear solver worked (the sum of
+  // its iterations over the LM steps: conjugate-gradient iterations for
+  // kIterativeSchur, 1 a step for the direct solvers).
+  double jacobian_time_s = 0.0;
+  double residual_time_s = 0.0;
+  double linear_solver_time_s = 0.0;
+  int linear_solver_iterations = 0;
+  std::string ceres_report;  // Solver::Summary::FullReport(), empty if Ceres did not run
+  BundleLinearSolver linear_solver_used = BundleLinearSolver::kAuto;  // kAuto resolved
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;
