@@ -11,6 +11,7 @@
 
 #include <ceres/ceres.h>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include "psfm/ba/ortho_manifolds.h"
 #include "psfm/ba/reprojection_cost.h"
@@ -353,6 +354,79 @@ std::vector<std::array<FrameIndex, 2>> RankReferencePairs(
   return pairs;
 }
 
+// How well the ORTHO frame of the pair (a, b) suits the other cameras: the
+// median over them of σ3/σ1 of their left 3 × 3 H once the pair is in the
+// gauge, -1 when BringToOrthoGauge refuses the pair. The canonical frame puts
+// its plane at infinity through b's centre, so with a short-baseline pair the
+// cameras of a video near it get a nearly singular H, where the orthonormal
+// chart of further views is strongly curved and LM crawls (Blender desktop:
+// median 2.7e-3 and 128 iterations for the pair sharing the most tracks, 0.5
+// and 10 for the first and last frames; docs/bundle_adjustment.md).
+double OrthoFrameScore(const CameraBlocks& m, const std::vector<int>& frame_terms, FrameIndex a,
+                       FrameIndex b) {
+  const int F = static_cast<int>(m.size());
+  Cameras cameras(F);
+  for (FrameIndex f = 0; f < F; ++f) cameras[f] = FromRows(m[f]);
+  Points4 none(4, 0);
+  std::string why;
+  if (!BringToOrthoGauge(a, b, &cameras, &none, &why)) return -1.0;
+  std::vector<double> ratios;
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (f == a || f == b || frame_terms[f] == 0) continue;
+    const Vec3 sv = Eigen::JacobiSVD<Mat3>(cameras[f].leftCols<3>()).singularValues();
+    ratios.push_back(sv(0) > 0.0 ? sv(2) / sv(0) : 0.0);
+  }
+  if (ratios.empty()) return 1.0;
+  std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+  return ratios[ratios.size() / 2];
+}
+
+// Pairs among up to `count` frames spread evenly over those with adjusted
+// observations (and with the given frame), sharing at least `min_shared`
+// adjusted tracks, the lower frame first.
+std::vector<std::array<FrameIndex, 2>> SpreadReferencePairs(const Tracks& tracks,
+                                                            const std::vector<char>& adjusted,
+                                                            const std::vector<int>& frame_terms,
+                                                            FrameIndex with, int count,
+                                                            int min_shared) {
+  std::vector<FrameIndex> used;
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    if (frame_terms[f] > 0) used.push_back(f);
+  }
+  std::vector<FrameIndex> picked;
+  const int n = static_cast<int>(used.size());
+  for (int i = 0; i < count && n > 0; ++i) {
+    picked.push_back(used[static_cast<std::size_t>(
+        std::llround(static_cast<double>(i) * (n - 1) / std::max(1, count - 1)))]);
+  }
+  picked.push_back(with);
+  std::sort(picked.begin(), picked.end());
+  picked.erase(std::unique(picked.begin(), picked.end()), picked.end());
+  std::vector<int> slot(tracks.num_frames(), -1);
+  for (std::size_t i = 0; i < picked.size(); ++i) slot[picked[i]] = static_cast<int>(i);
+  const std::size_t k = picked.size();
+  std::vector<int> shared(k * k, 0);
+  std::vector<int> seen;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+    if (!adjusted[t]) continue;
+    seen.clear();
+    for (std::int32_t o : tracks.track_observations(t)) {
+      const int s = slot[tracks.observation(o).frame];
+      if (s >= 0) seen.push_back(s);
+    }
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      for (std::size_t j = i + 1; j < seen.size(); ++j) ++shared[seen[i] * k + seen[j]];
+    }
+  }
+  std::vector<std::array<FrameIndex, 2>> pairs;
+  for (std::size_t i = 0; i < k; ++i) {
+    for (std::size_t j = i + 1; j < k; ++j) {
+      if (shared[i * k + j] >= min_shared) pairs.push_back({picked[i], picked[j]});
+    }
+  }
+  return pairs;
+}
+
 ceres::LinearSolverType CeresSolver(BundleLinearSolver solver) {
   switch (solver) {
     case BundleLinearSolver::kDenseSchur: return ceres::DENSE_SCHUR;
@@ -504,6 +578,43 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     } else {
       candidates = RankReferencePairs(tracks, adjusted, frame_terms);
       if (candidates.empty()) return fail("no two frames share an adjusted track");
+      if (options.gauge == Gauge::kOrtho) {
+        // Of the pair sharing the most tracks and the pairs among frames
+        // spread over the sequence that still share half as many, the one
+        // whose frame leaves the other cameras best conditioned
+        // (OrthoFrameScore). Measured against the most-shared pair alone
+        // (docs/bundle_adjustment.md): iterations 8→7 house, 14→9 corridor,
+        // 23→17 dinosaur, 128→14 Blender desktop, 185→12 Hopkins, 32→10
+        // Ladybug.
+        const std::array<FrameIndex, 2> top = candidates[0];
+        double best = OrthoFrameScore(state.m, frame_terms, top[0], top[1]);
+        summary.ortho_frame_score = best;
+        {
+          int top_shared = 0;
+          for (TrackIndex t = 0; t < N; ++t) {
+            if (!adjusted[t]) continue;
+            bool sa = false, sb = false;
+            for (std::int32_t k : tracks.track_observations(t)) {
+              sa = sa || tracks.observation(k).frame == top[0];
+              sb = sb || tracks.observation(k).frame == top[1];
+            }
+            top_shared += sa && sb;
+          }
+          std::array<FrameIndex, 2> chosen = top;
+          for (const auto& pair : SpreadReferencePairs(tracks, adjusted, frame_terms, top[0], 12,
+                                                       std::max(8, top_shared / 2))) {
+            const double score = OrthoFrameScore(state.m, frame_terms, pair[0], pair[1]);
+            if (score > best) {
+              best = score;
+              chosen = pair;
+            }
+          }
+          if (chosen != top) {
+            candidates.insert(candidates.begin(), chosen);
+            summary.ortho_frame_score = best;
+          }
+        }
+      }
     }
   }
 

@@ -109,6 +109,9 @@ struct BundleAdjustmentOptions {
   // second on the two-view manifold; kParfree holds the first constant (the
   // second is unused). {-1, -1} = automatic: the pair of frames sharing the
   // most adjusted tracks (ties to the lower frames), the lower frame first;
+  // for kOrtho, of that pair and pairs spread over the sequence, the one whose
+  // canonical frame leaves the other cameras best conditioned (a short
+  // baseline puts them near singular, which slows LM; OrthoFrameScore);
   // should BringToOrthoGauge refuse that pair (no parallax, rank-deficient
   // fundamental matrix), the next pairs are tried, with a warning.
   std::array<FrameIndex, 2> reference_frames = {-1, -1};
@@ -142,6 +145,9 @@ struct BundleAdjustmentSummary {
   std::string ceres_message;  // Solver::Summary::message, empty if Ceres did not run
   Gauge gauge = Gauge::kOrtho;
   std::array<FrameIndex, 2> reference_frames = {-1, -1};  // as used (-1: none)
+  // kOrtho with automatic reference frames: the median σ3/σ1 of the other
+  // cameras' left 3 × 3 in the chosen pair's frame (0 when not computed).
+  double ortho_frame_score = 0.0;
 
   int iterations = 0;  // Ceres iterations (accepted and rejected steps)
   int successful_steps = 0;
