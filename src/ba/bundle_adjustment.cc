@@ -144,6 +144,10 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
   if (!finite_nonnegative(parameter_tolerance)) {
     return fail("parameter_tolerance must be finite and >= 0");
   }
+  if (!(std::isfinite(initial_trust_region_radius) && initial_trust_region_radius >= 0 &&
+        initial_trust_region_radius <= 1e10)) {
+    return fail("initial_trust_region_radius must be in [0, 1e10] (0: by gauge)");
+  }
   if (!(std::isfinite(normalization_weight) && normalization_weight > 0)) {
     return fail("normalization_weight must be finite and > 0");
   }
@@ -833,6 +837,10 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     // (failed Cholesky steps, measured with robust losses); the minimal gauge
     // does not notice the cap.
     solver_options.max_trust_region_radius = 1e10;
+    solver_options.initial_trust_region_radius =
+        options.initial_trust_region_radius > 0 ? options.initial_trust_region_radius
+        : options.gauge == Gauge::kOrtho      ? 1e6
+                                              : 1e4;
     solver_options.logging_type = ceres::SILENT;
     solver_options.minimizer_progress_to_stdout = false;
     // The callback reads the iterate; Ceres keeps it at the best one so far.

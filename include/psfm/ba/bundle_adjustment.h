@@ -92,6 +92,15 @@ struct BundleAdjustmentOptions {
   // projected gradient <= gradient_tolerance, ‖Δx‖ <= parameter_tolerance ·
   // (‖x‖ + parameter_tolerance). max_iterations = 0 evaluates the start only.
   int max_iterations = 200;
+  // Levenberg–Marquardt's first trust region (its damping starts at the
+  // inverse, relative to the Jacobi-scaled diagonal); 0 = by gauge: 1e6 for
+  // kOrtho, whose scaled normal equations have a wider spectrum (a fixed
+  // gauge, curved charts) so that Ceres' default 1e4 damps its first steps
+  // far below Gauss–Newton's while their model is good (step quality ≈ 1):
+  // iterations at 1e4 → 1e6, house 7 → 5, corridor 9 → 8, dinosaur 17 → 19,
+  // Blender desktop 14 → 11, Hopkins 12 → 9, Ladybug 10 → 6; 1e4 (Ceres'
+  // default) for the free gauges, which 1e6 does not help.
+  double initial_trust_region_radius = 0.0;
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
