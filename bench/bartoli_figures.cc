@@ -9,7 +9,10 @@
 // the median normalized cost against the median time after each iteration, at
 // 0.5 px (writes DIR/bartoli_convergence_{2,10}.svg and .csv).
 //
-//   bench_bartoli_figures [--trials 100] [--out DIR]
+// The reference views of ORTHO and PARFREE: psfm's automatic choice, or with
+// --paper-pair views 0 and 1 as in the paper.
+//
+//   bench_bartoli_figures [--trials 100] [--out DIR] [--paper-pair]
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -43,10 +46,12 @@ int main(int argc, char** argv) {
   FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' per-step warnings are not results
   int trials = 100;
   std::string out_dir = "bench-out/bartoli";
-  for (int i = 1; i + 1 < argc; i += 2) {
+  bool paper_pair = false;  // the paper's reference views 0 and 1, not psfm's choice
+  for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--trials") trials = std::atoi(argv[i + 1]);
-    if (a == "--out") out_dir = argv[i + 1];
+    if (a == "--trials" && i + 1 < argc) trials = std::atoi(argv[++i]);
+    if (a == "--out" && i + 1 < argc) out_dir = argv[++i];
+    if (a == "--paper-pair") paper_pair = true;
   }
   std::system(("mkdir -p '" + out_dir + "'").c_str());
   std::printf("views,noise_px,gauge,parameters,median_time_ms,median_iterations,median_ms_per_iteration,"
@@ -83,7 +88,7 @@ int main(int argc, char** argv) {
           psfm::BundleAdjustmentOptions options;
           options.gauge = g;
           options.linear_solver = psfm::BundleLinearSolver::kDenseSchur;
-          options.reference_frames = {0, 1};
+          if (paper_pair) options.reference_frames = {0, 1};
           const bool curve = noise == 0.5;
           options.record_normalized_cost = curve;
           const psfm::BundleAdjustmentSummary s =
