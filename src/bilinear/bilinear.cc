@@ -338,6 +338,11 @@ Iterate Extrapolate(const Iterate& x, const Iterate& previous, double omega) {
 
 }  // namespace
 
+// Below this normalized cost (pixels) the safeguard does not compare: on
+// noise-free data the costs are rounding, 1e-13 px, and double between
+// iterations without meaning anything.
+constexpr double kSafeguardFloorPx = 1e-6;
+
 BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks, Cameras* cameras,
                             Points4* points) {
   std::string why;
@@ -490,7 +495,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
       best_px = cost_px;
       best_cost = cost;
       best_iteration = k;
-    } else if (!(cost_px <= options.max_reprojection_growth * best_px)) {
+    } else if (!(cost_px <= options.max_reprojection_growth * std::max(best_px, kSafeguardFloorPx))) {
       summary.warnings.push_back(
           {"reprojection_growth",
            "iteration " + std::to_string(k) + ": normalized cost " + std::to_string(cost_px) +

@@ -56,7 +56,8 @@ struct BilinearOptions {
   // while their reprojection errors grow without bound — on tracks that no
   // projective model fits well (the non-rigid unwrap-mosaic boy: 1.6 → 640 px
   // in 10 iterations) the iterates head there at once. Stop as soon as the
-  // normalized cost exceeds this multiple of the lowest of the run, and return
+  // normalized cost exceeds this multiple of the lowest of the run (or of
+  // 1e-6 px, whichever is larger: below that it is rounding), and return
   // the iterate that had the lowest (termination kSafeguard, warning
   // `reprojection_growth`). Infinity: never (the paper's algorithm). E's own
   // rise of the normalized cost from a pixel-optimal start is ≤ 1.2× on the
