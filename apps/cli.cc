@@ -210,7 +210,9 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
   parser.AddString("init", &options.initialization, "I",
                    "start of the bilinear method and of bundle adjustment: incremental (default), "
-                   "blockwise or two-view");
+                   "blockwise, two-view or random (with --seed)");
+  int seed = 1;
+  parser.AddInt("seed", &seed, "S", "seed of --init random (default 1)");
   std::string gauge = ToString(options.bundle_adjustment.gauge);
   parser.AddString("gauge", &gauge, "G",
                    "bundle adjustment gauge: ortho (default, Bartoli's minimal parameters), free, "
@@ -257,6 +259,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
         << "'\n";
     return kExitUsage;
   }
+  if (seed < 0) {
+    err << "psfm reconstruct: --seed must be >= 0\n";
+    return kExitUsage;
+  }
+  options.seed = static_cast<std::uint64_t>(seed);
   if (!ParseGauge(gauge, &options.bundle_adjustment.gauge)) {
     err << "psfm reconstruct: --gauge must be ortho, free, normalized or parfree, not '" << gauge << "'\n";
     return kExitUsage;

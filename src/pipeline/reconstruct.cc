@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <sstream>
 
 #include "psfm/factorization/affine_factorization.h"
@@ -11,6 +12,7 @@
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
+#include "psfm/geometry/normalization.h"
 #include "psfm/initialization/two_view_initialization.h"
 
 namespace psfm {
@@ -33,8 +35,9 @@ bool ReconstructionOptions::Check(std::string* why) const {
   if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (initialization != "incremental" && initialization != "blockwise" &&
-      initialization != "two-view") {
-    return fail("unknown initialization '" + initialization + "' (incremental, blockwise, two-view)");
+      initialization != "two-view" && initialization != "random") {
+    return fail("unknown initialization '" + initialization +
+                "' (incremental, blockwise, two-view, random)");
   }
   std::string ba_why;
   if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
@@ -99,6 +102,43 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
       if (options.callback) options.callback(r);
     }
   };
+  if (method == "random") {
+    stage.name = "initialization";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    const auto begin = std::chrono::steady_clock::now();
+    // Gaussian entries in each frame's Hartley coordinates (where a camera
+    // of unit entries is of the data's scale), then back to pixels; points
+    // Gaussian in P^3. The same seed gives the same start on every machine
+    // (mt19937_64 and a Box–Muller of our own, not std::normal_distribution).
+    std::mt19937_64 rng(options.seed);
+    auto gaussian = [&rng]() {
+      const double u1 = (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+      const double u2 = static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+      return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+    };
+    const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
+    reconstruction->cameras.resize(tracks.num_frames());
+    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+      Mat34 M;
+      for (int k = 0; k < 12; ++k) M.data()[k] = gaussian();
+      reconstruction->cameras[f] = normalization.DenormalizeCamera(f, M);
+    }
+    reconstruction->points.resize(4, tracks.num_tracks());
+    for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+      for (int k = 0; k < 4; ++k) reconstruction->points(k, t) = gaussian();
+    }
+    stage.termination = Termination::kClosedForm;
+    stage.time_s = Seconds(begin);
+    IterationRecord r;
+    const ErrorStats stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+    r.normalized_cost_px = stats.normalized_cost_px;
+    r.mean_error_px = stats.mean_px;
+    r.max_error_px = stats.max_px;
+    r.time_s = stage.time_s;
+    stage.history = {r};
+    report_records();
+    return stage;
+  }
   if (method == "two-view") {
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);

@@ -76,6 +76,31 @@ TEST(Reconstruct, AutoOnMissingDataStartsAdjustmentFromTheBetterStage) {
   EXPECT_THAT(summary.FullReport(), ::testing::HasSubstr("route: auto"));
 }
 
+// --init random: a seeded start, the same for a seed and different across
+// seeds, reported as the initialization stage.
+TEST(Reconstruct, RandomInitializationIsSeeded) {
+  RingSceneOptions ring;
+  ring.num_frames = 10;
+  ring.num_tracks = 100;
+  ring.visible_fraction = 0.5;
+  const SyntheticScene scene = MakeRingScene(ring, 3);
+  ReconstructionOptions options;
+  options.method = "ba";
+  options.initialization = "random";
+  options.max_iterations = 0;
+  Reconstruction a, b, c;
+  options.seed = 7;
+  const ReconstructionSummary s = Reconstruct(options, scene.tracks, &a);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  EXPECT_EQ(s.stages[0].method, "random");
+  Reconstruct(options, scene.tracks, &b);
+  options.seed = 8;
+  Reconstruct(options, scene.tracks, &c);
+  EXPECT_EQ(a.points, b.points);
+  EXPECT_NE(a.points, c.points);
+  for (std::size_t i = 0; i < a.cameras.size(); ++i) EXPECT_EQ(a.cameras[i], b.cameras[i]);
+}
+
 TEST(Reconstruct, OptionsCheckNamesTheProblem) {
   ReconstructionOptions options;
   std::string why;

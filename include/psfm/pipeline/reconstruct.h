@@ -4,6 +4,7 @@
 // whatever the command line does.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,10 @@ struct ReconstructionOptions {
   // (pair by parallax, then resection and triangulation), "blockwise"
   // (Mahamud §5.3) or "two-view" (Bartoli §5: 8-point F, canonic cameras,
   // optimal triangulation, resection; for complete, outlier-free data).
+  // "random": cameras and points drawn at random (seeded by `seed`), to
+  // measure how wide the basin of the rest of the route is.
   std::string initialization = "incremental";
+  std::uint64_t seed = 1;
   // The bundle adjustment stage (gauge, solver, loss, tolerances). Its
   // max_iterations, num_threads and callback are overridden by the ones here.
   BundleAdjustmentOptions bundle_adjustment;
