@@ -10,9 +10,9 @@
 #include "psfm/factorization/affine_factorization.h"
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/factorization/projective_factorization.h"
+#include "psfm/geometry/normalization.h"
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
-#include "psfm/geometry/normalization.h"
 #include "psfm/initialization/two_view_initialization.h"
 
 namespace psfm {
@@ -84,6 +84,17 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
+// The one record of a closed-form stage that keeps none of its own.
+IterationRecord RecordOf(const Tracks& tracks, const Reconstruction& reconstruction, double time_s) {
+  IterationRecord r;
+  const ErrorStats stats = ReprojectionStats(tracks, reconstruction.cameras, reconstruction.points);
+  r.normalized_cost_px = stats.normalized_cost_px;
+  r.mean_error_px = stats.mean_px;
+  r.max_error_px = stats.max_px;
+  r.time_s = time_s;
+  return r;
+}
+
 // Runs the stage `method` names and describes it in the common terms.
 StageSummary RunStage(const ReconstructionOptions& options, const std::string& method,
                       const Tracks& tracks, Reconstruction* reconstruction,
@@ -129,13 +140,7 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     }
     stage.termination = Termination::kClosedForm;
     stage.time_s = Seconds(begin);
-    IterationRecord r;
-    const ErrorStats stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
-    r.normalized_cost_px = stats.normalized_cost_px;
-    r.mean_error_px = stats.mean_px;
-    r.max_error_px = stats.max_px;
-    r.time_s = stage.time_s;
-    stage.history = {r};
+    stage.history = {RecordOf(tracks, *reconstruction, stage.time_s)};
     report_records();
     return stage;
   }
@@ -147,16 +152,7 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.termination = s.termination;
     stage.message = s.message;
     stage.time_s = s.time_s;
-    if (s.IsSolutionUsable()) {
-      IterationRecord r;
-      const ErrorStats stats =
-          ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
-      r.normalized_cost_px = stats.normalized_cost_px;
-      r.mean_error_px = stats.mean_px;
-      r.max_error_px = stats.max_px;
-      r.time_s = s.time_s;
-      stage.history = {r};
-    }
+    if (s.IsSolutionUsable()) stage.history = {RecordOf(tracks, *reconstruction, s.time_s)};
     report_records();
     return stage;
   }
