@@ -13,6 +13,7 @@
 #include "psfm/geometry/normalization.h"
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
+#include "psfm/initialization/pose_initialization.h"
 #include "psfm/initialization/two_view_initialization.h"
 
 namespace psfm {
@@ -144,6 +145,27 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     report_records();
     return stage;
   }
+  if (method == "pose") {
+    stage.name = "pose";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    PoseInitializationOptions p;
+    if (options.max_iterations >= 0) p.max_iterations = options.max_iterations;
+    p.num_threads = options.num_threads;
+    p.callback = options.callback;
+    const PoseInitializationSummary s =
+        RunPoseInitialization(p, tracks, &reconstruction->cameras, &reconstruction->points);
+    stage.termination = s.termination;
+    stage.message = s.message;
+    stage.time_s = s.time_s;
+    stage.history = s.history;
+    stage.iterations = s.iterations;
+    if (s.tracks_without_point > 0) {
+      warnings->push_back({"tracks_without_point",
+                           std::to_string(s.tracks_without_point) +
+                               " tracks got no point from the pOSE cameras"});
+    }
+    return stage;
+  }
   if (method == "two-view") {
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
@@ -243,7 +265,13 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
         static_cast<std::int64_t>(tracks.num_frames()) * tracks.num_tracks();
     const bool complete = tracks.num_observations() == cells;
     std::ostringstream route;
-    if (complete) {
+    if (options.initialization == "random") {
+      stages = {"random", "pose", "bundle_adjustment"};
+      route << "auto: a random start (seed " << options.seed << "), so pOSE by variable "
+            << "projection with a continuation toward the projective error (the bilinear "
+            << "method has no basin that wide), then bundle adjustment ("
+            << ToString(options.bundle_adjustment.gauge) << ")";
+    } else if (complete) {
       stages = {"factorization", "bundle_adjustment"};
       route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
                "bundle adjustment (" << ToString(options.bundle_adjustment.gauge) << ")";
