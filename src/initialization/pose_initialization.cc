@@ -71,17 +71,21 @@ void TrackSystem(const std::vector<TrackObservation>& obs, const double* const* 
   }
 }
 
-// x minimizing ‖A x + c‖², with a ridge of 1e-12 of AᵀA's trace so that an
-// iterate where the cameras do not determine a point (they can pass through
-// one while LM moves them) still has a residual; false only for non-finite
-// input.
-bool SolvePoint(const MatX& A, const VecX& c, Eigen::LDLT<Mat3>* ldlt, Vec3* x) {
+// x minimizing ‖A x + c‖². Without `ridge`, false when A does not determine
+// it, which makes it a barrier: LM does not take a step that would leave a
+// point undetermined. The pOSE cost can fall toward such configurations, and
+// LM then ends pressed against the barrier, where the next η's solve cannot
+// start; that solve runs with a ridge of 1e-12 of AᵀA's trace instead, which
+// lets the iterate through. (A ridge throughout reached the best optimum of
+// the trimmed dinosaur from 3 of 12 random starts, the barrier from most.)
+bool SolvePoint(const MatX& A, const VecX& c, bool ridge, Eigen::LDLT<Mat3>* ldlt, Vec3* x) {
   Mat3 AtA = A.transpose() * A;
   const double trace = AtA.trace();
   if (!(trace > 0.0) || !std::isfinite(trace)) return false;
-  AtA.diagonal().array() += 1e-12 * trace;
+  if (ridge) AtA.diagonal().array() += 1e-12 * trace;
   ldlt->compute(AtA);
   if (ldlt->info() != Eigen::Success) return false;
+  if (!ridge && !(ldlt->vectorD().minCoeff() > 1e-14 * trace)) return false;
   *x = -ldlt->solve(A.transpose() * c);
   return x->allFinite();
 }
@@ -90,8 +94,8 @@ bool SolvePoint(const MatX& A, const VecX& c, Eigen::LDLT<Mat3>* ldlt, Vec3* x) 
 // cameras of its observations, in order.
 class ReducedTrackCost final : public ceres::DynamicCostFunction {
  public:
-  ReducedTrackCost(std::vector<TrackObservation> obs, const double* eta)
-      : obs_(std::move(obs)), eta_(eta) {
+  ReducedTrackCost(std::vector<TrackObservation> obs, const double* eta, const bool* ridge)
+      : obs_(std::move(obs)), eta_(eta), ridge_(ridge) {
     for (std::size_t k = 0; k < obs_.size(); ++k) AddParameterBlock(12);
     SetNumResiduals(static_cast<int>(4 * obs_.size()));
   }
@@ -104,7 +108,7 @@ class ReducedTrackCost final : public ceres::DynamicCostFunction {
     TrackSystem(obs_, parameters, a, b, &A, &c);
     Eigen::LDLT<Mat3> ldlt;
     Vec3 x;
-    if (!SolvePoint(A, c, &ldlt, &x)) return false;
+    if (!SolvePoint(A, c, *ridge_, &ldlt, &x)) return false;
     const Eigen::Index rows = A.rows();
     Eigen::Map<VecX>(residuals, rows) = A * x + c;
     if (jacobians == nullptr) return true;
@@ -137,13 +141,16 @@ class ReducedTrackCost final : public ceres::DynamicCostFunction {
     TrackSystem(obs_, cameras, std::sqrt(*eta_), std::sqrt(1.0 - *eta_), &A, &c);
     Eigen::LDLT<Mat3> ldlt;
     Vec3 x;
-    if (!SolvePoint(A, c, &ldlt, &x)) return Vec4::Constant(std::numeric_limits<double>::quiet_NaN());
+    if (!SolvePoint(A, c, *ridge_, &ldlt, &x)) {
+      return Vec4::Constant(std::numeric_limits<double>::quiet_NaN());
+    }
     return Vec4(x(0), x(1), x(2), 1.0);
   }
 
  private:
   std::vector<TrackObservation> obs_;
   const double* eta_;  // the schedule's current η, owned by the caller
+  const bool* ridge_;  // see SolvePoint, owned by the caller
 };
 
 double Seconds(std::chrono::steady_clock::time_point since) {
@@ -186,6 +193,7 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
   }
 
   double eta = options.eta_schedule.front();
+  bool ridge = false;
   ceres::Problem problem;
   std::vector<const ReducedTrackCost*> costs(static_cast<std::size_t>(N), nullptr);
   std::vector<std::vector<double*>> blocks(static_cast<std::size_t>(N));
@@ -198,7 +206,7 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
       obs.push_back({o.frame, p.x(), p.y()});
       blocks[t].push_back(m[o.frame].data());
     }
-    auto* cost = new ReducedTrackCost(std::move(obs), &eta);
+    auto* cost = new ReducedTrackCost(std::move(obs), &eta, &ridge);
     costs[t] = cost;
     problem.AddResidualBlock(cost, nullptr, blocks[t]);
   }
@@ -254,10 +262,19 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
        ++k) {
     eta = options.eta_schedule[k];
     ceres::Solver::Summary s;
+    ridge = false;
     ceres::Solve(solver, &problem, &s);
     if (s.termination_type == ceres::FAILURE) {
-      to_pixels();
-      return fail("the pOSE solve at eta " + std::to_string(eta) + " failed: " + s.message);
+      // The cameras sit at the barrier (a point undetermined at this η): this
+      // solve with the ridge (see SolvePoint).
+      ridge = true;
+      ++summary.ridge_solves;
+      ceres::Solve(solver, &problem, &s);
+      ridge = false;
+      if (s.termination_type == ceres::FAILURE) {
+        to_pixels();
+        return fail("the pOSE solve at eta " + std::to_string(eta) + " failed: " + s.message);
+      }
     }
     summary.iterations += static_cast<int>(s.iterations.size()) - 1;
     if (s.termination_type == ceres::NO_CONVERGENCE) summary.termination = Termination::kMaxIterations;

@@ -53,8 +53,11 @@ struct PoseInitializationSummary {
   Termination termination = Termination::kFailed;
   std::string message;
   int iterations = 0;  // Levenberg–Marquardt iterations over the whole schedule
-  std::vector<IterationRecord> history;  // one record per solve; cost: the pOSE cost at its η
+  std::vector<IterationRecord> history;  // the start, then one record per solve run; cost: the pOSE cost at its η
   int tracks_without_point = 0;
+  // Solves that could not start at the barrier of undetermined points and
+  // ran with a ridge instead (pose_initialization.cc, SolvePoint).
+  int ridge_solves = 0;
   double time_s = 0.0;
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
