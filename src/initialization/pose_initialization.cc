@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <random>
 #include <sstream>
 
 #include <Eigen/Cholesky>
@@ -29,7 +31,25 @@ bool PoseInitializationOptions::Check(std::string* why) const {
     return fail("tolerances must be >= 0");
   }
   if (num_threads < 1) return fail("num_threads must be >= 1");
+  if (max_starts < 1) return fail("max_starts must be >= 1");
   return true;
+}
+
+Cameras DrawRandomCameras(const Tracks& tracks, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  auto gaussian = [&rng]() {
+    const double u1 = (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    const double u2 = static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  };
+  const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
+  Cameras cameras(tracks.num_frames());
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    Mat34 M;
+    for (int k = 0; k < 12; ++k) M.data()[k] = gaussian();
+    cameras[f] = normalization.DenormalizeCamera(f, M);
+  }
+  return cameras;
 }
 
 std::string PoseInitializationSummary::BriefReport() const {
@@ -159,12 +179,11 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 
 }  // namespace
 
-PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions& options,
-                                                const Tracks& tracks, Cameras* cameras,
-                                                Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+namespace {
+
+// One run of the schedule from `cameras`.
+PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& options,
+                                          const Tracks& tracks, Cameras* cameras, Points4* points) {
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == F,
                  cameras->size() << " cameras for " << F << " frames");
@@ -284,6 +303,53 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
   }
   summary.time_s = Seconds(start);
   return summary;
+}
+
+}  // namespace
+
+PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions& options,
+                                                const Tracks& tracks, Cameras* cameras,
+                                                Points4* points) {
+  std::string why;
+  PSFM_CHECK_MSG(options.Check(&why), why);
+  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  const auto start = std::chrono::steady_clock::now();
+  PoseInitializationSummary best;
+  Cameras best_cameras;
+  Points4 best_points;
+  double best_cost = std::numeric_limits<double>::infinity();
+  int iterations = 0, repeats = 0, starts = 0;
+  for (int k = 0; k < options.max_starts; ++k) {
+    Cameras c = k == 0 ? *cameras : DrawRandomCameras(tracks, options.seed + static_cast<std::uint64_t>(k));
+    Points4 p;
+    PoseInitializationSummary s = RunPoseSchedule(options, tracks, &c, &p);
+    ++starts;
+    iterations += s.iterations;
+    const double cost = s.history.empty() ? std::numeric_limits<double>::infinity()
+                                          : s.history.back().normalized_cost_px;
+    const bool usable = s.IsSolutionUsable() && std::isfinite(cost);
+    if (usable && std::abs(cost - best_cost) <= 1e-6 * best_cost) ++repeats;
+    if ((usable && cost < best_cost * (1 - 1e-6)) || (k == 0 && !usable)) {
+      if (usable) {
+        best_cost = cost;
+        repeats = 1;
+      }
+      best = s;
+      best.best_start = k;
+      best_cameras = c;
+      best_points = p;
+    }
+    if (s.termination == Termination::kUserStopped) break;
+    if (options.stop_when_repeated && repeats >= 2) break;
+  }
+  best.iterations = iterations;
+  best.starts = starts;
+  best.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (best.IsSolutionUsable() || !best_cameras.empty()) {
+    *cameras = best_cameras;
+    *points = best_points;
+  }
+  return best;
 }
 
 }  // namespace psfm

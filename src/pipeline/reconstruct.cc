@@ -118,26 +118,14 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
     const auto begin = std::chrono::steady_clock::now();
-    // Gaussian entries in each frame's Hartley coordinates (where a camera
-    // of unit entries is of the data's scale), then back to pixels; points
-    // Gaussian in P^3. The same seed gives the same start on every machine
-    // (mt19937_64 and a Box–Muller of our own, not std::normal_distribution).
-    std::mt19937_64 rng(options.seed);
-    auto gaussian = [&rng]() {
-      const double u1 = (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-      const double u2 = static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
-      return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-    };
-    const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
-    reconstruction->cameras.resize(tracks.num_frames());
-    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
-      Mat34 M;
-      for (int k = 0; k < 12; ++k) M.data()[k] = gaussian();
-      reconstruction->cameras[f] = normalization.DenormalizeCamera(f, M);
-    }
+    // Cameras of the data's scale (DrawRandomCameras); points Gaussian in P^3,
+    // from their own stream of the seed.
+    reconstruction->cameras = DrawRandomCameras(tracks, options.seed);
+    std::mt19937_64 rng(options.seed ^ 0x706f696e7473ULL);
+    std::normal_distribution<double> gaussian;
     reconstruction->points.resize(4, tracks.num_tracks());
     for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
-      for (int k = 0; k < 4; ++k) reconstruction->points(k, t) = gaussian();
+      for (int k = 0; k < 4; ++k) reconstruction->points(k, t) = gaussian(rng);
     }
     stage.termination = Termination::kClosedForm;
     stage.time_s = Seconds(begin);
@@ -149,6 +137,10 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.name = "pose";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
     PoseInitializationOptions p;
+    // After a random start, restarts: the pOSE optimum that leads to the best
+    // projective one is the lowest reached (docs/initialization.md).
+    p.max_starts = options.initialization == "random" ? 8 : 1;
+    p.seed = options.seed * 1000003ULL + 1;
     if (options.max_iterations >= 0) p.max_iterations = options.max_iterations;
     p.num_threads = options.num_threads;
     p.callback = options.callback;
@@ -159,6 +151,9 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.time_s = s.time_s;
     stage.history = s.history;
     stage.iterations = s.iterations;
+    if (stage.message.empty() && s.starts > 1) {
+      stage.message = std::to_string(s.starts) + " starts, kept start " + std::to_string(s.best_start);
+    }
     if (s.tracks_without_point > 0) {
       warnings->push_back({"tracks_without_point",
                            std::to_string(s.tracks_without_point) +

@@ -61,9 +61,9 @@ TEST(PoseInitialization, FromRandomCamerasToTheExactReconstruction) {
 }
 
 // The default route from random starts (--init random) on noisy data: at or
-// below the cost of the truth from most of them, and it says which route it
-// took. Measured: 8 of seeds 1–10 and 17 of 1–20 on this scene (the others end in local
-// minima, 10–13 px); the robustness issue asks for more (docs/benchmarks.md).
+// below the cost of the truth, and it says which route it took. Measured: 10
+// of seeds 1–10 with the restarts; from single starts (max_starts = 1) 8 of
+// 10, the others in local minima of 10–13 px.
 TEST(PoseInitialization, RandomStartRouteReachesTheOptimumOfNoisyDataMostly) {
   const SyntheticScene scene = SmallRing(0.5, 5);
   const double truth =
@@ -82,7 +82,26 @@ TEST(PoseInitialization, RandomStartRouteReachesTheOptimumOfNoisyDataMostly) {
     reached += s.final_stats.normalized_cost_px <= truth * (1 + 1e-6);
   }
   std::cout << reached << " of 10 random starts reached the optimum\n";
-  EXPECT_GE(reached, 7);  // 8 measured here; one of slack for other CPUs
+  EXPECT_GE(reached, 9);  // 10 measured here; one of slack for other CPUs
+}
+
+// Restarts keep the lowest final cost and stop once it has been reached twice.
+TEST(PoseInitialization, RestartsKeepTheLowestAndStopWhenItRepeats) {
+  const SyntheticScene scene = SmallRing(0.5, 5);
+  Cameras single = RandomCameras(scene.tracks), multi = single;
+  Points4 p1, p2;
+  PoseInitializationOptions options;
+  const PoseInitializationSummary one = RunPoseInitialization(options, scene.tracks, &single, &p1);
+  options.max_starts = 8;
+  options.seed = 11;
+  const PoseInitializationSummary many = RunPoseInitialization(options, scene.tracks, &multi, &p2);
+  ASSERT_TRUE(one.IsSolutionUsable() && many.IsSolutionUsable());
+  EXPECT_EQ(one.starts, 1);
+  EXPECT_GE(many.starts, 2);
+  EXPECT_LE(many.starts, 8);
+  EXPECT_LE(many.history.back().normalized_cost_px, one.history.back().normalized_cost_px * (1 + 1e-6));
+  EXPECT_NEAR(ReprojectionStats(scene.tracks, multi, p2).normalized_cost_px,
+              many.history.back().normalized_cost_px, 1e-9);
 }
 
 TEST(PoseInitialization, SameResultTwice) {

@@ -42,6 +42,17 @@ struct PoseInitializationOptions {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   int num_threads = 1;
+  // Restarts: the schedule runs from the given cameras and then, up to
+  // max_starts in all, from random ones (DrawRandomCameras(tracks, seed + k));
+  // the result with the lowest final normalized cost is kept. The pOSE
+  // optimum that leads bundle adjustment to the best known optimum is the
+  // lowest one reached (measured on the trimmed dinosaur: every start that
+  // ended at pOSE's lowest cost, 1.32763 px, went on to 1.114493, every other
+  // did not), so with stop_when_repeated the restarts end as soon as the
+  // lowest cost so far has been reached twice (to 1e-6).
+  int max_starts = 1;
+  std::uint64_t seed = 1;
+  bool stop_when_repeated = true;
   // Called after every solve of the schedule (record k: after η_k; record 0
   // is the start), with the normalized reprojection cost in pixels.
   IterationCallback callback;
@@ -52,8 +63,12 @@ struct PoseInitializationOptions {
 struct PoseInitializationSummary {
   Termination termination = Termination::kFailed;
   std::string message;
-  int iterations = 0;  // Levenberg–Marquardt iterations over the whole schedule
-  std::vector<IterationRecord> history;  // the start, then one record per solve run; cost: the pOSE cost at its η
+  int iterations = 0;  // Levenberg–Marquardt iterations over the whole schedule (all starts)
+  int starts = 0;      // how many starts ran
+  int best_start = 0;  // the one kept (0: the given cameras)
+  // Of the start kept: its start, then one record per solve; cost: the pOSE
+  // cost at its η.
+  std::vector<IterationRecord> history;
   int tracks_without_point = 0;
   // Solves that could not start at the barrier of undetermined points and
   // ran with a ridge instead (pose_initialization.cc, SolvePoint).
@@ -63,6 +78,11 @@ struct PoseInitializationSummary {
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;
 };
+
+// Gaussian entries in each frame's Hartley coordinates, in pixels: a random
+// camera of the data's scale. The same seed gives the same cameras on every
+// platform (mt19937_64 and psfm's own Box–Muller).
+Cameras DrawRandomCameras(const Tracks& tracks, std::uint64_t seed);
 
 // `cameras` (pixels, one per frame) is the start and receives the result;
 // `points` receives one point per track. A non-finite start camera fails the
