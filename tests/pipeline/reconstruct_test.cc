@@ -101,6 +101,23 @@ TEST(Reconstruct, RandomInitializationIsSeeded) {
   for (std::size_t i = 0; i < a.cameras.size(); ++i) EXPECT_EQ(a.cameras[i], b.cameras[i]);
 }
 
+// The robustness issue's synthetic case: scene (c), 200 frames, 80 % missing
+// data, no noise: the default route reaches the exact reconstruction (about
+// 7 s, most of it in the incremental initializer).
+TEST(Reconstruct, DefaultRouteIsExactOnALongNoiseFreeSequenceWith80PercentMissing) {
+  RingSceneOptions ring;
+  ring.num_frames = 200;
+  ring.num_tracks = 2000;
+  ring.visible_fraction = 0.2;
+  ring.noise_px = 0.0;
+  const SyntheticScene scene = MakeRingScene(ring, 1);
+  Reconstruction result;
+  const ReconstructionSummary summary = Reconstruct({}, scene.tracks, &result);
+  ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+  EXPECT_LT(summary.final_stats.normalized_cost_px, 1e-9);
+  EXPECT_LT(summary.final_stats.max_px, 1e-8);
+}
+
 TEST(Reconstruct, OptionsCheckNamesTheProblem) {
   ReconstructionOptions options;
   std::string why;
