@@ -177,10 +177,6 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-}  // namespace
-
-namespace {
-
 // One run of the schedule from `cameras`.
 PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& options,
                                           const Tracks& tracks, Cameras* cameras, Points4* points) {
@@ -344,7 +340,7 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
   }
   best.iterations = iterations;
   best.starts = starts;
-  best.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  best.time_s = Seconds(start);
   if (best.IsSolutionUsable() || !best_cameras.empty()) {
     *cameras = best_cameras;
     *points = best_points;
