@@ -35,13 +35,37 @@ bool PoseInitializationOptions::Check(std::string* why) const {
   return true;
 }
 
-Cameras DrawRandomCameras(const Tracks& tracks, std::uint64_t seed) {
-  std::mt19937_64 rng(seed);
-  auto gaussian = [&rng]() {
-    const double u1 = (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
-    const double u2 = static_cast<double>(rng() >> 11) * (1.0 / 9007199254740992.0);
+namespace {
+
+// Standard normal draws that std::normal_distribution would not give alike
+// on every standard library: mt19937_64 (fixed by the standard) through a
+// Box–Muller of our own.
+class Gaussian {
+ public:
+  explicit Gaussian(std::uint64_t seed) : rng_(seed) {}
+  double operator()() {
+    const double u1 = (static_cast<double>(rng_() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
+    const double u2 = static_cast<double>(rng_() >> 11) * (1.0 / 9007199254740992.0);
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
-  };
+  }
+
+ private:
+  std::mt19937_64 rng_;
+};
+
+}  // namespace
+
+Points4 DrawRandomPoints(int num_points, std::uint64_t seed) {
+  Gaussian gaussian(seed);
+  Points4 points(4, num_points);
+  for (int j = 0; j < num_points; ++j) {
+    for (int k = 0; k < 4; ++k) points(k, j) = gaussian();
+  }
+  return points;
+}
+
+Cameras DrawRandomCameras(const Tracks& tracks, std::uint64_t seed) {
+  Gaussian gaussian(seed);
   const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
   Cameras cameras(tracks.num_frames());
   for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <random>
 #include <sstream>
 
 #include "psfm/factorization/affine_factorization.h"
@@ -118,15 +117,10 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
     const auto begin = std::chrono::steady_clock::now();
-    // Cameras of the data's scale (DrawRandomCameras); points Gaussian in P^3,
-    // from their own stream of the seed.
+    // Cameras of the data's scale; points Gaussian in P^3 from their own
+    // stream of the seed (the same on every platform).
     reconstruction->cameras = DrawRandomCameras(tracks, options.seed);
-    std::mt19937_64 rng(options.seed ^ 0x706f696e7473ULL);
-    std::normal_distribution<double> gaussian;
-    reconstruction->points.resize(4, tracks.num_tracks());
-    for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
-      for (int k = 0; k < 4; ++k) reconstruction->points(k, t) = gaussian(rng);
-    }
+    reconstruction->points = DrawRandomPoints(tracks.num_tracks(), options.seed ^ 0x706f696e7473ULL);
     stage.termination = Termination::kClosedForm;
     stage.time_s = Seconds(begin);
     stage.history = {RecordOf(tracks, *reconstruction, stage.time_s)};

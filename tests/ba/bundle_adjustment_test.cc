@@ -571,10 +571,8 @@ class BundleAdjustmentRealData : public ::testing::TestWithParam<RealSet> {};
 TEST_P(BundleAdjustmentRealData, ReachesThePublishedOptimum) {
   const RealSet set = GetParam();
   PSFM_REQUIRE_SHARED_DATA(set.path);
-  Result<RawTracks> raw = io::ReadRawTracks(testing::SharedDataPath(set.path));
-  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
-  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
-  ASSERT_TRUE(tracks.ok());
+  Result<Tracks> tracks = testing::ReadSharedTracks(set.path);
+  ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
   Cameras cameras0;
   Points4 points0;
   const IncrementalInitializationSummary init =

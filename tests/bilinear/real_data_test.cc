@@ -28,10 +28,8 @@ class BilinearRealData : public ::testing::TestWithParam<RealSet> {};
 TEST_P(BilinearRealData, NoCollapseAndNearTheOptimum) {
   const RealSet set = GetParam();
   PSFM_REQUIRE_SHARED_DATA(set.path);
-  Result<RawTracks> raw = io::ReadRawTracks(testing::SharedDataPath(set.path));
-  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
-  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
-  ASSERT_TRUE(tracks.ok());
+  Result<Tracks> tracks = testing::ReadSharedTracks(set.path);
+  ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
   Cameras cameras;
   Points4 points;
   const IncrementalInitializationSummary init =
@@ -66,10 +64,8 @@ TEST_P(BilinearRealData, NoCollapseAndNearTheOptimum) {
 TEST(BilinearRealDataSafeguard, StopsBeforeTheNonRigidBoyCollapses) {
   const char* path = "unwrap_mosaic_boy/um_boy.measurements.txt";
   PSFM_REQUIRE_SHARED_DATA(path);
-  Result<RawTracks> raw = io::ReadRawTracks(testing::SharedDataPath(path));
-  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
-  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
-  ASSERT_TRUE(tracks.ok());
+  Result<Tracks> tracks = testing::ReadSharedTracks(path);
+  ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
   Cameras cameras;
   Points4 points;
   ASSERT_TRUE(RunIncrementalInitialization({}, *tracks, &cameras, &points).IsSolutionUsable());

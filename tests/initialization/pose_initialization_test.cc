@@ -112,7 +112,7 @@ TEST(PoseInitialization, SameResultTwice) {
   RunPoseInitialization({}, scene.tracks, &c1, &p1);
   RunPoseInitialization({}, scene.tracks, &c2, &p2);
   for (std::size_t i = 0; i < c1.size(); ++i) EXPECT_EQ(c1[i], c2[i]);
-  EXPECT_TRUE(p1.isApprox(p2, 0.0) || p1 == p2);
+  EXPECT_EQ(p1, p2);
 }
 
 TEST(PoseInitialization, OptionsAndBadStartsAreNamed) {

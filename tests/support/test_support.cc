@@ -3,6 +3,9 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "psfm/core/validation.h"
+#include "psfm/io/track_io.h"
+
 namespace psfm::testing {
 
 std::mt19937_64& Rng() {
@@ -18,6 +21,12 @@ std::uint64_t TestSeed() {
 std::string SharedDataPath(const std::string& relative) {
   if (const char* dir = std::getenv("PSFM_SHARED_DATA_DIR")) return std::string(dir) + "/" + relative;
   return std::string(PSFM_SHARED_DATA_DIR) + "/" + relative;
+}
+
+Result<Tracks> ReadSharedTracks(const std::string& relative) {
+  Result<RawTracks> raw = io::ReadRawTracks(SharedDataPath(relative));
+  if (!raw.ok()) return raw.status();
+  return ValidateTracks(*raw, {}, nullptr);
 }
 
 std::string BundledDataPath(const std::string& relative) {

@@ -9,6 +9,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "psfm/core/status.h"
+#include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 
 namespace psfm::testing {
@@ -20,6 +22,9 @@ std::uint64_t TestSeed();
 
 // ../shared/data/<relative>, and whether it exists.
 std::string SharedDataPath(const std::string& relative);
+// A shared set read (any format, detected) and validated with the defaults;
+// the status names the file and line of what failed.
+Result<Tracks> ReadSharedTracks(const std::string& relative);
 // <source>/data/<relative>: the bundled sample.
 std::string BundledDataPath(const std::string& relative);
 std::string SourcePath(const std::string& relative);

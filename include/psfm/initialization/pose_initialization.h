@@ -83,6 +83,8 @@ struct PoseInitializationSummary {
 // camera of the data's scale. The same seed gives the same cameras on every
 // platform (mt19937_64 and psfm's own Box–Muller).
 Cameras DrawRandomCameras(const Tracks& tracks, std::uint64_t seed);
+// num_points homogeneous points with Gaussian entries, the same way.
+Points4 DrawRandomPoints(int num_points, std::uint64_t seed);
 
 // `cameras` (pixels, one per frame) is the start and receives the result;
 // `points` receives one point per track. A non-finite start camera fails the
