@@ -217,6 +217,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("gauge", &gauge, "G",
                    "bundle adjustment gauge: ortho (default, Bartoli's minimal parameters), free, "
                    "normalized or parfree");
+  std::string ortho_chart = ToString(options.bundle_adjustment.ortho_chart);
+  parser.AddString("ortho-chart", &ortho_chart, "C",
+                   "charts of the ortho gauge: smooth (default) or paper (Bartoli's rotation "
+                   "updates; same parameters, more iterations near equal singular values)");
   std::string loss = ToString(options.bundle_adjustment.loss);
   parser.AddString("loss", &loss, "L", "bundle adjustment robust loss: none (default), huber or cauchy");
   parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
@@ -266,6 +270,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   options.seed = static_cast<std::uint64_t>(seed);
   if (!ParseGauge(gauge, &options.bundle_adjustment.gauge)) {
     err << "psfm reconstruct: --gauge must be ortho, free, normalized or parfree, not '" << gauge << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseOrthoChart(ortho_chart, &options.bundle_adjustment.ortho_chart)) {
+    err << "psfm reconstruct: --ortho-chart must be smooth or paper, not '" << ortho_chart << "'\n";
     return kExitUsage;
   }
   if (!ParseRobustLoss(loss, &options.bundle_adjustment.loss)) {

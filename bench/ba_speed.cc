@@ -102,11 +102,21 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
     std::printf("ceres-autodiff-free,free,%s,%.4f,%d,%s,%.6f\n", solver_name, s, iterations, g_breakdown, cost);
     std::fflush(stdout);
   }
-  for (psfm::Gauge gauge : {psfm::Gauge::kOrtho, psfm::Gauge::kFree, psfm::Gauge::kNormalized,
-                            psfm::Gauge::kParfree}) {
+  // ORTHO on the default smooth charts ("ortho") and on the paper's.
+  struct Variant {
+    const char* name;
+    psfm::Gauge gauge;
+    psfm::OrthoChart chart;
+  };
+  for (const Variant& v : {Variant{"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
+                           Variant{"ortho-paper", psfm::Gauge::kOrtho, psfm::OrthoChart::kPaper},
+                           Variant{"free", psfm::Gauge::kFree, {}},
+                           Variant{"normalized", psfm::Gauge::kNormalized, {}},
+                           Variant{"parfree", psfm::Gauge::kParfree, {}}}) {
     for (int solver = -1; solver < 3; ++solver) {  // -1: the automatic choice
       psfm::BundleAdjustmentOptions options;
-      options.gauge = gauge;
+      options.gauge = v.gauge;
+      options.ortho_chart = v.chart;
       if (solver >= 0) options.linear_solver = static_cast<psfm::BundleLinearSolver>(solver);
       if (!psfm::IsAvailable(options.linear_solver)) continue;
       if (options.linear_solver == psfm::BundleLinearSolver::kDenseSchur && tracks.num_frames() > 400) continue;
@@ -116,7 +126,7 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
       psfm::Cameras c = cameras;
       psfm::Points4 p = points;
       const psfm::BundleAdjustmentSummary s = psfm::RunBundleAdjustment(options, tracks, &c, &p);
-      std::printf("psfm,%s,%s%s,%.4f,%d,%.4f,%.4f,%d,%.6f%s\n", psfm::ToString(gauge),
+      std::printf("psfm,%s,%s%s,%.4f,%d,%.4f,%.4f,%d,%.6f%s\n", v.name,
                   solver < 0 ? "auto=" : "", psfm::ToString(s.linear_solver_used),
                   s.solver_time_s / std::max(1, s.iterations), s.iterations, s.jacobian_time_s,
                   s.linear_solver_time_s, s.linear_solver_iterations, s.final_normalized_cost_px, s.IsSolutionUsable() ? "" : (" FAILED: " + s.message).c_str());

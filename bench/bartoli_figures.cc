@@ -4,8 +4,10 @@
 // canonic cameras, optimal triangulation, further views by linear resection),
 // then bundle adjustment in each gauge from the same start. Per view count,
 // noise and gauge, over the trials: median time to convergence, iterations,
-// time per iteration, final normalized cost, and how often the gauge reached
-// the lowest cost any gauge found on that trial (to 1e-6). Then Figure 2(b):
+// time per iteration, final normalized cost, how often the gauge reached
+// the lowest cost any gauge found on that trial (to 1e-6), and the median
+// over trials of its time divided by ORTHO's on the same trial (a ratio
+// taken within a trial, so that the machine's load cancels). Then Figure 2(b):
 // the median normalized cost against the median time after each iteration, at
 // 0.5 px (writes DIR/bartoli_convergence_{2,10}.svg and .csv).
 //
@@ -36,8 +38,19 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-const psfm::Gauge kGauges[] = {psfm::Gauge::kOrtho, psfm::Gauge::kFree, psfm::Gauge::kNormalized,
-                               psfm::Gauge::kParfree};
+// ORTHO twice: on psfm's default smooth charts ("ortho") and on the paper's
+// rotation charts ("ortho-paper").
+struct Variant {
+  const char* name;
+  psfm::Gauge gauge;
+  psfm::OrthoChart chart;
+};
+const Variant kVariants[] = {{"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
+                             {"ortho-paper", psfm::Gauge::kOrtho, psfm::OrthoChart::kPaper},
+                             {"free", psfm::Gauge::kFree, {}},
+                             {"normalized", psfm::Gauge::kNormalized, {}},
+                             {"parfree", psfm::Gauge::kParfree, {}}};
+constexpr int kNumVariants = sizeof(kVariants) / sizeof(kVariants[0]);
 
 }  // namespace
 
@@ -55,16 +68,16 @@ int main(int argc, char** argv) {
   }
   std::system(("mkdir -p '" + out_dir + "'").c_str());
   std::printf("views,noise_px,gauge,parameters,median_time_ms,median_iterations,median_ms_per_iteration,"
-              "median_final_px,at_best_fraction,failures\n");
+              "median_final_px,at_best_fraction,failures,median_time_ratio_to_ortho\n");
   for (int views : {2, 10}) {
     for (double noise : {0.5, 1.0, 1.5, 2.0, 2.5, 3.0}) {
       struct Runs {
-        std::vector<double> time_ms, iterations, ms_per_iteration, final_px;
+        std::vector<double> time_ms, iterations, ms_per_iteration, final_px, time_ratio;
         int at_best = 0, failures = 0, parameters = 0;
       };
-      std::map<psfm::Gauge, Runs> runs;
+      std::map<int, Runs> runs;
       // Figure 2(b) at 0.5 px: per gauge, per iteration, the costs and times.
-      std::map<psfm::Gauge, std::vector<std::vector<double>>> curve_cost, curve_time;
+      std::map<int, std::vector<std::vector<double>>> curve_cost, curve_time;
       for (int trial = 0; trial < trials; ++trial) {
         psfm::BartoliSceneOptions scene_options;
         scene_options.num_views = views;
@@ -77,16 +90,17 @@ int main(int argc, char** argv) {
         init.second_frame = 1;
         if (!psfm::RunTwoViewInitialization(init, scene.tracks, &start_cameras, &start_points)
                  .IsSolutionUsable()) {
-          for (psfm::Gauge g : kGauges) ++runs[g].failures;
+          for (int g = 0; g < kNumVariants; ++g) ++runs[g].failures;
           continue;
         }
-        std::map<psfm::Gauge, double> final_px;
+        std::map<int, double> final_px, time_ms;
         double best = 1e300;
-        for (psfm::Gauge g : kGauges) {
+        for (int g = 0; g < kNumVariants; ++g) {
           psfm::Cameras cameras = start_cameras;
           psfm::Points4 points = start_points;
           psfm::BundleAdjustmentOptions options;
-          options.gauge = g;
+          options.gauge = kVariants[g].gauge;
+          options.ortho_chart = kVariants[g].chart;
           options.linear_solver = psfm::BundleLinearSolver::kDenseSchur;
           if (paper_pair) options.reference_frames = {0, 1};
           const bool curve = noise == 0.5;
@@ -104,6 +118,7 @@ int main(int argc, char** argv) {
           r.ms_per_iteration.push_back(1e3 * s.solver_time_s / std::max(1, s.iterations));
           r.final_px.push_back(s.final_normalized_cost_px);
           final_px[g] = s.final_normalized_cost_px;
+          time_ms[g] = 1e3 * s.solver_time_s;
           best = std::min(best, s.final_normalized_cost_px);
           if (curve) {
             auto& costs = curve_cost[g];
@@ -116,12 +131,16 @@ int main(int argc, char** argv) {
           }
         }
         for (const auto& [g, px] : final_px) runs[g].at_best += px <= best * (1 + 1e-6);
+        if (time_ms.count(0)) {
+          for (const auto& [g, t] : time_ms) runs[g].time_ratio.push_back(t / time_ms[0]);
+        }
       }
-      for (psfm::Gauge g : kGauges) {
+      for (int g = 0; g < kNumVariants; ++g) {
         const Runs& r = runs[g];
-        std::printf("%d,%.1f,%s,%d,%.3f,%.1f,%.4f,%.6f,%.2f,%d\n", views, noise, psfm::ToString(g),
+        std::printf("%d,%.1f,%s,%d,%.3f,%.1f,%.4f,%.6f,%.2f,%d,%.3f\n", views, noise, kVariants[g].name,
                     r.parameters, Median(r.time_ms), Median(r.iterations), Median(r.ms_per_iteration),
-                    Median(r.final_px), static_cast<double>(r.at_best) / trials, r.failures);
+                    Median(r.final_px), static_cast<double>(r.at_best) / trials, r.failures,
+                    Median(r.time_ratio));
       }
       std::fflush(stdout);
       if (noise == 0.5) {
@@ -130,9 +149,9 @@ int main(int argc, char** argv) {
         std::vector<psfm::io::PlotSeries> series;
         FILE* csv = std::fopen((out_dir + "/bartoli_convergence_" + std::to_string(views) + ".csv").c_str(), "w");
         if (csv) std::fprintf(csv, "gauge,iteration,median_time_ms,median_normalized_cost_px,runs\n");
-        for (psfm::Gauge g : kGauges) {
+        for (int g = 0; g < kNumVariants; ++g) {
           psfm::io::PlotSeries s;
-          s.label = psfm::ToString(g);
+          s.label = kVariants[g].name;
           for (std::size_t k = 0; k < curve_cost[g].size(); ++k) {
             if (2 * curve_cost[g][k].size() < static_cast<std::size_t>(trials)) break;
             s.x.push_back(Median(curve_time[g][k]));

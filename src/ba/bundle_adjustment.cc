@@ -15,6 +15,7 @@
 
 #include "psfm/ba/ortho_manifolds.h"
 #include "psfm/ba/reprojection_cost.h"
+#include "psfm/ba/smooth_two_view_manifold.h"
 #include "psfm/core/check.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
@@ -100,6 +101,24 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
   return false;
 }
 
+const char* ToString(OrthoChart chart) {
+  switch (chart) {
+    case OrthoChart::kSmooth: return "smooth";
+    case OrthoChart::kPaper: return "paper";
+  }
+  return "unknown";
+}
+
+bool ParseOrthoChart(const std::string& name, OrthoChart* chart) {
+  for (OrthoChart c : {OrthoChart::kSmooth, OrthoChart::kPaper}) {
+    if (name == ToString(c)) {
+      *chart = c;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool BundleAdjustmentOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = "BundleAdjustmentOptions: " + m;
@@ -112,6 +131,9 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
     case Gauge::kNormalized:
     case Gauge::kParfree: break;
     default: return fail("unknown gauge");
+  }
+  if (ortho_chart != OrthoChart::kSmooth && ortho_chart != OrthoChart::kPaper) {
+    return fail("unknown ortho chart");
   }
   switch (linear_solver) {
     case BundleLinearSolver::kDenseSchur:
@@ -733,10 +755,21 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
         if (f == summary.reference_frames[0]) {
           problem.SetParameterBlockConstant(block);
         } else if (f == summary.reference_frames[1]) {
-          camera_manifolds.push_back(std::make_unique<OrthoTwoViewManifold>());
+          if (options.ortho_chart == OrthoChart::kSmooth) {
+            camera_manifolds.push_back(std::make_unique<SmoothTwoViewManifold>());
+          } else {
+            camera_manifolds.push_back(std::make_unique<OrthoTwoViewManifold>());
+          }
           problem.SetManifold(block, camera_manifolds.back().get());
         } else {
-          camera_manifolds.push_back(std::make_unique<OrthoViewManifold>());
+          // A further view's scale is invisible in its residuals, so the
+          // sphere of its 12 entries is a chart of the same 11-dimensional
+          // set (the orthonormal representation reads the same from it).
+          if (options.ortho_chart == OrthoChart::kSmooth) {
+            camera_manifolds.push_back(std::make_unique<ceres::SphereManifold<12>>());
+          } else {
+            camera_manifolds.push_back(std::make_unique<OrthoViewManifold>());
+          }
           problem.SetManifold(block, camera_manifolds.back().get());
         }
         break;

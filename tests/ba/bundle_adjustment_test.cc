@@ -68,12 +68,14 @@ struct GaugeRun {
   double cost = 0;  // normalized, px, by ReprojectionStats of the output
 };
 
-GaugeRun Run(Gauge gauge, const SyntheticScene& scene, const Cameras& cameras0,
+GaugeRun Run(Gauge gauge, OrthoChart chart, const SyntheticScene& scene, const Cameras& cameras0,
              const Points4& points0) {
   Cameras cameras = cameras0;
   Points4 points = points0;
   GaugeRun run;
-  run.summary = RunBundleAdjustment(Tight(gauge), scene.tracks, &cameras, &points);
+  BundleAdjustmentOptions options = Tight(gauge);
+  options.ortho_chart = chart;
+  run.summary = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
   run.cost = ReprojectionStats(scene.tracks, cameras, points).normalized_cost_px;
   return run;
 }
@@ -82,8 +84,16 @@ void ExpectOneOptimum(const SyntheticScene& scene, const Cameras& cameras, const
                       const char* name) {
   const double truth = TruthCost(scene);
   std::vector<GaugeRun> runs;
-  for (Gauge gauge : kGauges) {
-    runs.push_back(Run(gauge, scene, cameras, points));
+  struct Variant {
+    Gauge gauge;
+    OrthoChart chart;
+  };
+  // kOrtho twice: on the default smooth charts and on the paper's.
+  for (Variant v : {Variant{Gauge::kOrtho, OrthoChart::kSmooth},
+                    Variant{Gauge::kOrtho, OrthoChart::kPaper}, Variant{Gauge::kFree, {}},
+                    Variant{Gauge::kNormalized, {}}, Variant{Gauge::kParfree, {}}}) {
+    const Gauge gauge = v.gauge;
+    runs.push_back(Run(gauge, v.chart, scene, cameras, points));
     const BundleAdjustmentSummary& s = runs.back().summary;
     std::cout << name << " " << s.BriefReport() << "\n";
     ASSERT_TRUE(s.IsSolutionUsable()) << ToString(gauge) << ": " << s.message;
@@ -484,6 +494,7 @@ TEST(BundleAdjustment, OptionsCheckRejectsBadValues) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   rejects([](auto& o) { o.num_threads = 0; }, "num_threads");
+  rejects([](auto& o) { o.ortho_chart = static_cast<OrthoChart>(7); }, "ortho chart");
   rejects([](auto& o) { o.max_iterations = -1; }, "max_iterations");
   rejects([&](auto& o) { o.function_tolerance = nan; }, "function_tolerance");
   rejects([](auto& o) { o.function_tolerance = -1e-3; }, "function_tolerance");
@@ -531,7 +542,13 @@ TEST(BundleAdjustment, NamesRoundTrip) {
     ASSERT_TRUE(ParseRobustLoss(ToString(l), &parsed));
     EXPECT_EQ(parsed, l);
   }
+  for (OrthoChart c : {OrthoChart::kSmooth, OrthoChart::kPaper}) {
+    OrthoChart parsed = OrthoChart::kPaper;
+    ASSERT_TRUE(ParseOrthoChart(ToString(c), &parsed));
+    EXPECT_EQ(parsed, c);
+  }
   EXPECT_EQ(BundleAdjustmentOptions().gauge, Gauge::kOrtho);
+  EXPECT_EQ(BundleAdjustmentOptions().ortho_chart, OrthoChart::kSmooth);
   EXPECT_EQ(DefaultBundleLinearSolver(), BundleLinearSolver::kAuto);
 }
 

@@ -3,9 +3,10 @@
 // gauge (the 15-dimensional projective ambiguity and the scale of each camera
 // and point) handled in one of the four ways Bartoli (2002, §5–6) compares:
 //
-//  kOrtho      minimal: camera `first` fixed at [I | 0], camera `second` on
-//              the orthonormal two-view manifold (7 parameters), every other
-//              camera on the orthonormal one-view manifold (11);
+//  kOrtho      minimal: camera `first` fixed at [I | 0], camera `second` in
+//              Bartoli's canonical two-view form (7 parameters), every other
+//              camera with 11 (its scale fixed); by default on smooth charts
+//              of these sets, or on the paper's rotation charts (OrthoChart);
 //  kFree       every camera's 12 entries free: the gauge drifts, LM's damping
 //              takes care of the rank deficiency;
 //  kNormalized every camera's 12 entries free, plus the hallucinated
@@ -66,6 +67,21 @@ enum class IterativePreconditioner {
   kSchurJacobi,  // block Jacobi of the Schur complement: fewer CG iterations, dearer
 };
 
+// kOrtho's charts. Both fix the same gauge with the same parameter counts.
+//   kSmooth  the second camera on SmoothTwoViewManifold (Bartoli's canonical
+//            set with a Frobenius instead of a spectral normalization, smooth
+//            at σ = 1), the further views on ceres::SphereManifold<12>;
+//   kPaper   Bartoli's charts, U ← U R(x), V ← V R(y), σ ← σ + δ:
+//            OrthoTwoViewManifold and OrthoViewManifold.
+// kPaper's charts are singular where singular values meet (σ = 1, σ1 = 1),
+// which cameras with equal intrinsics are close to: measured
+// (docs/bundle_adjustment.md), kSmooth needs as many iterations as PARFREE,
+// kPaper up to twice as many.
+enum class OrthoChart { kSmooth, kPaper };
+// "smooth", "paper".
+const char* ToString(OrthoChart chart);
+bool ParseOrthoChart(const std::string& name, OrthoChart* chart);
+
 // ρ applied to each observation's squared residual norm s = ‖r‖² (px²), with
 // scale a in pixels (Ceres' definitions):
 //   kNone    ρ(s) = s
@@ -78,6 +94,7 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
 
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;
+  OrthoChart ortho_chart = OrthoChart::kSmooth;
   BundleLinearSolver linear_solver = DefaultBundleLinearSolver();
   // Measured per LM iteration at 192 000 observations (bench_ba_speed): the
   // same steps with half the linear-solver time of kSchurJacobi.
@@ -97,7 +114,8 @@ struct BundleAdjustmentOptions {
   // kOrtho, whose scaled normal equations have a wider spectrum (a fixed
   // gauge, curved charts) so that Ceres' default 1e4 damps its first steps
   // far below Gauss–Newton's while their model is good (step quality ≈ 1):
-  // iterations at 1e4 → 1e6, house 7 → 5, corridor 9 → 8, dinosaur 17 → 19,
+  // iterations at 1e4 → 1e6 (measured on the paper's charts; the smooth ones
+  // gain too, corridor 9 → 6, Hopkins 6 → 4), house 7 → 5, corridor 9 → 8, dinosaur 17 → 19,
   // Blender desktop 14 → 11, Hopkins 12 → 9, Ladybug 10 → 6; 1e4 (Ceres'
   // default) for the free gauges, which 1e6 does not help.
   double initial_trust_region_radius = 0.0;
