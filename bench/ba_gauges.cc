@@ -20,19 +20,12 @@
 #include "psfm/initialization/incremental_initialization.h"
 #include "psfm/io/track_io.h"
 
+#include "gauge_variants.h"
+
 namespace {
 
-struct Variant {
-  const char* name;
-  psfm::Gauge gauge;
-  psfm::OrthoChart chart;
-};
-const Variant kVariants[] = {{"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
-                             {"ortho-paper", psfm::Gauge::kOrtho, psfm::OrthoChart::kPaper},
-                             {"free", psfm::Gauge::kFree, {}},
-                             {"normalized", psfm::Gauge::kNormalized, {}},
-                             {"parfree", psfm::Gauge::kParfree, {}}};
-constexpr int kNumVariants = sizeof(kVariants) / sizeof(kVariants[0]);
+using psfm_bench::kGaugeVariants;
+using psfm_bench::kNumGaugeVariants;
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -80,23 +73,21 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "skipping %s: no initialization\n", path.c_str());
       continue;
     }
-    std::vector<std::vector<double>> times(kNumVariants), ratios(kNumVariants);
-    std::vector<psfm::BundleAdjustmentSummary> last(kNumVariants);
+    std::vector<std::vector<double>> times(kNumGaugeVariants), ratios(kNumGaugeVariants);
+    std::vector<psfm::BundleAdjustmentSummary> last(kNumGaugeVariants);
     for (int r = 0; r < repeats; ++r) {
-      for (int v = 0; v < kNumVariants; ++v) {
+      for (int v = 0; v < kNumGaugeVariants; ++v) {
         psfm::Cameras cameras = start_cameras;
         psfm::Points4 points = start_points;
-        psfm::BundleAdjustmentOptions options;
-        options.gauge = kVariants[v].gauge;
-        options.ortho_chart = kVariants[v].chart;
+        psfm::BundleAdjustmentOptions options = kGaugeVariants[v].Options();
         last[v] = psfm::RunBundleAdjustment(options, *tracks, &cameras, &points);
         times[v].push_back(last[v].time_s);
       }
-      for (int v = 0; v < kNumVariants; ++v) ratios[v].push_back(times[v].back() / times[0].back());
+      for (int v = 0; v < kNumGaugeVariants; ++v) ratios[v].push_back(times[v].back() / times[0].back());
     }
-    for (int v = 0; v < kNumVariants; ++v) {
+    for (int v = 0; v < kNumGaugeVariants; ++v) {
       const psfm::BundleAdjustmentSummary& s = last[v];
-      std::printf("%s,%s,%d,%.4f,%.7f,%d %d,%.2f\n", relative, kVariants[v].name, s.iterations,
+      std::printf("%s,%s,%d,%.4f,%.7f,%d %d,%.2f\n", relative, kGaugeVariants[v].name, s.iterations,
                   Median(times[v]), s.final_normalized_cost_px, s.reference_frames[0],
                   s.reference_frames[1], Median(ratios[v]));
     }

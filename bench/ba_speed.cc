@@ -28,6 +28,8 @@
 #include "psfm/io/track_io.h"
 #include "psfm/synthetic/scenes.h"
 
+#include "gauge_variants.h"
+
 namespace {
 
 char g_breakdown[128];  // of the last naive run: Jacobian s, linear solver s, its iterations
@@ -102,21 +104,9 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
     std::printf("ceres-autodiff-free,free,%s,%.4f,%d,%s,%.6f\n", solver_name, s, iterations, g_breakdown, cost);
     std::fflush(stdout);
   }
-  // ORTHO on the default smooth charts ("ortho") and on the paper's.
-  struct Variant {
-    const char* name;
-    psfm::Gauge gauge;
-    psfm::OrthoChart chart;
-  };
-  for (const Variant& v : {Variant{"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
-                           Variant{"ortho-paper", psfm::Gauge::kOrtho, psfm::OrthoChart::kPaper},
-                           Variant{"free", psfm::Gauge::kFree, {}},
-                           Variant{"normalized", psfm::Gauge::kNormalized, {}},
-                           Variant{"parfree", psfm::Gauge::kParfree, {}}}) {
+  for (const psfm_bench::GaugeVariant& v : psfm_bench::kGaugeVariants) {
     for (int solver = -1; solver < 3; ++solver) {  // -1: the automatic choice
-      psfm::BundleAdjustmentOptions options;
-      options.gauge = v.gauge;
-      options.ortho_chart = v.chart;
+      psfm::BundleAdjustmentOptions options = v.Options();
       if (solver >= 0) options.linear_solver = static_cast<psfm::BundleLinearSolver>(solver);
       if (!psfm::IsAvailable(options.linear_solver)) continue;
       if (options.linear_solver == psfm::BundleLinearSolver::kDenseSchur && tracks.num_frames() > 400) continue;

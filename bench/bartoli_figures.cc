@@ -29,6 +29,8 @@
 #include "psfm/io/svg_plot.h"
 #include "psfm/synthetic/scenes.h"
 
+#include "gauge_variants.h"
+
 namespace {
 
 double Median(std::vector<double> v) {
@@ -38,19 +40,8 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// ORTHO twice: on psfm's default smooth charts ("ortho") and on the paper's
-// rotation charts ("ortho-paper").
-struct Variant {
-  const char* name;
-  psfm::Gauge gauge;
-  psfm::OrthoChart chart;
-};
-const Variant kVariants[] = {{"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
-                             {"ortho-paper", psfm::Gauge::kOrtho, psfm::OrthoChart::kPaper},
-                             {"free", psfm::Gauge::kFree, {}},
-                             {"normalized", psfm::Gauge::kNormalized, {}},
-                             {"parfree", psfm::Gauge::kParfree, {}}};
-constexpr int kNumVariants = sizeof(kVariants) / sizeof(kVariants[0]);
+using psfm_bench::kGaugeVariants;
+using psfm_bench::kNumGaugeVariants;
 
 }  // namespace
 
@@ -90,17 +81,15 @@ int main(int argc, char** argv) {
         init.second_frame = 1;
         if (!psfm::RunTwoViewInitialization(init, scene.tracks, &start_cameras, &start_points)
                  .IsSolutionUsable()) {
-          for (int g = 0; g < kNumVariants; ++g) ++runs[g].failures;
+          for (int g = 0; g < kNumGaugeVariants; ++g) ++runs[g].failures;
           continue;
         }
         std::map<int, double> final_px, time_ms;
         double best = 1e300;
-        for (int g = 0; g < kNumVariants; ++g) {
+        for (int g = 0; g < kNumGaugeVariants; ++g) {
           psfm::Cameras cameras = start_cameras;
           psfm::Points4 points = start_points;
-          psfm::BundleAdjustmentOptions options;
-          options.gauge = kVariants[g].gauge;
-          options.ortho_chart = kVariants[g].chart;
+          psfm::BundleAdjustmentOptions options = kGaugeVariants[g].Options();
           options.linear_solver = psfm::BundleLinearSolver::kDenseSchur;
           if (paper_pair) options.reference_frames = {0, 1};
           const bool curve = noise == 0.5;
@@ -135,9 +124,9 @@ int main(int argc, char** argv) {
           for (const auto& [g, t] : time_ms) runs[g].time_ratio.push_back(t / time_ms[0]);
         }
       }
-      for (int g = 0; g < kNumVariants; ++g) {
+      for (int g = 0; g < kNumGaugeVariants; ++g) {
         const Runs& r = runs[g];
-        std::printf("%d,%.1f,%s,%d,%.3f,%.1f,%.4f,%.6f,%.2f,%d,%.3f\n", views, noise, kVariants[g].name,
+        std::printf("%d,%.1f,%s,%d,%.3f,%.1f,%.4f,%.6f,%.2f,%d,%.3f\n", views, noise, kGaugeVariants[g].name,
                     r.parameters, Median(r.time_ms), Median(r.iterations), Median(r.ms_per_iteration),
                     Median(r.final_px), static_cast<double>(r.at_best) / trials, r.failures,
                     Median(r.time_ratio));
@@ -149,9 +138,9 @@ int main(int argc, char** argv) {
         std::vector<psfm::io::PlotSeries> series;
         FILE* csv = std::fopen((out_dir + "/bartoli_convergence_" + std::to_string(views) + ".csv").c_str(), "w");
         if (csv) std::fprintf(csv, "gauge,iteration,median_time_ms,median_normalized_cost_px,runs\n");
-        for (int g = 0; g < kNumVariants; ++g) {
+        for (int g = 0; g < kNumGaugeVariants; ++g) {
           psfm::io::PlotSeries s;
-          s.label = kVariants[g].name;
+          s.label = kGaugeVariants[g].name;
           for (std::size_t k = 0; k < curve_cost[g].size(); ++k) {
             if (2 * curve_cost[g][k].size() < static_cast<std::size_t>(trials)) break;
             s.x.push_back(Median(curve_time[g][k]));
