@@ -219,8 +219,9 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                    "normalized or parfree");
   std::string ortho_chart = ToString(options.bundle_adjustment.ortho_chart);
   parser.AddString("ortho-chart", &ortho_chart, "C",
-                   "charts of the ortho gauge: smooth (default) or paper (Bartoli's rotation "
-                   "updates; same parameters, more iterations near equal singular values)");
+                   "charts of the ortho gauge: affine (default; held entries, the fastest), "
+                   "smooth (manifolds) or paper (Bartoli's rotation updates; more iterations "
+                   "near equal singular values); same parameters and result frame");
   std::string loss = ToString(options.bundle_adjustment.loss);
   parser.AddString("loss", &loss, "L", "bundle adjustment robust loss: none (default), huber or cauchy");
   parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
@@ -273,7 +274,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitUsage;
   }
   if (!ParseOrthoChart(ortho_chart, &options.bundle_adjustment.ortho_chart)) {
-    err << "psfm reconstruct: --ortho-chart must be smooth or paper, not '" << ortho_chart << "'\n";
+    err << "psfm reconstruct: --ortho-chart must be affine, smooth or paper, not '" << ortho_chart << "'\n";
     return kExitUsage;
   }
   if (!ParseRobustLoss(loss, &options.bundle_adjustment.loss)) {

@@ -1,7 +1,7 @@
 // Bundle adjustment per gauge on the real sets: from psfm's incremental
 // initialization (defaults), RunBundleAdjustment with its defaults in each
-// gauge, ORTHO on both charts (smooth: the default; paper: Bartoli's rotation
-// charts). Per set and variant: LM iterations, time of the call, final
+// gauge, ORTHO on its three charts (affine: the default; smooth; paper:
+// Bartoli's rotation charts). Per set and variant: LM iterations, time of the call, final
 // normalized cost, the reference frames used, and the time divided by the
 // default ORTHO's (medians over --repeats runs, each run timing every variant
 // once, so that the machine's load cancels in the ratio).

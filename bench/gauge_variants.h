@@ -1,6 +1,7 @@
 // The bundle adjustment variants the benches compare: every gauge, with ORTHO
-// twice, on psfm's default smooth charts ("ortho") and on the paper's rotation
-// charts ("ortho-paper"). The first is the one ratios are taken against.
+// three times, on psfm's default affine charts ("ortho"), on the smooth
+// manifolds ("ortho-smooth") and on the paper's rotation charts
+// ("ortho-paper"). The first is the one ratios are taken against.
 #pragma once
 
 #include "psfm/ba/bundle_adjustment.h"
@@ -22,7 +23,8 @@ struct GaugeVariant {
 };
 
 inline constexpr GaugeVariant kGaugeVariants[] = {
-    {"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
+    {"ortho", psfm::Gauge::kOrtho, psfm::OrthoChart::kAffine},
+    {"ortho-smooth", psfm::Gauge::kOrtho, psfm::OrthoChart::kSmooth},
     {"ortho-paper", psfm::Gauge::kOrtho, psfm::OrthoChart::kPaper},
     {"free", psfm::Gauge::kFree, {}},
     {"normalized", psfm::Gauge::kNormalized, {}},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -13,6 +14,7 @@
 #include <Eigen/LU>
 #include <Eigen/SVD>
 
+#include "psfm/ba/affine_camera_chart.h"
 #include "psfm/ba/ortho_manifolds.h"
 #include "psfm/ba/reprojection_cost.h"
 #include "psfm/ba/smooth_two_view_manifold.h"
@@ -103,6 +105,7 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
 
 const char* ToString(OrthoChart chart) {
   switch (chart) {
+    case OrthoChart::kAffine: return "affine";
     case OrthoChart::kSmooth: return "smooth";
     case OrthoChart::kPaper: return "paper";
   }
@@ -110,7 +113,7 @@ const char* ToString(OrthoChart chart) {
 }
 
 bool ParseOrthoChart(const std::string& name, OrthoChart* chart) {
-  for (OrthoChart c : {OrthoChart::kSmooth, OrthoChart::kPaper}) {
+  for (OrthoChart c : {OrthoChart::kAffine, OrthoChart::kSmooth, OrthoChart::kPaper}) {
     if (name == ToString(c)) {
       *chart = c;
       return true;
@@ -132,8 +135,11 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
     case Gauge::kParfree: break;
     default: return fail("unknown gauge");
   }
-  if (ortho_chart != OrthoChart::kSmooth && ortho_chart != OrthoChart::kPaper) {
-    return fail("unknown ortho chart");
+  switch (ortho_chart) {
+    case OrthoChart::kAffine:
+    case OrthoChart::kSmooth:
+    case OrthoChart::kPaper: break;
+    default: return fail("unknown ortho chart");
   }
   switch (linear_solver) {
     case BundleLinearSolver::kDenseSchur:
@@ -289,10 +295,17 @@ struct State {
 
 class RecordingCallback final : public ceres::IterationCallback {
  public:
+  // update_state: brings `state` up to date with Ceres' parameter blocks (the
+  // cameras in affine charts), called before it is read.
   RecordingCallback(const BundleAdjustmentOptions& options, const State& state,
+                    std::function<void()> update_state,
                     std::chrono::steady_clock::time_point start,
                     std::vector<IterationRecord>* history)
-      : options_(options), state_(state), start_(start), history_(history) {}
+      : options_(options),
+        state_(state),
+        update_state_(std::move(update_state)),
+        start_(start),
+        history_(history) {}
 
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     // Record 0 is made before Solve: Ceres skips its callbacks for iteration 0
@@ -301,7 +314,10 @@ class RecordingCallback final : public ceres::IterationCallback {
     IterationRecord r;
     r.iteration = s.iteration;
     r.cost = s.cost;
-    if (options_.record_normalized_cost) state_.Errors(&r);
+    if (options_.record_normalized_cost) {
+      update_state_();
+      state_.Errors(&r);
+    }
     r.time_s = Seconds(start_);
     history_->push_back(r);
     if (options_.callback && options_.callback(r) == CallbackReturn::kStop) {
@@ -316,6 +332,7 @@ class RecordingCallback final : public ceres::IterationCallback {
  private:
   const BundleAdjustmentOptions& options_;
   const State& state_;
+  std::function<void()> update_state_;
   std::chrono::steady_clock::time_point start_;
   std::vector<IterationRecord>* history_;
   bool stopped_ = false;
@@ -647,44 +664,45 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   // Gauge-specific starting frame.
   Mat4 conditioning = Mat4::Identity();
   bool conditioned = false;
-  if (options.gauge == Gauge::kOrtho) {
-    // Every finite point moves with the frame, the left-out ones too, so that
-    // they stay consistent with the returned cameras.
+  // Moves the whole state into the ORTHO frame of a pair (BringToOrthoGauge):
+  // every finite point moves with the frame, the left-out ones too, so that
+  // they stay consistent with the returned cameras. False, with the state
+  // unchanged, when the pair is refused.
+  auto to_ortho_frame = [&](const std::array<FrameIndex, 2>& pair, std::string* refusal) {
     std::vector<TrackIndex> finite_tracks;
     for (TrackIndex t = 0; t < N; ++t) {
       if (state.P.col(t).allFinite() && !state.P.col(t).isZero(0.0)) finite_tracks.push_back(t);
     }
+    Cameras gauge_cameras(F);
+    for (FrameIndex f = 0; f < F; ++f) gauge_cameras[f] = FromRows(state.m[f]);
+    Points4 gauge_points(4, static_cast<Eigen::Index>(finite_tracks.size()));
+    for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
+      gauge_points.col(static_cast<Eigen::Index>(j)) = state.P.col(finite_tracks[j]);
+    }
+    if (!BringToOrthoGauge(pair[0], pair[1], &gauge_cameras, &gauge_points, refusal)) return false;
+    bool finite = true;
+    for (const Mat34& M : gauge_cameras) finite = finite && M.allFinite();
+    if (!finite || !gauge_points.allFinite()) {
+      *refusal = "the gauge transform gave non-finite values";
+      return false;
+    }
+    for (FrameIndex f = 0; f < F; ++f) state.m[f] = RowsOf(gauge_cameras[f]);
+    for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
+      state.P.col(finite_tracks[j]) = gauge_points.col(static_cast<Eigen::Index>(j)).normalized();
+    }
+    return true;
+  };
+  if (options.gauge == Gauge::kOrtho) {
     constexpr std::size_t kMaxPairsTried = 10;
     bool placed = false;
     std::string refusals;
     for (std::size_t c = 0; c < candidates.size() && c < kMaxPairsTried && !placed; ++c) {
-      Cameras gauge_cameras(F);
-      for (FrameIndex f = 0; f < F; ++f) gauge_cameras[f] = FromRows(state.m[f]);
-      Points4 gauge_points(4, static_cast<Eigen::Index>(finite_tracks.size()));
-      for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
-        gauge_points.col(static_cast<Eigen::Index>(j)) = state.P.col(finite_tracks[j]);
-      }
       std::string refusal;
-      if (!BringToOrthoGauge(candidates[c][0], candidates[c][1], &gauge_cameras, &gauge_points,
-                             &refusal)) {
+      if (!to_ortho_frame(candidates[c], &refusal)) {
         refusals += (refusals.empty() ? "" : "; ") + std::string("frames ") +
                     std::to_string(tracks.frame_info(candidates[c][0]).label) + ", " +
                     std::to_string(tracks.frame_info(candidates[c][1]).label) + ": " + refusal;
         continue;
-      }
-      bool finite = true;
-      for (const Mat34& M : gauge_cameras) finite = finite && M.allFinite();
-      finite = finite && gauge_points.allFinite();
-      if (!finite) {
-        refusals += (refusals.empty() ? "" : "; ") + std::string("frames ") +
-                    std::to_string(tracks.frame_info(candidates[c][0]).label) + ", " +
-                    std::to_string(tracks.frame_info(candidates[c][1]).label) +
-                    ": the gauge transform gave non-finite values";
-        continue;
-      }
-      for (FrameIndex f = 0; f < F; ++f) state.m[f] = RowsOf(gauge_cameras[f]);
-      for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
-        state.P.col(finite_tracks[j]) = gauge_points.col(static_cast<Eigen::Index>(j)).normalized();
       }
       summary.reference_frames = candidates[c];
       placed = true;
@@ -730,9 +748,43 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   const double a = options.loss_scale_px;
   if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(a);
   if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(a);
+  // kOrtho on affine charts: the second reference camera and the further
+  // views become chart coordinates δ (7 and 11 entries, zero at the start);
+  // state.m follows them through update_cameras.
+  const bool affine = options.gauge == Gauge::kOrtho && options.ortho_chart == OrthoChart::kAffine;
+  AlignedVector<AffineCameraChart> charts(affine ? F : 0);
+  std::vector<std::array<double, 11>> chart_coordinates(affine ? F : 0);
+  auto charted = [&](FrameIndex f) {
+    return affine && frame_terms[f] > 0 && f != summary.reference_frames[0];
+  };
+  for (FrameIndex f = 0; f < F; ++f) {
+    if (!charted(f)) continue;
+    chart_coordinates[f].fill(0.0);
+    const bool made = f == summary.reference_frames[1] ? MakeTwoViewChart(state.m[f], &charts[f])
+                                                       : MakeViewChart(state.m[f], &charts[f]);
+    if (!made) {
+      return fail("no affine chart at camera " + std::to_string(tracks.frame_info(f).label) +
+                  " in the ortho frame");
+    }
+  }
+  auto camera_block = [&](FrameIndex f) {
+    return charted(f) ? chart_coordinates[f].data() : state.m[f].data();
+  };
+  auto update_cameras = [&]() {
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (charted(f)) state.m[f] = charts[f].At(chart_coordinates[f].data());
+    }
+  };
   for (const Term& t : state.terms) {
-    problem.AddResidualBlock(new ProjectiveReprojectionError(t.x, t.y, state.scale[t.frame]),
-                             loss.get(), state.m[t.frame].data(), state.P.col(t.track).data());
+    ceres::CostFunction* cost = nullptr;
+    if (!charted(t.frame)) {
+      cost = new ProjectiveReprojectionError(t.x, t.y, state.scale[t.frame]);
+    } else if (charts[t.frame].tangent_size == 7) {
+      cost = new ChartedReprojectionError<7>(t.x, t.y, state.scale[t.frame], &charts[t.frame]);
+    } else {
+      cost = new ChartedReprojectionError<11>(t.x, t.y, state.scale[t.frame], &charts[t.frame]);
+    }
+    problem.AddResidualBlock(cost, loss.get(), camera_block(t.frame), state.P.col(t.track).data());
   }
   ceres::SphereManifold<4> sphere;
   for (TrackIndex t = 0; t < N; ++t) {
@@ -741,7 +793,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   std::vector<std::unique_ptr<ceres::Manifold>> camera_manifolds;
   for (FrameIndex f = 0; f < F; ++f) {
     if (frame_terms[f] == 0) continue;
-    double* block = state.m[f].data();
+    double* block = camera_block(f);
     switch (options.gauge) {
       case Gauge::kFree: break;
       case Gauge::kNormalized:
@@ -754,6 +806,8 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       case Gauge::kOrtho:
         if (f == summary.reference_frames[0]) {
           problem.SetParameterBlockConstant(block);
+        } else if (affine) {
+          // Euclidean chart coordinates: no manifold.
         } else if (f == summary.reference_frames[1]) {
           if (options.ortho_chart == OrthoChart::kSmooth) {
             camera_manifolds.push_back(std::make_unique<SmoothTwoViewManifold>());
@@ -783,7 +837,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     if (adjusted[t]) ordering->AddElementToGroup(state.P.col(t).data(), 0);
   }
   for (FrameIndex f = 0; f < F; ++f) {
-    if (frame_terms[f] > 0) ordering->AddElementToGroup(state.m[f].data(), 1);
+    if (frame_terms[f] > 0) ordering->AddElementToGroup(camera_block(f), 1);
   }
 
   // Record 0.
@@ -806,7 +860,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   for (TrackIndex t = 0; t < N; ++t) parameters += adjusted[t] ? 3 : 0;
   for (FrameIndex f = 0; f < F; ++f) {
     if (frame_terms[f] == 0) continue;
-    const double* block = state.m[f].data();
+    const double* block = camera_block(f);
     if (!problem.IsParameterBlockConstant(block)) parameters += problem.ParameterBlockTangentSize(block);
   }
   summary.num_parameters = parameters;
@@ -878,7 +932,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     solver_options.minimizer_progress_to_stdout = false;
     // The callback reads the iterate; Ceres keeps it at the best one so far.
     solver_options.update_state_every_iteration = true;
-    RecordingCallback recorder(options, state, start, &summary.history);
+    RecordingCallback recorder(options, state, update_cameras, start, &summary.history);
     solver_options.callbacks.push_back(&recorder);
     std::string invalid;
     if (!solver_options.IsValid(&invalid)) return fail("Ceres options: " + invalid);
@@ -911,6 +965,18 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       return fail("Ceres failed: " + ceres_summary.message);
     }
     summary.final_cost = ceres_summary.final_cost;
+    update_cameras();
+    if (affine) {
+      // Back onto Bartoli's canonical set (the affine plane of the second
+      // camera is only tangent to it): a change of frame, so no projection
+      // moves.
+      std::string refusal;
+      if (!to_ortho_frame(summary.reference_frames, &refusal)) {
+        summary.warnings.push_back(
+            {"ortho_frame_not_restored",
+             "the result stays in the affine chart's frame: " + refusal});
+      }
+    }
     // Ceres runs no callback for the iteration that meets a tolerance.
     const int last = summary.iterations;
     if (summary.history.back().iteration != last) {

@@ -88,8 +88,9 @@ void ExpectOneOptimum(const SyntheticScene& scene, const Cameras& cameras, const
     Gauge gauge;
     OrthoChart chart;
   };
-  // kOrtho twice: on the default smooth charts and on the paper's.
-  for (Variant v : {Variant{Gauge::kOrtho, OrthoChart::kSmooth},
+  // kOrtho on each of its charts: the default affine ones first.
+  for (Variant v : {Variant{Gauge::kOrtho, OrthoChart::kAffine},
+                    Variant{Gauge::kOrtho, OrthoChart::kSmooth},
                     Variant{Gauge::kOrtho, OrthoChart::kPaper}, Variant{Gauge::kFree, {}},
                     Variant{Gauge::kNormalized, {}}, Variant{Gauge::kParfree, {}}}) {
     const Gauge gauge = v.gauge;
@@ -313,18 +314,31 @@ TEST(BundleAdjustment, OrthoFixesTheFirstReferenceCamera) {
   EXPECT_GT(automatic.reference_frames[1] - automatic.reference_frames[0], 1);
   EXPECT_GT(automatic.ortho_frame_score, 0.0);
   EXPECT_LE(automatic.ortho_frame_score, 1.0);
-  BundleAdjustmentOptions options = Tight(Gauge::kOrtho);
-  options.reference_frames = {3, 4};
-  const BundleAdjustmentSummary s = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
-  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
-  EXPECT_EQ(s.reference_frames[0], 3);
-  EXPECT_EQ(s.reference_frames[1], 4);
-  const HartleyNormalization n = HartleyNormalization::Compute(scene.tracks);
-  Mat34 canonic = Mat34::Zero();
-  canonic.leftCols<3>().setIdentity();
-  EXPECT_THAT(n.NormalizeCamera(3, cameras[3]), testing::EqualsUpToScale(canonic, 1e-12));
-  EXPECT_NEAR(s.final_normalized_cost_px, automatic.final_normalized_cost_px,
-              1e-6 * automatic.final_normalized_cost_px);
+  // Every chart returns in Bartoli's canonical frame: [I | 0], and
+  // [A | b] with bᵀA = 0 for the second camera.
+  for (OrthoChart chart : {OrthoChart::kAffine, OrthoChart::kSmooth, OrthoChart::kPaper}) {
+    BundleAdjustmentOptions options = Tight(Gauge::kOrtho);
+    options.ortho_chart = chart;
+    options.reference_frames = {3, 4};
+    Cameras c = cameras;
+    Points4 p = points;
+    const BundleAdjustmentSummary s = RunBundleAdjustment(options, scene.tracks, &c, &p);
+    ASSERT_TRUE(s.IsSolutionUsable()) << ToString(chart) << ": " << s.message;
+    EXPECT_EQ(s.reference_frames[0], 3);
+    EXPECT_EQ(s.reference_frames[1], 4);
+    const HartleyNormalization n = HartleyNormalization::Compute(scene.tracks);
+    Mat34 canonic = Mat34::Zero();
+    canonic.leftCols<3>().setIdentity();
+    EXPECT_THAT(n.NormalizeCamera(3, c[3]), testing::EqualsUpToScale(canonic, 1e-12))
+        << ToString(chart);
+    const Mat34 second = n.NormalizeCamera(4, c[4]);
+    const Vec3 b = second.col(3).normalized();
+    EXPECT_LT((b.transpose() * second.leftCols<3>()).norm(), 1e-9 * second.leftCols<3>().norm())
+        << ToString(chart);
+    EXPECT_NEAR(s.final_normalized_cost_px, automatic.final_normalized_cost_px,
+                1e-6 * automatic.final_normalized_cost_px)
+        << ToString(chart);
+  }
 }
 
 // A zero baseline between the pair sharing the most tracks: the ortho gauge
@@ -542,13 +556,13 @@ TEST(BundleAdjustment, NamesRoundTrip) {
     ASSERT_TRUE(ParseRobustLoss(ToString(l), &parsed));
     EXPECT_EQ(parsed, l);
   }
-  for (OrthoChart c : {OrthoChart::kSmooth, OrthoChart::kPaper}) {
+  for (OrthoChart c : {OrthoChart::kAffine, OrthoChart::kSmooth, OrthoChart::kPaper}) {
     OrthoChart parsed = OrthoChart::kPaper;
     ASSERT_TRUE(ParseOrthoChart(ToString(c), &parsed));
     EXPECT_EQ(parsed, c);
   }
   EXPECT_EQ(BundleAdjustmentOptions().gauge, Gauge::kOrtho);
-  EXPECT_EQ(BundleAdjustmentOptions().ortho_chart, OrthoChart::kSmooth);
+  EXPECT_EQ(BundleAdjustmentOptions().ortho_chart, OrthoChart::kAffine);
   EXPECT_EQ(DefaultBundleLinearSolver(), BundleLinearSolver::kAuto);
 }
 

@@ -5,8 +5,9 @@
 //
 //  kOrtho      minimal: camera `first` fixed at [I | 0], camera `second` in
 //              Bartoli's canonical two-view form (7 parameters), every other
-//              camera with 11 (its scale fixed); by default on smooth charts
-//              of these sets, or on the paper's rotation charts (OrthoChart);
+//              camera with 11 (its scale fixed); by default on affine charts
+//              of these sets, or on smooth manifolds of them or the paper's
+//              rotation charts (OrthoChart);
 //  kFree       every camera's 12 entries free: the gauge drifts, LM's damping
 //              takes care of the rank deficiency;
 //  kNormalized every camera's 12 entries free, plus the hallucinated
@@ -67,7 +68,12 @@ enum class IterativePreconditioner {
   kSchurJacobi,  // block Jacobi of the Schur complement: fewer CG iterations, dearer
 };
 
-// kOrtho's charts. Both fix the same gauge with the same parameter counts.
+// kOrtho's charts. All three fix the same gauge with the same parameter counts
+// and return in Bartoli's canonical frame.
+//   kAffine  the second camera and the further views as coordinates of
+//            affine charts fixed for the solve (ba/affine_camera_chart.h):
+//            the entries the gauge moves are held, the others move (7 and
+//            11), no ceres::Manifold;
 //   kSmooth  the second camera on SmoothTwoViewManifold (Bartoli's canonical
 //            set with a Frobenius instead of a spectral normalization, smooth
 //            at σ = 1), the further views on ceres::SphereManifold<12>;
@@ -76,9 +82,11 @@ enum class IterativePreconditioner {
 // kPaper's charts are singular where singular values meet (σ = 1, σ1 = 1),
 // which cameras with equal intrinsics are close to: measured
 // (docs/bundle_adjustment.md), kSmooth needs as many iterations as PARFREE,
-// kPaper up to twice as many.
-enum class OrthoChart { kSmooth, kPaper };
-// "smooth", "paper".
+// kPaper up to twice as many; kAffine about as many as kSmooth, at PARFREE's
+// cost per iteration or less (Ceres' manifold products are what kSmooth pays
+// beyond it), which makes it the fastest gauge on Bartoli's benchmark.
+enum class OrthoChart { kSmooth, kPaper, kAffine };
+// "smooth", "paper", "affine".
 const char* ToString(OrthoChart chart);
 bool ParseOrthoChart(const std::string& name, OrthoChart* chart);
 
@@ -94,7 +102,7 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
 
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;
-  OrthoChart ortho_chart = OrthoChart::kSmooth;
+  OrthoChart ortho_chart = OrthoChart::kAffine;
   BundleLinearSolver linear_solver = DefaultBundleLinearSolver();
   // Measured per LM iteration at 192 000 observations (bench_ba_speed): the
   // same steps with half the linear-solver time of kSchurJacobi.

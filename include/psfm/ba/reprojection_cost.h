@@ -18,9 +18,50 @@
 
 #include <ceres/sized_cost_function.h>
 
+#include "psfm/ba/affine_camera_chart.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
+
+// The residual and its analytic Jacobians (2 x 12 in m, 2 x 4 in P,
+// row-major; either may be null): the one implementation both cost functions
+// below share. False when the point lies exactly on the camera's principal
+// plane or anything is not finite: the residual does not exist there.
+inline bool EvaluateProjectiveReprojection(const double* m, const double* P, double x, double y,
+                                           double inverse_scale, double* residuals,
+                                           double* jacobian_m, double* jacobian_P) {
+  const double u = m[0] * P[0] + m[1] * P[1] + m[2] * P[2] + m[3] * P[3];
+  const double v = m[4] * P[0] + m[5] * P[1] + m[6] * P[2] + m[7] * P[3];
+  const double w = m[8] * P[0] + m[9] * P[1] + m[10] * P[2] + m[11] * P[3];
+  if (w == 0.0) return false;
+  const double inverse_w = 1.0 / w;
+  const double px = u * inverse_w, py = v * inverse_w;
+  residuals[0] = (px - x) * inverse_scale;
+  residuals[1] = (py - y) * inverse_scale;
+  if (!std::isfinite(residuals[0]) || !std::isfinite(residuals[1])) return false;
+  // d(u/w) = (du − (u/w) dw) / w, and likewise for v; g folds 1/w and 1/s.
+  const double g = inverse_w * inverse_scale;
+  if (jacobian_m != nullptr) {
+    double* J = jacobian_m;
+    for (int k = 0; k < 4; ++k) {
+      const double gP = g * P[k];
+      J[k] = gP;
+      J[4 + k] = 0.0;
+      J[8 + k] = -px * gP;
+      J[12 + k] = 0.0;
+      J[16 + k] = gP;
+      J[20 + k] = -py * gP;
+    }
+  }
+  if (jacobian_P != nullptr) {
+    double* J = jacobian_P;
+    for (int k = 0; k < 4; ++k) {
+      J[k] = g * (m[k] - px * m[8 + k]);
+      J[4 + k] = g * (m[4 + k] - py * m[8 + k]);
+    }
+  }
+  return true;
+}
 
 // Analytic Jacobians: what RunBundleAdjustment uses (no Jet arithmetic in the
 // inner loop).
@@ -32,44 +73,12 @@ class ProjectiveReprojectionError final : public ceres::SizedCostFunction<2, 12,
       : x_(x), y_(y), inverse_scale_(1.0 / scale) {}
 
   // Returns false (Ceres then rejects the step, or fails at the start) when the
-  // point lies exactly on the camera's principal plane, or when anything is
-  // not finite: the residual does not exist there.
+  // residual does not exist (EvaluateProjectiveReprojection).
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    const double* m = parameters[0];
-    const double* P = parameters[1];
-    const double u = m[0] * P[0] + m[1] * P[1] + m[2] * P[2] + m[3] * P[3];
-    const double v = m[4] * P[0] + m[5] * P[1] + m[6] * P[2] + m[7] * P[3];
-    const double w = m[8] * P[0] + m[9] * P[1] + m[10] * P[2] + m[11] * P[3];
-    if (w == 0.0) return false;
-    const double inverse_w = 1.0 / w;
-    const double px = u * inverse_w, py = v * inverse_w;
-    residuals[0] = (px - x_) * inverse_scale_;
-    residuals[1] = (py - y_) * inverse_scale_;
-    if (!std::isfinite(residuals[0]) || !std::isfinite(residuals[1])) return false;
-    if (jacobians == nullptr) return true;
-    // d(u/w) = (du − (u/w) dw) / w, and likewise for v; g folds 1/w and 1/s.
-    const double g = inverse_w * inverse_scale_;
-    if (jacobians[0] != nullptr) {
-      double* J = jacobians[0];  // 2 x 12, row-major
-      for (int k = 0; k < 4; ++k) {
-        const double gP = g * P[k];
-        J[k] = gP;
-        J[4 + k] = 0.0;
-        J[8 + k] = -px * gP;
-        J[12 + k] = 0.0;
-        J[16 + k] = gP;
-        J[20 + k] = -py * gP;
-      }
-    }
-    if (jacobians[1] != nullptr) {
-      double* J = jacobians[1];  // 2 x 4, row-major
-      for (int k = 0; k < 4; ++k) {
-        J[k] = g * (m[k] - px * m[8 + k]);
-        J[4 + k] = g * (m[4 + k] - py * m[8 + k]);
-      }
-    }
-    return true;
+    return EvaluateProjectiveReprojection(parameters[0], parameters[1], x_, y_, inverse_scale_,
+                                          residuals, jacobians ? jacobians[0] : nullptr,
+                                          jacobians ? jacobians[1] : nullptr);
   }
 
   double x() const { return x_; }
@@ -79,6 +88,36 @@ class ProjectiveReprojectionError final : public ceres::SizedCostFunction<2, 12,
  private:
   double x_, y_;
   double inverse_scale_;
+};
+
+// The same residual with the camera in an affine chart (affine_camera_chart.h):
+// parameter blocks δ (K = chart.tangent_size) and P (4); the camera is
+// chart.At(δ). The chart must outlive the cost function and stay unchanged.
+template <int K>
+class ChartedReprojectionError final : public ceres::SizedCostFunction<2, K, 4> {
+ public:
+  ChartedReprojectionError(double x, double y, double scale, const AffineCameraChart* chart)
+      : x_(x), y_(y), inverse_scale_(1.0 / scale), chart_(chart) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    double m[12];
+    chart_->template At<K>(parameters[0], m);
+    double jacobian_m[24];
+    const bool wants_camera = jacobians != nullptr && jacobians[0] != nullptr;
+    if (!EvaluateProjectiveReprojection(m, parameters[1], x_, y_, inverse_scale_,
+                                        residuals, wants_camera ? jacobian_m : nullptr,
+                                        jacobians ? jacobians[1] : nullptr)) {
+      return false;
+    }
+    if (wants_camera) chart_->template Restrict<K>(jacobian_m, jacobians[0]);
+    return true;
+  }
+
+ private:
+  double x_, y_;
+  double inverse_scale_;
+  const AffineCameraChart* chart_;
 };
 
 // The same residual as a templated functor, for ceres::AutoDiffCostFunction<
