@@ -1,6 +1,8 @@
 #include "psfm/ba/affine_camera_chart.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include <Eigen/LU>
 
@@ -10,6 +12,23 @@ Vec12 AffineCameraChart::At(const double* delta) const {
   Vec12 m = anchor;
   for (int k = 0; k < tangent_size; ++k) m[free[k]] += delta[k];
   return m;
+}
+
+double AffineCameraChart::Stretch(const Vec12& m) const {
+  const double anchor_norm = anchor.norm(), m_norm = m.norm();
+  double stretch = 1.0;
+  for (int i = 0, k = 0; i < 12; ++i) {
+    if (k < tangent_size && free[k] == i) {
+      ++k;
+      continue;
+    }
+    const double at_anchor = std::abs(anchor[i]) / anchor_norm;
+    const double at_m = std::abs(m[i]) / m_norm;
+    if (at_anchor == 0.0) continue;
+    stretch = at_m > 0.0 ? std::max(stretch, at_anchor / at_m)
+                         : std::numeric_limits<double>::infinity();
+  }
+  return stretch;
 }
 
 bool MakeAffineChart(const Vec12& anchor, const Eigen::Matrix<double, 12, Eigen::Dynamic>& orbit,

@@ -967,6 +967,19 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     summary.final_cost = ceres_summary.final_cost;
     update_cameras();
     if (affine) {
+      // A chart stretches as its camera turns away from the anchor: the
+      // metric LM used is off by the factor the held entries shrank by.
+      for (FrameIndex f = 0; f < F; ++f) {
+        if (!charted(f)) continue;
+        const double stretch = charts[f].Stretch(state.m[f]);
+        if (stretch > 2.0) {
+          summary.warnings.push_back(
+              {"chart_stretched", "camera " + std::to_string(tracks.frame_info(f).label) +
+                                      " turned far from its start: its affine chart is stretched " +
+                                      std::to_string(stretch) +
+                                      " times; --ortho-chart smooth does not stretch"});
+        }
+      }
       // Back onto Bartoli's canonical set (the affine plane of the second
       // camera is only tangent to it): a change of frame, so no projection
       // moves.

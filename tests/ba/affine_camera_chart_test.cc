@@ -5,6 +5,7 @@
 #include "psfm/ba/affine_camera_chart.h"
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -82,6 +83,17 @@ TEST(AffineCameraChart, FurtherViewHoldsItsLargestEntryAndReachesNearbyCameras) 
     chart.At<11>(delta, m);
     EXPECT_LT((Eigen::Map<const Vec12>(m) - on_plane).norm(), 1e-14 * on_plane.norm());
     EXPECT_THAT(Eigen::Map<const Vec12>(m), testing::EqualsUpToScale(nearby, 1e-12));
+
+    // Stretch: 1 at the anchor at any scale; large when the free entries
+    // outgrow the held one; infinite when the held entry vanishes.
+    EXPECT_DOUBLE_EQ(chart.Stretch(anchor), 1.0);
+    EXPECT_DOUBLE_EQ(chart.Stretch(3.0 * anchor), 1.0);
+    Vec12 turned = anchor;
+    turned(chart.free[0]) += 10.0 * anchor.norm();
+    EXPECT_GT(chart.Stretch(turned), 5.0);
+    Vec12 lost = anchor;
+    lost(largest) = 0.0;
+    EXPECT_EQ(chart.Stretch(lost), std::numeric_limits<double>::infinity());
   }
   AffineCameraChart chart;
   EXPECT_FALSE(MakeViewChart(Vec12::Zero(), &chart));

@@ -25,10 +25,13 @@
 // δ itself, Euclidean for Ceres, and ChartedReprojectionError picks K columns
 // of the residual's Jacobian.
 //
-// The chart is fixed: a camera that turns far from its anchor (its held entry
-// shrinking towards zero relative to the others) would stretch it. The held
-// entry is the largest, so that takes a turn of about 70 degrees in R¹²;
-// bundle adjustment moves cameras far less.
+// The chart is fixed: a camera that turns far from its anchor (a held entry
+// shrinking towards zero relative to the others) stretches it, and the plane
+// stops meeting the camera's class where a held entry reaches zero. For a
+// further view, whose held entry is its largest, that takes a turn of at
+// least 17 degrees in R¹² (all entries equal in size), typically far more;
+// RunBundleAdjustment warns when a chart ended stretched more than twice
+// (Stretch).
 #pragma once
 
 #include <array>
@@ -51,6 +54,12 @@ struct AffineCameraChart {
     for (int k = 0; k < K; ++k) m[free[k]] += delta[k];
   }
   Vec12 At(const double* delta) const;
+
+  // How much the chart is stretched at m (a camera on it): the largest ratio
+  // of a held entry's share of the norm at the anchor to its share at m,
+  // |a_h| / ‖a‖ over |m_h| / ‖m‖ (1 at the anchor; infinite where a held
+  // entry reaches zero and the plane no longer meets m's class).
+  double Stretch(const Vec12& m) const;
 
   // The 2 x K row-major Jacobian in δ of a residual whose 2 x 12 row-major
   // Jacobian in m is given: the columns of the free entries.
