@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "args.h"
+#include "interrupt.h"
+#include "progress.h"
 #include "psfm/core/track_filter.h"
 #include "psfm/core/validation.h"
 #include "psfm/io/cameras_format.h"
@@ -14,6 +16,7 @@
 #include "psfm/io/ply_writer.h"
 #include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
+#include "psfm/pipeline/pictures.h"
 #include "psfm/pipeline/reconstruct.h"
 #include "psfm/pipeline/report.h"
 
@@ -315,21 +318,30 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
         << " observations (" << Percent(loaded->tracks.missing_fraction()) << " missing)\n";
   }
 
+  Progress progress(out,
+                    quiet ? ProgressMode::kQuiet
+                          : verbose ? ProgressMode::kVerbose : ProgressMode::kLiveLine,
+                    IsTerminal(out));
   std::string stage_name;
   options.on_stage_start = [&](const std::string& stage, const std::string& method) {
     stage_name = stage + " (" + method + ")";
+    progress.StageStarted(stage, method);
   };
-  if (verbose) {
-    options.callback = [&](const IterationRecord& r) {
-      out << "  " << stage_name << " iter " << std::setw(4) << r.iteration << "  cost "
-          << std::setw(12) << r.cost << "  normalized " << std::setw(10) << r.normalized_cost_px
-          << " px  mean " << std::setw(10) << r.mean_error_px << " px  max " << std::setw(10)
-          << r.max_error_px << " px  " << r.time_s << " s\n";
-      return CallbackReturn::kContinue;
-    };
-  }
+  // Ctrl-C: the running stage stops at its next iteration with its best
+  // iterate, the stages after it are skipped, and everything is written.
+  InterruptGuard interrupt;
+  options.callback = [&](const IterationRecord& r) {
+    progress.Iteration(r);
+    return interrupt.requested() ? CallbackReturn::kStop : CallbackReturn::kContinue;
+  };
   Reconstruction reconstruction;
-  const ReconstructionSummary summary = Reconstruct(options, loaded->tracks, &reconstruction);
+  ReconstructionSummary summary = Reconstruct(options, loaded->tracks, &reconstruction);
+  progress.Finish();
+  if (interrupt.requested()) {
+    summary.warnings.push_back(
+        {"interrupted", "stopped by Ctrl-C during " + stage_name +
+                            ": the result is that stage's best iterate, later stages did not run"});
+  }
 
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
@@ -347,6 +359,13 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   }
   if (!summary.success) {
     err << "psfm: reconstruction failed: " << summary.message << "\n";
+    return kExitFailure;
+  }
+  std::vector<std::string> pictures;
+  if (Status s = WriteReconstructionPictures(out_dir, loaded->tracks, summary, reconstruction,
+                                             &pictures);
+      !s.ok()) {
+    err << "psfm: " << s.message() << "\n";
     return kExitFailure;
   }
   const std::string cameras_path = (std::filesystem::path(out_dir) / "cameras.txt").string();
@@ -378,7 +397,9 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     out << "  wrote " << report_path << ", " << cameras_path << ", " << points_path << " ("
         << ply.written << " points";
     if (ply.skipped) out << ", " << ply.skipped << " at infinity left out";
-    out << ")\n";
+    out << ")";
+    for (const std::string& picture : pictures) out << ", " << picture;
+    out << "\n";
   }
   return kExitOk;
 }

@@ -444,7 +444,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
 
   summary.initial_cost = cost;
   bool stopped = record(0, true, true) == CallbackReturn::kStop;
-  summary.termination = Termination::kMaxIterations;
+  summary.termination = stopped ? Termination::kUserStopped : Termination::kMaxIterations;
   // The iterate with the lowest normalized cost, for the safeguard.
   Iterate best = x;
   double best_px = cost_px, best_cost = cost;

@@ -246,7 +246,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
 
   summary.initial_cost = cost;
   bool stopped = record(0, true) == CallbackReturn::kStop;
-  summary.termination = Termination::kMaxIterations;
+  summary.termination = stopped ? Termination::kUserStopped : Termination::kMaxIterations;
   for (int k = 1; k <= options.max_iterations && !stopped; ++k) {
     const double previous = cost;
     if (variant == Variant::kSturmTriggs) {

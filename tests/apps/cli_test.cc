@@ -1,11 +1,17 @@
 #include "cli.h"
 
+#include <atomic>
+#include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <sstream>
+#include <thread>
 
 #include "psfm/io/cameras_format.h"
 #include "psfm/io/json.h"
+#include "psfm/io/psfm_format.h"
 #include "psfm/io/text_input.h"
+#include "psfm/synthetic/scenes.h"
 #include "support/test_support.h"
 
 namespace psfm::cli {
@@ -76,6 +82,23 @@ TEST(Cli, ReconstructsTheBundledSampleWithoutInput) {
   ASSERT_TRUE(cameras.ok()) << cameras.status().ToString();
   EXPECT_EQ(cameras->size(), 3u);
   EXPECT_TRUE(testing::PathExists(dir + "/points.ply"));
+  // The pictures: a convergence curve per stage (solid cost, dashed mean),
+  // the visibility matrix, the residual histogram.
+  for (const char* picture : {"convergence.svg", "visibility.svg", "residuals.svg"}) {
+    Result<std::string> svg = io::ReadFileToString(dir + "/" + picture);
+    ASSERT_TRUE(svg.ok()) << picture;
+    EXPECT_THAT(*svg, HasSubstr("</svg>")) << picture;
+    EXPECT_THAT(r.out, HasSubstr(picture));
+  }
+  const std::string convergence = *io::ReadFileToString(dir + "/convergence.svg");
+  for (const char* stage : {"initialization (incremental)", "bilinear (bilinear)",
+                            "bundle_adjustment (ortho)"}) {
+    EXPECT_THAT(convergence, HasSubstr(stage));
+  }
+  EXPECT_THAT(*io::ReadFileToString(dir + "/visibility.svg"), HasSubstr("3 frames x 717 tracks"));
+  EXPECT_THAT(*io::ReadFileToString(dir + "/residuals.svg"), HasSubstr("1675 observations"));
+  // Not a terminal: no live line (no carriage returns) in the output.
+  EXPECT_EQ(r.out.find('\r'), std::string::npos);
 }
 
 TEST(Cli, AffineMethodSaysWhatItDidWithMissingData) {
@@ -128,6 +151,58 @@ TEST(Cli, VerbosePrintsIterations) {
   const Output r = RunCli({"reconstruct", "--verbose", "--out", dir});
   ASSERT_EQ(r.code, kExitOk) << r.err;
   EXPECT_THAT(r.out, HasSubstr("iter"));
+}
+
+// Ctrl-C: SIGINT while a long stage runs stops it at its next iteration;
+// every output is written, the report warns, and the exit code is 0. The
+// signal is sent once psfm's handler is in place (before it, this test's own
+// handler swallows it, and the run would not stop: a failure, not a crash).
+TEST(Cli, InterruptStopsTheRunningStageAndWritesEverything) {
+  const std::string dir = testing::TempDir("interrupt");
+  RingSceneOptions ring;
+  ring.num_frames = 60;
+  ring.num_tracks = 600;
+  const SyntheticScene scene = MakeRingScene(ring, 3);
+  const std::string input = dir + "/ring.psfm";
+  ASSERT_TRUE(io::WritePsfm(input, scene.tracks).ok());
+  struct sigaction ignore {}, before {};
+  ignore.sa_handler = [](int) {};
+  sigemptyset(&ignore.sa_mask);
+  sigaction(SIGINT, &ignore, &before);
+  std::atomic<bool> done{false};
+  std::thread interrupter([&] {
+    for (;;) {
+      struct sigaction current {};
+      sigaction(SIGINT, nullptr, &current);
+      if (current.sa_handler != ignore.sa_handler || done.load()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    if (!done.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      std::raise(SIGINT);
+    }
+  });
+  // Without the interrupt: a million bilinear iterations, far beyond this
+  // test's time.
+  const Output r = RunCli({"reconstruct", input, "--method", "bilinear", "--iterations",
+                           "1000000", "--out", dir});
+  done.store(true);
+  interrupter.join();
+  sigaction(SIGINT, &before, nullptr);
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  const io::Json report = ReadJson(dir + "/report.json");
+  const io::Json& stages = report.at("stages");
+  ASSERT_GE(stages.size(), 1u);
+  EXPECT_EQ(stages[stages.size() - 1].at("termination").as_string(), "user_stopped");
+  EXPECT_LT(stages[stages.size() - 1].at("iterations").as_number(), 1000000);
+  bool warned = false;
+  for (const io::Json& w : report.at("warnings").as_array()) {
+    warned = warned || w.at("code").as_string() == "interrupted";
+  }
+  EXPECT_TRUE(warned);
+  for (const char* file : {"cameras.txt", "points.ply", "convergence.svg"}) {
+    EXPECT_TRUE(testing::PathExists(dir + "/" + file)) << file;
+  }
 }
 
 TEST(Cli, InfoPrintsCountsAndJson) {
