@@ -377,7 +377,12 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitFailure;
   }
   io::PlyWriteSummary ply;
-  if (Status s = io::WritePly(points_path, reconstruction.points, loaded->tracks.track_labels(), &ply);
+  io::PlyExtras ply_extras;
+  ply_extras.comments.push_back(
+      "projective reconstruction: the points are defined up to a 3D projective transformation "
+      "(psfm reconstruct --metric gives a metric one)");
+  if (Status s = io::WritePly(points_path, reconstruction.points, loaded->tracks.track_labels(),
+                              &ply, ply_extras);
       !s.ok()) {
     err << "psfm: " << s.message() << "\n";
     return kExitFailure;

@@ -17,7 +17,7 @@ bool HasFinitePosition(const Vec4& X) {
 }  // namespace
 
 std::string FormatPly(const Points4& points, const std::vector<std::int64_t>& labels,
-                      PlyWriteSummary* summary) {
+                      PlyWriteSummary* summary, const PlyExtras& extras) {
   PSFM_CHECK_MSG(labels.empty() || static_cast<Eigen::Index>(labels.size()) == points.cols(),
                  labels.size() << " labels for " << points.cols() << " points");
   PlyWriteSummary counts;
@@ -25,9 +25,22 @@ std::string FormatPly(const Points4& points, const std::vector<std::int64_t>& la
     (HasFinitePosition(points.col(j)) ? counts.written : counts.skipped) += 1;
   }
   std::string out = "ply\nformat ascii 1.0\ncomment written by psfm\n";
+  for (const std::string& comment : extras.comments) {
+    std::string line = comment;
+    for (char& c : line) {
+      if (c == '\n' || c == '\r') c = ' ';
+    }
+    out += "comment " + line + "\n";
+  }
   out += "comment " + std::to_string(counts.skipped) +
          " points at infinity or not finite left out\n";
-  out += "element vertex " + std::to_string(counts.written) + "\n";
+  std::int64_t centres = 0;
+  for (const Vec3& c : extras.camera_centres) centres += c.allFinite() ? 1 : 0;
+  if (!extras.camera_centres.empty()) {
+    out += "comment the last " + std::to_string(centres) +
+           " vertices are camera centres (track -1), in frame order\n";
+  }
+  out += "element vertex " + std::to_string(counts.written + centres) + "\n";
   out += "property double x\nproperty double y\nproperty double z\nproperty int track\nend_header\n";
   for (Eigen::Index j = 0; j < points.cols(); ++j) {
     const Vec4 X = points.col(j);
@@ -39,13 +52,22 @@ std::string FormatPly(const Points4& points, const std::vector<std::int64_t>& la
     out += std::to_string(labels.empty() ? static_cast<std::int64_t>(j) : labels[j]);
     out += '\n';
   }
+  for (const Vec3& c : extras.camera_centres) {
+    if (!c.allFinite()) continue;
+    for (int k = 0; k < 3; ++k) {
+      AppendDouble(&out, c(k));
+      out += ' ';
+    }
+    out += "-1\n";
+  }
   if (summary) *summary = counts;
   return out;
 }
 
 Status WritePly(const std::string& path, const Points4& points,
-                const std::vector<std::int64_t>& labels, PlyWriteSummary* summary) {
-  return WriteStringToFile(path, FormatPly(points, labels, summary));
+                const std::vector<std::int64_t>& labels, PlyWriteSummary* summary,
+                const PlyExtras& extras) {
+  return WriteStringToFile(path, FormatPly(points, labels, summary, extras));
 }
 
 }  // namespace psfm::io

@@ -21,6 +21,19 @@ TEST(PlyWriter, WritesFinitePointsAndCountsTheRest) {
   EXPECT_THAT(text, ::testing::HasSubstr("\n0.5 -1 3 12\n"));
 }
 
+TEST(PlyWriter, CommentsAndCameraCentresAfterThePoints) {
+  Points4 X(4, 1);
+  X.col(0) << 2, 4, 6, 2;
+  PlyExtras extras;
+  extras.comments = {"metric frame\nsecond line"};
+  extras.camera_centres = {Vec3(0, 0, -5), Vec3(NAN, 0, 0), Vec3(1, 0, -5)};
+  const std::string text = FormatPly(X, {7}, nullptr, extras);
+  EXPECT_THAT(text, ::testing::HasSubstr("comment metric frame second line\n"));
+  EXPECT_THAT(text, ::testing::HasSubstr("the last 2 vertices are camera centres"));
+  EXPECT_THAT(text, ::testing::HasSubstr("element vertex 3\n"));
+  EXPECT_THAT(text, ::testing::EndsWith("end_header\n1 2 3 7\n0 0 -5 -1\n1 0 -5 -1\n"));
+}
+
 TEST(PlyWriter, LabelCountMustMatch) {
   EXPECT_THROW(FormatPly(Points4::Zero(4, 2), {1}), UsageError);
 }

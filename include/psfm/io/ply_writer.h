@@ -18,10 +18,20 @@ struct PlyWriteSummary {
   std::int64_t skipped = 0;  // at infinity or not finite
 };
 
+// What else goes into the file: header comments (one per line, e.g. which
+// frame the points are in), and camera centres, written after the points as
+// vertices with track -1 (the same four properties, so readers of the points
+// need not change).
+struct PlyExtras {
+  std::vector<std::string> comments;
+  std::vector<Vec3> camera_centres;
+};
+
 // labels: one per column of `points` (e.g. Tracks::track_labels()), or empty.
 std::string FormatPly(const Points4& points, const std::vector<std::int64_t>& labels,
-                      PlyWriteSummary* summary = nullptr);
+                      PlyWriteSummary* summary = nullptr, const PlyExtras& extras = {});
 Status WritePly(const std::string& path, const Points4& points,
-                const std::vector<std::int64_t>& labels, PlyWriteSummary* summary = nullptr);
+                const std::vector<std::int64_t>& labels, PlyWriteSummary* summary = nullptr,
+                const PlyExtras& extras = {});
 
 }  // namespace psfm::io
