@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <array>
 #include <filesystem>
 #include <iomanip>
 #include <map>
@@ -7,11 +8,13 @@
 #include <sstream>
 
 #include "args.h"
+#include "ground_truth_option.h"
 #include "interrupt.h"
 #include "progress.h"
 #include "psfm/core/track_filter.h"
 #include "psfm/core/validation.h"
 #include "psfm/io/cameras_format.h"
+#include "psfm/io/colmap_writer.h"
 #include "psfm/io/json.h"
 #include "psfm/io/ply_writer.h"
 #include "psfm/io/text_input.h"
@@ -243,6 +246,27 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddInt("threads", &options.num_threads, "N", "worker threads (default 1)");
   parser.AddString("out", &out_dir, "DIR", "output folder (default ./psfm-out)");
   parser.AddString("report", &report_path, "FILE", "report path (default DIR/report.json)");
+  bool metric = false;
+  parser.AddFlag("metric", &metric,
+                 "upgrade the result to metric by self-calibration (zero skew, square pixels, "
+                 "principal point near the image centre); cameras become K [R | t]");
+  std::string focal_length = ToString(options.metric_upgrade.focal_length);
+  parser.AddString("focal-length", &focal_length, "M",
+                   "focal length model of --metric: auto (default: shared unless the data "
+                   "say otherwise), shared or per-frame");
+  std::string image_size;
+  parser.AddString("image-size", &image_size, "WxH",
+                   "image size in pixels for --metric's principal-point prior, when the input "
+                   "does not carry it (default: the extent of each frame's points)");
+  std::string ground_truth, ground_truth_points, colmap_dir;
+  parser.AddString("ground-truth", &ground_truth, "CAMERAS",
+                   "evaluate against true cameras (one 3x4 matrix per frame): report.json's "
+                   "ground_truth");
+  parser.AddString("ground-truth-points", &ground_truth_points, "POINTS",
+                   "with --ground-truth: true points, one X Y Z line per track, in track order");
+  parser.AddString("colmap", &colmap_dir, "DIR",
+                   "also write a COLMAP text model of the metric result into DIR (implies "
+                   "--metric)");
   parser.AddFlag("quiet", &quiet, "print only errors");
   parser.AddFlag("verbose", &verbose, "print one line per iteration");
   std::vector<std::string> positional;
@@ -289,6 +313,27 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
            "iterative_schur, not '" << linear_solver << "'\n";
     return kExitUsage;
   }
+  if (!ParseFocalLengthModel(focal_length, &options.metric_upgrade.focal_length)) {
+    err << "psfm reconstruct: --focal-length must be auto, shared or per-frame, not '"
+        << focal_length << "'\n";
+    return kExitUsage;
+  }
+  std::array<int, 2> size = {0, 0};
+  if (!image_size.empty()) {
+    char x = 0;
+    std::istringstream in(image_size);
+    if (!(in >> size[0] >> x >> size[1]) || x != 'x' || size[0] <= 0 || size[1] <= 0 ||
+        !in.eof()) {
+      err << "psfm reconstruct: --image-size must be WxH with positive integers, not '"
+          << image_size << "'\n";
+      return kExitUsage;
+    }
+  }
+  if (!ground_truth_points.empty() && ground_truth.empty()) {
+    err << "psfm reconstruct: --ground-truth-points needs --ground-truth CAMERAS\n";
+    return kExitUsage;
+  }
+  options.metric = metric || !colmap_dir.empty();
   if (!options.Check(&error)) {
     err << "psfm reconstruct: " << error << "\n";
     return kExitUsage;
@@ -311,6 +356,20 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     loaded->validation.dropped_tracks += filtered.dropped_tracks;
     loaded->validation.notes.push_back("--drop-last " + std::to_string(drop_last) + ": " +
                                        filtered.BriefReport());
+  }
+  if (size[0] > 0) {
+    options.metric_upgrade.image_sizes.assign(static_cast<std::size_t>(loaded->tracks.num_frames()),
+                                              size);
+  }
+  std::optional<GroundTruthInput> truth;
+  if (!ground_truth.empty()) {
+    Result<GroundTruthInput> read =
+        LoadGroundTruth(ground_truth, ground_truth_points, loaded->tracks, loaded->validation);
+    if (!read.ok()) {
+      err << "psfm: " << read.status().message() << "\n";
+      return kExitFailure;
+    }
+    truth = std::move(*read);
   }
   if (!quiet) {
     out << "psfm reconstruct " << input_path << ": " << loaded->tracks.num_frames() << " frames, "
@@ -352,7 +411,43 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   if (report_path.empty()) report_path = (std::filesystem::path(out_dir) / "report.json").string();
   const io::Json input =
       MakeInputReport(loaded->tracks, loaded->validation, input_path, loaded->raw.format);
-  const io::Json report = MakeReport(input, loaded->validation, summary);
+  std::optional<io::Json> ground_truth_json;
+  if (truth && summary.success) {
+    ground_truth_json = EvaluateGroundTruth(*truth, reconstruction, &summary.warnings);
+  }
+  std::string colmap_note;
+  if (!colmap_dir.empty() && summary.success) {
+    if (!reconstruction.is_metric) {
+      summary.warnings.push_back({"colmap_not_written",
+                                  "the metric upgrade did not succeed, so no COLMAP model was "
+                                  "written to " + colmap_dir});
+    } else {
+      std::vector<Mat3> K, R;
+      std::vector<Vec3> t;
+      for (const MetricCamera& c : reconstruction.metric.cameras) {
+        K.push_back(c.K);
+        R.push_back(c.R);
+        t.push_back(c.t);
+      }
+      io::ColmapWriteSummary written;
+      if (Status s = io::WriteColmapModel(colmap_dir, loaded->tracks, K, R, t,
+                                          reconstruction.metric.points, &written);
+          !s.ok()) {
+        err << "psfm: " << s.message() << "\n";
+        return kExitFailure;
+      }
+      colmap_note = colmap_dir + " (COLMAP model: " + std::to_string(written.images) + " images, " +
+                    std::to_string(written.points) + " points)";
+      if (written.max_relative_skew > 0) {
+        summary.warnings.push_back(
+            {"colmap_skew_dropped", "COLMAP's PINHOLE model has no skew: a relative skew of up to " +
+                                        std::to_string(written.max_relative_skew) +
+                                        " was left out of " + colmap_dir});
+      }
+    }
+  }
+  io::Json report = MakeReport(input, loaded->validation, summary, &reconstruction);
+  if (ground_truth_json) report["ground_truth"] = *ground_truth_json;
   if (Status s = io::WriteStringToFile(report_path, report.Dump(2) + "\n"); !s.ok()) {
     err << "psfm: " << s.message() << "\n";
     return kExitFailure;
@@ -371,16 +466,28 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   const std::string cameras_path = (std::filesystem::path(out_dir) / "cameras.txt").string();
   const std::string points_path = (std::filesystem::path(out_dir) / "points.ply").string();
   if (Status s = io::WriteCameras(cameras_path, reconstruction.cameras,
-                                  "psfm projective cameras, one 3x4 matrix per frame, pixels");
+                                  reconstruction.is_metric
+                                      ? "psfm metric cameras K [R | t], one 3x4 matrix per frame, "
+                                        "pixels (K, R, t in report.json's metric.frames)"
+                                      : "psfm projective cameras, one 3x4 matrix per frame, pixels");
       !s.ok()) {
     err << "psfm: " << s.message() << "\n";
     return kExitFailure;
   }
   io::PlyWriteSummary ply;
   io::PlyExtras ply_extras;
-  ply_extras.comments.push_back(
-      "projective reconstruction: the points are defined up to a 3D projective transformation "
-      "(psfm reconstruct --metric gives a metric one)");
+  if (reconstruction.is_metric) {
+    ply_extras.comments.push_back(
+        "metric reconstruction (self-calibrated): points and camera centres in a Euclidean "
+        "frame, up to a similarity");
+    for (const MetricCamera& c : reconstruction.metric.cameras) {
+      ply_extras.camera_centres.push_back(c.Centre());
+    }
+  } else {
+    ply_extras.comments.push_back(
+        "projective reconstruction: the points are defined up to a 3D projective transformation "
+        "(psfm reconstruct --metric gives a metric one)");
+  }
   if (Status s = io::WritePly(points_path, reconstruction.points, loaded->tracks.track_labels(),
                               &ply, ply_extras);
       !s.ok()) {
@@ -404,7 +511,22 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     if (ply.skipped) out << ", " << ply.skipped << " at infinity left out";
     out << ")";
     for (const std::string& picture : pictures) out << ", " << picture;
+    if (!colmap_note.empty()) out << ", " << colmap_note;
     out << "\n";
+    if (summary.has_metric) out << "  metric: " << summary.metric.BriefReport() << "\n";
+    if (ground_truth_json) {
+      const io::Json& g = *ground_truth_json;
+      if (g.contains("error")) {
+        out << "  ground truth: " << g.at("error").as_string() << "\n";
+      } else {
+        out << "  ground truth (" << g.at("alignment").as_string() << " alignment): camera centres "
+            << 100 * g.at("camera_centre_error_rel").as_number() << " %";
+        if (g.contains("point_error_rel") && g.at("point_error_rel").is_number()) {
+          out << ", points " << 100 * g.at("point_error_rel").as_number() << " %";
+        }
+        out << " of the scene's size\n";
+      }
+    }
   }
   return kExitOk;
 }

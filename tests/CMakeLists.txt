@@ -39,3 +39,24 @@ add_test(NAME package_consumer
     -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES TIMEOUT 900)
+
+# The COLMAP text model of io/colmap_writer.h opened by pycolmap: the writer's
+# test writes it (fixture), tests/io/pycolmap_open.py opens it and checks the
+# counts and the projections; skipped (77) when pycolmap is not importable by
+# the Python found (choose one with -DPython3_EXECUTABLE=...).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND AND TARGET io_colmap_writer_test)
+  set(PSFM_PYCOLMAP_MODEL_DIR ${CMAKE_CURRENT_BINARY_DIR}/pycolmap_model)
+  add_test(NAME io_colmap_writer_model
+    COMMAND ${CMAKE_COMMAND} -E env PSFM_COLMAP_MODEL_DIR=${PSFM_PYCOLMAP_MODEL_DIR}
+            $<TARGET_FILE:io_colmap_writer_test> --gtest_filter=ColmapWriter.WritesAModelForPycolmap)
+  set_tests_properties(io_colmap_writer_model PROPERTIES FIXTURES_SETUP pycolmap_model)
+  # 5 images and cameras, 38 points: the scene of tests/io/colmap_writer_test.cc.
+  add_test(NAME io_pycolmap_open
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/io/pycolmap_open.py
+            ${PSFM_PYCOLMAP_MODEL_DIR} --images 5 --cameras 5 --points 38)
+  set_tests_properties(io_pycolmap_open PROPERTIES
+    FIXTURES_REQUIRED pycolmap_model SKIP_RETURN_CODE 77 TIMEOUT 120)
+else()
+  message(STATUS "python3 not found: the pycolmap test (io_pycolmap_open) is not registered")
+endif()

@@ -315,6 +315,38 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     if (stage.termination == Termination::kUserStopped) break;
   }
 
+  const bool stopped = summary.stages.back().termination == Termination::kUserStopped;
+  if (options.metric && !stopped) {
+    if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");
+    MetricUpgradeOptions m = options.metric_upgrade;
+    m.num_threads = options.num_threads;
+    MetricReconstruction metric;
+    summary.metric = UpgradeToMetric(m, tracks, reconstruction->cameras, reconstruction->points, &metric);
+    summary.has_metric = true;
+    summary.warnings.insert(summary.warnings.end(), summary.metric.warnings.begin(),
+                            summary.metric.warnings.end());
+    if (summary.metric.success) {
+      StageSummary stage;
+      stage.name = "metric_upgrade";
+      stage.method = "self_calibration";
+      stage.iterations = summary.metric.iterations;
+      stage.termination = Termination::kConverged;
+      stage.message = summary.metric.focal_length_choice;
+      stage.time_s = summary.metric.time_s;
+      stage.history = summary.metric.history;
+      for (std::size_t f = 0; f < metric.cameras.size(); ++f) {
+        reconstruction->cameras[f] = metric.cameras[f].P();
+      }
+      for (Eigen::Index j = 0; j < metric.points.cols(); ++j) {
+        reconstruction->points.col(j) << metric.points.col(j), 1.0;
+      }
+      reconstruction->metric = std::move(metric);
+      reconstruction->is_metric = true;
+      stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+      summary.stages.push_back(stage);
+    }
+  }
+
   summary.final_stats = summary.stages.back().stats;
   Result<ErrorStats> resected = ResectedReprojectionStats(tracks, reconstruction->points);
   if (resected.ok()) {

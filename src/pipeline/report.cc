@@ -67,8 +67,67 @@ io::Json ErrorStatsJson(const ErrorStats& stats) {
   return j;
 }
 
+namespace {
+
+io::Json Numbers(const double* values, int count) {
+  io::Json array = io::Json::MakeArray();
+  for (int k = 0; k < count; ++k) array.push_back(values[k]);
+  return array;
+}
+
+// Row-major entries of a fixed-size matrix.
+template <typename Matrix>
+io::Json RowMajor(const Matrix& M) {
+  io::Json array = io::Json::MakeArray();
+  for (Eigen::Index r = 0; r < M.rows(); ++r) {
+    for (Eigen::Index c = 0; c < M.cols(); ++c) array.push_back(M(r, c));
+  }
+  return array;
+}
+
+io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconstruction) {
+  io::Json json = io::Json::MakeObject();
+  json["success"] = m.success;
+  if (!m.message.empty()) json["message"] = m.message;
+  json["shared_focal_length"] = m.shared_focal_length;
+  json["focal_length_choice"] = m.focal_length_choice;
+  json["critical_motion_score"] = m.critical_motion_score;
+  json["linear_null_ratio"] = m.linear_null_ratio;
+  json["max_skew"] = m.max_skew;
+  json["max_aspect_deviation"] = m.max_aspect_deviation;
+  json["max_principal_point_offset_px"] = m.max_principal_point_offset_px;
+  json["initial_normalized_cost_px"] = m.initial_normalized_cost_px;
+  json["final_normalized_cost_px"] = m.final_normalized_cost_px;
+  json["iterations"] = m.iterations;
+  json["time_s"] = m.time_s;
+  io::Json frames = io::Json::MakeArray();
+  const bool have_cameras = reconstruction != nullptr && reconstruction->is_metric;
+  for (std::size_t f = 0; f < m.focal_length_px.size(); ++f) {
+    io::Json frame = io::Json::MakeObject();
+    frame["focal_length_px"] = m.focal_length_px[f];
+    if (f < m.skew.size()) frame["skew"] = m.skew[f];
+    if (f < m.aspect_ratio.size()) frame["aspect_ratio"] = m.aspect_ratio[f];
+    if (f < m.principal_point_offset_px.size()) {
+      frame["principal_point_offset_px"] = m.principal_point_offset_px[f];
+    }
+    if (have_cameras && f < reconstruction->metric.cameras.size()) {
+      const MetricCamera& c = reconstruction->metric.cameras[f];
+      frame["K"] = RowMajor(c.K);
+      frame["R"] = RowMajor(c.R);
+      frame["t"] = Numbers(c.t.data(), 3);
+      const Vec3 centre = c.Centre();
+      frame["centre"] = Numbers(centre.data(), 3);
+    }
+    frames.push_back(std::move(frame));
+  }
+  json["frames"] = std::move(frames);
+  return json;
+}
+
+}  // namespace
+
 io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
-                    const ReconstructionSummary& summary) {
+                    const ReconstructionSummary& summary, const Reconstruction* reconstruction) {
   io::Json report = io::Json::MakeObject();
   report["schema_version"] = kReportSchemaVersion;
   report["input"] = input;
@@ -104,6 +163,7 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
   io::Json final_errors = ErrorStatsJson(summary.final_stats);
   if (summary.has_resected_stats) final_errors["resected"] = ErrorStatsJson(summary.resected_stats);
   report["final"] = std::move(final_errors);
+  if (summary.has_metric) report["metric"] = MetricJson(summary.metric, reconstruction);
   report["success"] = summary.success;
   if (!summary.success) report["message"] = summary.message;
   io::Json warnings = io::Json::MakeArray();

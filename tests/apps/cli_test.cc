@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "psfm/io/cameras_format.h"
+#include "psfm/io/colmap_format.h"
 #include "psfm/io/json.h"
 #include "psfm/io/psfm_format.h"
 #include "psfm/io/text_input.h"
@@ -203,6 +204,60 @@ TEST(Cli, InterruptStopsTheRunningStageAndWritesEverything) {
   for (const char* file : {"cameras.txt", "points.ply", "convergence.svg"}) {
     EXPECT_TRUE(testing::PathExists(dir + "/" + file)) << file;
   }
+}
+
+// The end-to-end route a user takes: metric upgrade, evaluation against the
+// bundled Oxford cameras, and a COLMAP model that psfm's own reader opens.
+TEST(Cli, MetricGroundTruthAndColmapExport) {
+  const std::string dir = testing::TempDir("out");
+  const std::string cameras = testing::BundledDataPath("oxford_merton1/merton1_cameras.txt");
+  const Output r = RunCli({"reconstruct", "--metric", "--image-size", "1024x768", "--ground-truth",
+                           cameras, "--colmap", dir + "/colmap", "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  const io::Json report = ReadJson(dir + "/report.json");
+  const io::Json& metric = report.at("metric");
+  ASSERT_TRUE(metric.at("success").as_bool()) << metric.at("message").as_string();
+  ASSERT_EQ(metric.at("frames").size(), 3u);
+  EXPECT_EQ(metric.at("frames")[0].at("K").size(), 9u);
+  EXPECT_EQ(metric.at("frames")[0].at("R").size(), 9u);
+  EXPECT_EQ(metric.at("frames")[0].at("t").size(), 3u);
+  const io::Json& stages = report.at("stages");
+  EXPECT_EQ(stages[stages.size() - 1].at("name").as_string(), "metric_upgrade");
+  const io::Json& truth = report.at("ground_truth");
+  EXPECT_EQ(truth.at("alignment").as_string(), "similarity");
+  EXPECT_EQ(truth.at("cameras_compared").as_number(), 3);
+  // Merton I's metric centres land within a few % of the scene's size (the
+  // goal, 3 %, is measured with the true points in tests/metric).
+  EXPECT_LT(truth.at("camera_centre_error_rel").as_number(), 0.03);
+  EXPECT_THAT(r.out, HasSubstr("ground truth (similarity alignment)"));
+  EXPECT_THAT(*io::ReadFileToString(dir + "/points.ply"), HasSubstr("comment metric reconstruction"));
+  Result<RawTracks> colmap = io::ReadColmap(dir + "/colmap");
+  ASSERT_TRUE(colmap.ok()) << colmap.status().ToString();
+  EXPECT_EQ(colmap->frames.size(), 3u);
+  EXPECT_EQ(colmap->observations.size(), 1675u);
+  EXPECT_TRUE(colmap->ground_truth.has_cameras());
+
+  // Without --metric: a projective alignment, far tighter.
+  const Output p = RunCli({"reconstruct", "--ground-truth", cameras, "--out", dir + "/p"});
+  ASSERT_EQ(p.code, kExitOk) << p.err;
+  const io::Json projective = ReadJson(dir + "/p/report.json").at("ground_truth");
+  EXPECT_EQ(projective.at("alignment").as_string(), "projective");
+  EXPECT_LT(projective.at("camera_centre_error_rel").as_number(), 0.005);
+}
+
+TEST(Cli, GroundTruthFilesAreCheckedBeforeAnythingRuns) {
+  const std::string dir = testing::TempDir("out");
+  ASSERT_TRUE(io::WriteStringToFile(dir + "/two.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n"
+                                                       "1 0 0 1\n0 1 0 0\n0 0 1 0\n").ok());
+  Output r = RunCli({"reconstruct", "--ground-truth", dir + "/two.txt", "--out", dir});
+  EXPECT_EQ(r.code, kExitFailure);
+  EXPECT_THAT(r.err, HasSubstr("two.txt: 2 cameras for an input of 3 frames"));
+  EXPECT_FALSE(testing::PathExists(dir + "/report.json"));
+  r = RunCli({"reconstruct", "--ground-truth-points", dir + "/two.txt", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  r = RunCli({"reconstruct", "--image-size", "1024by768", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  EXPECT_THAT(r.err, HasSubstr("--image-size must be WxH"));
 }
 
 TEST(Cli, InfoPrintsCountsAndJson) {

@@ -14,6 +14,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/factorization/projective_factorization.h"
+#include "psfm/metric/self_calibration.h"
 
 namespace psfm {
 
@@ -45,6 +46,12 @@ struct ReconstructionOptions {
   BundleAdjustmentOptions bundle_adjustment;
   // Starting depths of the factorization methods (sturm-triggs, factorization).
   InitialDepths initial_depths = InitialDepths::kUnit;
+  // After the projective stages, the metric upgrade (metric/self_calibration.h)
+  // as a last stage "metric_upgrade": the result's cameras become K [R | t]
+  // and its points Euclidean. When it fails the projective result is kept,
+  // with a "metric_upgrade_failed" warning. Its num_threads is overridden.
+  bool metric = false;
+  MetricUpgradeOptions metric_upgrade;
   // Called with every iteration record of every stage.
   IterationCallback callback;
   // Called when a stage starts (name, method), e.g. for a progress display.
@@ -71,6 +78,10 @@ struct StageSummary {
 struct Reconstruction {
   Cameras cameras;  // one per frame, pixels
   Points4 points;   // one column per track; NaN columns for tracks without a point
+  // After a successful metric upgrade: cameras are metric.cameras[i].P() and
+  // points (metric.points; 1) in a Euclidean frame (up to a similarity).
+  bool is_metric = false;
+  MetricReconstruction metric;
 };
 
 struct ReconstructionSummary {
@@ -83,6 +94,9 @@ struct ReconstructionSummary {
   ErrorStats resected_stats;
   bool has_resected_stats = false;
   std::vector<Warning> warnings;
+  // ReconstructionOptions::metric: what the upgrade did (success or not).
+  bool has_metric = false;
+  MetricUpgradeSummary metric;
   double total_time_s = 0.0;
   bool success = false;
   std::string message;  // why not, when !success

@@ -26,8 +26,10 @@ std::vector<Warning> ValidationWarnings(const ValidationSummary& validation);
 io::Json ErrorStatsJson(const ErrorStats& stats);
 
 // The whole report: input, stages with their histories, final errors,
-// warnings (validation's first), total time.
+// the metric upgrade when one ran (with K, R, t per frame when `reconstruction`
+// is given and metric), warnings (validation's first), total time.
 io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
-                    const ReconstructionSummary& summary);
+                    const ReconstructionSummary& summary,
+                    const Reconstruction* reconstruction = nullptr);
 
 }  // namespace psfm

@@ -102,4 +102,41 @@ struct RingSceneOptions {
 };
 SyntheticScene MakeRingScene(const RingSceneOptions& options, std::uint64_t seed);
 
+// Cameras that satisfy the priors of self-calibration (metric/self_calibration.h):
+// zero skew, square pixels, the principal point at the image centre ((w − 1) / 2,
+// (h − 1) / 2); one focal length (focal_px) or, with focal_variation > 0, one per
+// frame drawn uniformly in focal_px · [1 − v, 1 + v]. Points uniform in a ball
+// of sphere_radius; complete data, gaussian noise of noise_px; frame infos carry
+// the image size.
+//  kGeneral:   centres drawn on the sphere of camera_distance within
+//              cap_angle_deg / 2 of the +z axis, each looking at a point drawn
+//              within target_jitter of the centre, with a roll drawn within
+//              ± roll_deg: rotations about axes spread in all directions;
+//  kTurntable: the points turn on a turntable in front of a still camera: the
+//              centres on a horizontal circle (about the z axis) of radius
+//              camera_distance · cos(elevation_deg), elevation_deg above the
+//              points, turntable_step_deg apart, every camera looking at the
+//              centre upright — rotations about one axis, a critical motion.
+struct SelfCalibrationSceneOptions {
+  enum class Motion { kGeneral, kTurntable };
+  Motion motion = Motion::kGeneral;
+  int num_frames = 10;
+  int num_points = 200;
+  double sphere_radius = 1.0;
+  double camera_distance = 4.0;
+  double cap_angle_deg = 90;
+  double target_jitter = 0.2;
+  double roll_deg = 30;
+  double turntable_step_deg = 10;
+  double elevation_deg = 25;
+  int image_width = 800;
+  int image_height = 600;
+  double focal_px = 900;
+  double focal_variation = 0.0;
+  double noise_px = 1.0;
+  bool Check(std::string* why) const;
+};
+SyntheticScene MakeSelfCalibrationScene(const SelfCalibrationSceneOptions& options,
+                                        std::uint64_t seed);
+
 }  // namespace psfm

@@ -1,0 +1,203 @@
+#include "psfm/io/colmap_writer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include <Eigen/Geometry>
+
+#include "psfm/core/check.h"
+#include "psfm/io/number_format.h"
+#include "psfm/io/text_input.h"
+
+namespace psfm::io {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// COLMAP's pixel centres are at half-integers, psfm's at integers.
+constexpr double kPixelCentreShift = 0.5;
+constexpr double kRotationTolerance = 1e-6;
+
+Status FrameError(FrameIndex f, const std::string& what) {
+  return Status::InvalidInput("COLMAP model: frame " + std::to_string(f) + ": " + what);
+}
+
+void Append(std::string* out, double v) { AppendDouble(out, v); }
+
+// The size holding coordinates up to `max` (COLMAP's convention), at least 1.
+int SizeFor(double max) {
+  if (!(max >= 0.0)) return 1;
+  const double size = std::floor(max) + 1.0;
+  return size > 1e9 ? 1000000000 : static_cast<int>(size);
+}
+
+}  // namespace
+
+Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std::vector<Mat3>& K,
+                        const std::vector<Mat3>& R, const std::vector<Vec3>& t,
+                        const Points3& points, ColmapWriteSummary* summary) {
+  const int F = tracks.num_frames();
+  PSFM_CHECK_MSG(static_cast<int>(K.size()) == F && static_cast<int>(R.size()) == F &&
+                     static_cast<int>(t.size()) == F,
+                 K.size() << " K, " << R.size() << " R, " << t.size() << " t for " << F
+                          << " frames");
+  PSFM_CHECK_MSG(points.cols() == tracks.num_tracks(),
+                 points.cols() << " points for " << tracks.num_tracks() << " tracks");
+  ColmapWriteSummary s;
+
+  // The cameras as written: K scaled to K(2,2) = 1, without skew.
+  std::vector<Mat3> written_K(F);
+  std::vector<std::string> names(F);
+  std::set<std::string> seen_names;
+  for (FrameIndex f = 0; f < F; ++f) {
+    const Mat3& k = K[f];
+    if (!k.allFinite() || !(k(2, 2) > 0.0)) return FrameError(f, "K must be finite with K(2,2) > 0");
+    const double tolerance = 1e-9 * k.norm();
+    if (std::abs(k(1, 0)) > tolerance || std::abs(k(2, 0)) > tolerance ||
+        std::abs(k(2, 1)) > tolerance) {
+      return FrameError(f, "K must be upper triangular");
+    }
+    const Mat3 kn = k / k(2, 2);
+    if (!(kn(0, 0) > 0.0) || !(kn(1, 1) > 0.0)) {
+      return FrameError(f, "K must have positive focal lengths");
+    }
+    s.max_relative_skew = std::max(s.max_relative_skew, std::abs(kn(0, 1)) / kn(0, 0));
+    written_K[f] << kn(0, 0), 0.0, kn(0, 2), 0.0, kn(1, 1), kn(1, 2), 0.0, 0.0, 1.0;
+    if (!R[f].allFinite() ||
+        !((R[f].transpose() * R[f] - Mat3::Identity()).norm() < kRotationTolerance) ||
+        !(std::abs(R[f].determinant() - 1.0) < kRotationTolerance)) {
+      return FrameError(f, "R is not a rotation");
+    }
+    if (!t[f].allFinite()) return FrameError(f, "t is not finite");
+    const FrameInfo& info = tracks.frame_info(f);
+    names[f] = info.name.empty() ? "frame_" + std::to_string(info.label) : info.name;
+    if (names[f].find_first_of("\r\n") != std::string::npos) {
+      return FrameError(f, "the image name has a line break");
+    }
+    // COLMAP's reader ends NAME at the first blank (pycolmap 4.2.1 reads "a b"
+    // as "a").
+    if (names[f].find_first_of(" \t") != std::string::npos) {
+      std::replace(names[f].begin(), names[f].end(), ' ', '_');
+      std::replace(names[f].begin(), names[f].end(), '\t', '_');
+      ++s.renamed_images;
+    }
+    if (!seen_names.insert(names[f]).second) {
+      return FrameError(f, "the image name '" + names[f] + "' is also another frame's");
+    }
+  }
+
+  std::string cameras_txt =
+      "# Camera list with one line of data per camera:\n"
+      "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+      "# Number of cameras: " + std::to_string(F) + "\n";
+  for (FrameIndex f = 0; f < F; ++f) {
+    const Mat3& k = written_K[f];
+    const FrameInfo& info = tracks.frame_info(f);
+    int width = info.width, height = info.height;
+    if (width <= 0 || height <= 0) {
+      double max_x = -1.0, max_y = -1.0;
+      for (const Observation& o : tracks.frame_observations(f)) {
+        max_x = std::max(max_x, o.x + kPixelCentreShift);
+        max_y = std::max(max_y, o.y + kPixelCentreShift);
+      }
+      if (tracks.frame_size(f) == 0) {
+        max_x = std::round(2.0 * (k(0, 2) + kPixelCentreShift)) - 1.0;
+        max_y = std::round(2.0 * (k(1, 2) + kPixelCentreShift)) - 1.0;
+      }
+      if (width <= 0) width = SizeFor(max_x);
+      if (height <= 0) height = SizeFor(max_y);
+    }
+    cameras_txt += std::to_string(f + 1) + " PINHOLE " + std::to_string(width) + " " +
+                   std::to_string(height);
+    for (double v : {k(0, 0), k(1, 1), k(0, 2) + kPixelCentreShift, k(1, 2) + kPixelCentreShift}) {
+      cameras_txt += ' ';
+      Append(&cameras_txt, v);
+    }
+    cameras_txt += '\n';
+  }
+
+  std::vector<bool> has_point(points.cols());
+  std::int64_t num_points = 0;
+  for (Eigen::Index j = 0; j < points.cols(); ++j) {
+    has_point[j] = points.col(j).allFinite();
+    num_points += has_point[j] ? 1 : 0;
+  }
+
+  std::string images_txt =
+      "# Image list with two lines of data per image:\n"
+      "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
+      "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+      "# Number of images: " + std::to_string(F) + "\n";
+  for (FrameIndex f = 0; f < F; ++f) {
+    const Eigen::Quaterniond q = Eigen::Quaterniond(R[f]).normalized();
+    images_txt += std::to_string(f + 1);
+    for (double v : {q.w(), q.x(), q.y(), q.z(), t[f](0), t[f](1), t[f](2)}) {
+      images_txt += ' ';
+      Append(&images_txt, v);
+    }
+    images_txt += ' ' + std::to_string(f + 1) + ' ' + names[f] + '\n';
+    bool first = true;
+    for (const Observation& o : tracks.frame_observations(f)) {
+      if (!first) images_txt += ' ';
+      first = false;
+      Append(&images_txt, o.x + kPixelCentreShift);
+      images_txt += ' ';
+      Append(&images_txt, o.y + kPixelCentreShift);
+      images_txt += ' ';
+      images_txt += has_point[o.track] ? std::to_string(o.track + 1) : "-1";
+      ++s.observations;
+      if (!has_point[o.track]) ++s.untriangulated_observations;
+    }
+    images_txt += '\n';
+  }
+
+  std::string points_txt =
+      "# 3D point list with one line of data per point:\n"
+      "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
+      "# Number of points: " + std::to_string(num_points) + "\n";
+  const Observation* all = tracks.observations().data();
+  for (TrackIndex j = 0; j < tracks.num_tracks(); ++j) {
+    if (!has_point[j]) continue;
+    const Vec3 X = points.col(j);
+    double sum = 0.0;
+    for (std::int32_t k : tracks.track_observations(j)) {
+      const Observation& o = tracks.observation(k);
+      const Vec3 x = written_K[o.frame] * (R[o.frame] * X + t[o.frame]);
+      sum += (x.head<2>() / x(2) - Vec2(o.x, o.y)).norm();
+    }
+    const double error = sum / std::max(1, tracks.track_length(j));
+    points_txt += std::to_string(j + 1);
+    for (double v : {X(0), X(1), X(2)}) {
+      points_txt += ' ';
+      Append(&points_txt, v);
+    }
+    points_txt += " 128 128 128 ";
+    Append(&points_txt, std::isfinite(error) ? error : -1.0);
+    for (std::int32_t k : tracks.track_observations(j)) {
+      const Observation& o = tracks.observation(k);
+      const std::ptrdiff_t index = (all + k) - tracks.frame_observations(o.frame).data();
+      points_txt += ' ' + std::to_string(o.frame + 1) + ' ' + std::to_string(index);
+    }
+    points_txt += '\n';
+  }
+  s.images = F;
+  s.points = num_points;
+
+  std::error_code error;
+  fs::create_directories(fs::path(dir), error);
+  if (error || !fs::is_directory(fs::path(dir), error)) {
+    return Status::IoError(LocatedMessage(dir, 0, "cannot create the folder: " + error.message()));
+  }
+  const std::pair<const char*, const std::string*> files[] = {
+      {"cameras.txt", &cameras_txt}, {"images.txt", &images_txt}, {"points3D.txt", &points_txt}};
+  for (const auto& [name, text] : files) {
+    if (Status st = WriteStringToFile((fs::path(dir) / name).string(), *text); !st.ok()) return st;
+  }
+  if (summary) *summary = s;
+  return Status::Ok();
+}
+
+}  // namespace psfm::io

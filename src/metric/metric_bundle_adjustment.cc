@@ -1,0 +1,234 @@
+// Metric bundle adjustment: K (focal length shared or per frame; aspect, skew
+// and principal point per frame, each with its prior), R (angle-axis), t and
+// the points, reprojection residuals in pixels.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include "metric_internal.h"
+
+namespace psfm::metric_internal {
+namespace {
+
+// K = [f, f sk, u; 0, f a, v; 0, 0, 1], intrinsics = (a, sk, u, v).
+struct ReprojectionResidual {
+  ReprojectionResidual(double x, double y) : x(x), y(y) {}
+  template <typename T>
+  bool operator()(const T* focal, const T* intr, const T* rotation, const T* translation,
+                  const T* point, T* r) const {
+    T p[3];
+    ceres::AngleAxisRotatePoint(rotation, point, p);
+    p[0] += translation[0];
+    p[1] += translation[1];
+    p[2] += translation[2];
+    const T xn = p[0] / p[2], yn = p[1] / p[2];
+    const T f = focal[0];
+    r[0] = f * xn + f * intr[1] * yn + intr[2] - T(x);
+    r[1] = f * intr[0] * yn + intr[3] - T(y);
+    return true;
+  }
+  double x, y;
+};
+
+struct IntrinsicsPrior {
+  IntrinsicsPrior(const FrameNominal& n, const PriorSigmas& s) : n(n), s(s) {}
+  template <typename T>
+  bool operator()(const T* focal, const T* intr, T* r) const {
+    r[0] = intr[1] / s.skew;
+    r[1] = (intr[0] - T(1)) / s.aspect;
+    r[2] = (intr[2] - T(n.cx)) / (n.fn * s.principal_point);
+    r[3] = (intr[3] - T(n.cy)) / (n.fn * s.principal_point);
+    if (!(focal[0] > T(0))) return false;
+    r[4] = log(focal[0] / n.fn) / s.focal_log;
+    return true;
+  }
+  FrameNominal n;
+  PriorSigmas s;
+};
+
+struct State {
+  std::vector<double> focal;                 // 1 (shared) or F
+  std::vector<std::array<double, 4>> intr;   // a, sk, u, v
+  std::vector<std::array<double, 3>> rotation, translation;
+  std::vector<std::array<double, 3>> point;  // per track
+  std::vector<char> adjusted;                // per track
+  bool shared = false;
+  double f(int i) const { return shared ? focal[0] : focal[i]; }
+};
+
+double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count) {
+  double sum = 0;
+  std::int64_t n = 0;
+  for (const Observation& o : tracks.observations()) {
+    if (!s.adjusted[o.track]) continue;
+    ReprojectionResidual res(o.x, o.y);
+    double r[2];
+    const int i = o.frame;
+    const double f = s.f(i);
+    res(&f, s.intr[i].data(), s.rotation[i].data(), s.translation[i].data(), s.point[o.track].data(), r);
+    sum += r[0] * r[0] + r[1] * r[1];
+    ++n;
+  }
+  if (count) *count = n;
+  return sum;
+}
+
+class RecordCallback : public ceres::IterationCallback {
+ public:
+  RecordCallback(const Tracks& tracks, const State& state, std::vector<IterationRecord>* history,
+                 std::chrono::steady_clock::time_point start)
+      : tracks_(tracks), state_(state), history_(history), start_(start) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (summary.iteration == 0) return ceres::SOLVER_CONTINUE;  // recorded by the caller
+    IterationRecord record;
+    record.iteration = summary.iteration;
+    record.cost = summary.cost;
+    std::int64_t n = 0;
+    const double sum = DataSumSquares(tracks_, state_, &n);
+    record.normalized_cost_px = n > 0 ? std::sqrt(sum / (2.0 * n)) : 0.0;
+    record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    history_->push_back(record);
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const Tracks& tracks_;
+  const State& state_;
+  std::vector<IterationRecord>* history_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace
+
+MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<FrameNominal>& nominal,
+                                      const PriorSigmas& sigmas, bool shared, int max_iterations,
+                                      int num_threads, std::vector<MetricCamera>* cameras,
+                                      Points3* points) {
+  const auto start = std::chrono::steady_clock::now();
+  MetricBundleResult result;
+  const int F = static_cast<int>(cameras->size());
+  const int N = static_cast<int>(points->cols());
+  State s;
+  s.shared = shared;
+  s.intr.resize(F);
+  s.rotation.resize(F);
+  s.translation.resize(F);
+  std::vector<double> focals(F);
+  for (int i = 0; i < F; ++i) {
+    const MetricCamera& c = (*cameras)[i];
+    focals[i] = c.K(0, 0);
+    s.intr[i] = {c.K(1, 1) / c.K(0, 0), c.K(0, 1) / c.K(0, 0), c.K(0, 2), c.K(1, 2)};
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(c.R.data()), s.rotation[i].data());
+    for (int k = 0; k < 3; ++k) s.translation[i][k] = c.t(k);
+  }
+  if (shared) {
+    std::vector<double> sorted = focals;
+    std::nth_element(sorted.begin(), sorted.begin() + F / 2, sorted.end());
+    s.focal = {sorted[F / 2]};
+  } else {
+    s.focal = focals;
+  }
+  s.point.resize(N);
+  s.adjusted.assign(N, 0);
+  for (int j = 0; j < N; ++j) {
+    for (int k = 0; k < 3; ++k) s.point[j][k] = (*points)(k, j);
+    s.adjusted[j] = points->col(j).allFinite() && tracks.track_length(j) >= 2;
+  }
+
+  ceres::Problem::Options problem_options;
+  ceres::Problem problem(problem_options);
+  for (const Observation& o : tracks.observations()) {
+    if (!s.adjusted[o.track]) continue;
+    const int i = o.frame;
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 1, 4, 3, 3, 3>(
+            new ReprojectionResidual(o.x, o.y)),
+        nullptr, shared ? &s.focal[0] : &s.focal[i], s.intr[i].data(), s.rotation[i].data(),
+        s.translation[i].data(), s.point[o.track].data());
+    ++result.num_observations;
+  }
+  for (int i = 0; i < F; ++i) {
+    if (!problem.HasParameterBlock(s.intr[i].data())) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicsPrior, 5, 1, 4>(
+                                 new IntrinsicsPrior(nominal[i], sigmas)),
+                             nullptr, shared ? &s.focal[0] : &s.focal[i], s.intr[i].data());
+  }
+  if (!problem.HasParameterBlock(s.rotation[0].data())) {
+    result.message = "frame 0 sees no adjustable point";
+    return result;
+  }
+  problem.SetParameterBlockConstant(s.rotation[0].data());
+  problem.SetParameterBlockConstant(s.translation[0].data());
+  // Points first in the elimination order (Schur).
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  for (int j = 0; j < N; ++j) {
+    if (s.adjusted[j]) ordering->AddElementToGroup(s.point[j].data(), 0);
+  }
+  for (int i = 0; i < F; ++i) {
+    if (!problem.HasParameterBlock(s.intr[i].data())) continue;
+    ordering->AddElementToGroup(s.intr[i].data(), 1);
+    ordering->AddElementToGroup(s.rotation[i].data(), 1);
+    ordering->AddElementToGroup(s.translation[i].data(), 1);
+    if (!shared) ordering->AddElementToGroup(&s.focal[i], 1);
+  }
+  if (shared) ordering->AddElementToGroup(&s.focal[0], 1);
+
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_SCHUR;
+  if (F > 300) {
+    options.linear_solver_type =
+        ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SPARSE_SCHUR
+                                                                              : ceres::ITERATIVE_SCHUR;
+  }
+  options.linear_solver_ordering = ordering;
+  options.max_num_iterations = max_iterations;
+  options.num_threads = num_threads;
+  options.function_tolerance = 1e-10;
+  options.gradient_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-10;
+  options.logging_type = ceres::SILENT;
+  options.update_state_every_iteration = true;
+
+  {
+    IterationRecord record0;
+    std::int64_t n = 0;
+    const double sum = DataSumSquares(tracks, s, &n);
+    record0.normalized_cost_px = n > 0 ? std::sqrt(sum / (2.0 * n)) : 0.0;
+    double cost = 0;
+    problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    record0.cost = cost;
+    result.history.push_back(record0);
+  }
+  RecordCallback callback(tracks, s, &result.history, start);
+  options.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+  result.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result.num_parameters = summary.num_effective_parameters;
+  if (!summary.IsSolutionUsable()) {
+    result.message = "metric bundle adjustment failed: " + summary.message;
+    return result;
+  }
+  result.final_data_cost = 0.5 * DataSumSquares(tracks, s, nullptr);
+  for (int i = 0; i < F; ++i) {
+    MetricCamera& c = (*cameras)[i];
+    const double f = s.f(i);
+    const auto& in = s.intr[i];
+    c.K << f, f * in[1], in[2], 0, f * in[0], in[3], 0, 0, 1;
+    ceres::AngleAxisToRotationMatrix(s.rotation[i].data(), ceres::ColumnMajorAdapter3x3(c.R.data()));
+    c.t = Vec3(s.translation[i][0], s.translation[i][1], s.translation[i][2]);
+  }
+  for (int j = 0; j < N; ++j) {
+    if (s.adjusted[j]) (*points).col(j) = Vec3(s.point[j][0], s.point[j][1], s.point[j][2]);
+  }
+  result.ok = true;
+  return result;
+}
+
+}  // namespace psfm::metric_internal
