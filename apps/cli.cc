@@ -513,7 +513,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     for (const std::string& picture : pictures) out << ", " << picture;
     if (!colmap_note.empty()) out << ", " << colmap_note;
     out << "\n";
-    if (summary.has_metric) out << "  metric: " << summary.metric.BriefReport() << "\n";
+    if (summary.has_metric) {
+      // Its first line: the warnings are printed with the others above.
+      const std::string brief = summary.metric.BriefReport();
+      out << "  metric: " << brief.substr(0, brief.find('\n')) << "\n";
+    }
     if (ground_truth_json) {
       const io::Json& g = *ground_truth_json;
       if (g.contains("error")) {
