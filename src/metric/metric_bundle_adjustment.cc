@@ -80,8 +80,10 @@ double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count)
 class RecordCallback : public ceres::IterationCallback {
  public:
   RecordCallback(const Tracks& tracks, const State& state, std::vector<IterationRecord>* history,
-                 std::chrono::steady_clock::time_point start)
-      : tracks_(tracks), state_(state), history_(history), start_(start) {}
+                 std::chrono::steady_clock::time_point start, const psfm::IterationCallback& user,
+                 bool* stopped)
+      : tracks_(tracks), state_(state), history_(history), start_(start), user_(user),
+        stopped_(stopped) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     if (summary.iteration == 0) return ceres::SOLVER_CONTINUE;  // recorded by the caller
     IterationRecord record;
@@ -92,6 +94,11 @@ class RecordCallback : public ceres::IterationCallback {
     record.normalized_cost_px = n > 0 ? std::sqrt(sum / (2.0 * n)) : 0.0;
     record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     history_->push_back(record);
+    if (user_ && user_(record) == CallbackReturn::kStop) {
+      // Ceres keeps the current iterate, its best so far.
+      *stopped_ = true;
+      return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+    }
     return ceres::SOLVER_CONTINUE;
   }
 
@@ -100,14 +107,17 @@ class RecordCallback : public ceres::IterationCallback {
   const State& state_;
   std::vector<IterationRecord>* history_;
   std::chrono::steady_clock::time_point start_;
+  // psfm's, not the base class' name.
+  const psfm::IterationCallback& user_;
+  bool* stopped_;
 };
 
 }  // namespace
 
 MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<FrameNominal>& nominal,
                                       const PriorSigmas& sigmas, bool shared, int max_iterations,
-                                      int num_threads, std::vector<MetricCamera>* cameras,
-                                      Points3* points) {
+                                      int num_threads, const IterationCallback& callback,
+                                      std::vector<MetricCamera>* cameras, Points3* points) {
   const auto start = std::chrono::steady_clock::now();
   MetricBundleResult result;
   const int F = static_cast<int>(cameras->size());
@@ -202,9 +212,13 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
     record0.cost = cost;
     result.history.push_back(record0);
+    if (callback && callback(record0) == CallbackReturn::kStop) {
+      result.stopped = true;
+      options.max_num_iterations = 0;
+    }
   }
-  RecordCallback callback(tracks, s, &result.history, start);
-  options.callbacks.push_back(&callback);
+  RecordCallback recorder(tracks, s, &result.history, start, callback, &result.stopped);
+  options.callbacks.push_back(&recorder);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   result.initial_cost = summary.initial_cost;

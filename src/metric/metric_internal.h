@@ -65,6 +65,7 @@ struct MetricBundleResult {
   int num_parameters = 0;
   std::vector<IterationRecord> history;
   int iterations = 0;
+  bool stopped = false;  // the callback asked to stop
 };
 
 // Adjusts cameras (K, R, t) and points (finite columns seen in >= 2 frames)
@@ -72,7 +73,8 @@ struct MetricBundleResult {
 // frames when `shared` (started at the median). The pose of frame 0 is held.
 MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<FrameNominal>& nominal,
                                       const PriorSigmas& sigmas, bool shared, int max_iterations,
-                                      int num_threads, std::vector<MetricCamera>* cameras,
+                                      int num_threads, const IterationCallback& callback,
+                                      std::vector<MetricCamera>* cameras,
                                       Points3* points);
 
 }  // namespace psfm::metric_internal

@@ -380,7 +380,9 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
     Candidate c = BuildCandidate(tracks, canonical, nominal, T, canonical_points, A);
     if (!c.ok) return c;
     c.ba = metric_internal::MetricBundleAdjust(tracks, nominal, sigmas, shared, options.max_iterations,
-                                               options.num_threads, &c.cameras, &c.points);
+                                               options.num_threads, options.callback, &c.cameras,
+                                               &c.points);
+    summary.user_stopped = summary.user_stopped || c.ba.stopped;
     if (!c.ba.ok) {
       c.ok = false;
       c.message = c.ba.message;
@@ -389,7 +391,8 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   };
   Candidate per_frame, shared;
   if (want_per_frame) per_frame = run(A_per_frame, false);
-  if (want_shared) {
+  // Stopped by the callback: the model already adjusted is the result.
+  if (want_shared && !summary.user_stopped) {
     Factor A_shared = A_per_frame;
     if (!metric_internal::RefineQuadric(canonical, nominal, sigmas, true, &A_shared, nullptr, &why)) {
       A_shared = A_per_frame;
@@ -403,6 +406,9 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   } else if (options.focal_length == FocalLengthModel::kShared) {
     chosen = &shared;
     summary.focal_length_choice = "shared (asked for)";
+  } else if (summary.user_stopped && !shared.ok) {
+    chosen = &per_frame;
+    summary.focal_length_choice = "per frame (stopped before the shared model ran)";
   } else if (per_frame.ok && shared.ok) {
     const double p = static_cast<double>(per_frame.ba.num_observations);
     const double dof = std::max(1.0, 2 * p - per_frame.ba.num_parameters);

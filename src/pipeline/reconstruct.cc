@@ -320,6 +320,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");
     MetricUpgradeOptions m = options.metric_upgrade;
     m.num_threads = options.num_threads;
+    m.callback = options.callback;
     MetricReconstruction metric;
     summary.metric = UpgradeToMetric(m, tracks, reconstruction->cameras, reconstruction->points, &metric);
     summary.has_metric = true;
@@ -330,7 +331,8 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       stage.name = "metric_upgrade";
       stage.method = "self_calibration";
       stage.iterations = summary.metric.iterations;
-      stage.termination = Termination::kConverged;
+      stage.termination =
+          summary.metric.user_stopped ? Termination::kUserStopped : Termination::kConverged;
       stage.message = summary.metric.focal_length_choice;
       stage.time_s = summary.metric.time_s;
       stage.history = summary.metric.history;

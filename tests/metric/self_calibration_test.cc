@@ -298,6 +298,29 @@ TEST(UpgradeToMetric, TurntableIsFlaggedNearCritical) {
   EXPECT_LT(s.critical_motion_score, 0.1);
 }
 
+// The callback sees every record of the metric bundle adjustment and can stop
+// it (Ctrl-C in psfm reconstruct): the current iterate is the result, kAuto's
+// second model does not run.
+TEST(UpgradeToMetric, CallbackStopsTheBundleAdjustment) {
+  const SyntheticScene scene = MakeSelfCalibrationScene(GeneralScene(), 3);
+  const Reconstruction projective = Projective(scene.tracks);
+  MetricUpgradeOptions options;
+  std::vector<int> seen;
+  options.callback = [&](const IterationRecord& r) {
+    seen.push_back(r.iteration);
+    return r.iteration >= 2 ? CallbackReturn::kStop : CallbackReturn::kContinue;
+  };
+  MetricReconstruction metric;
+  const MetricUpgradeSummary s =
+      UpgradeToMetric(options, scene.tracks, projective.cameras, projective.points, &metric);
+  ASSERT_TRUE(s.success) << s.message;
+  EXPECT_TRUE(s.user_stopped);
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(s.iterations, 2);
+  EXPECT_FALSE(s.shared_focal_length);  // kAuto's first model, per frame
+  EXPECT_EQ(metric.cameras.size(), static_cast<std::size_t>(scene.tracks.num_frames()));
+}
+
 TEST(UpgradeToMetric, BadInputFailsWithAMessage) {
   const SyntheticScene scene = MakeSelfCalibrationScene(GeneralScene(), 3);
   Points4 points = HomogeneousPoints(scene.points);

@@ -53,6 +53,10 @@ struct MetricUpgradeOptions {
   std::vector<std::array<int, 2>> image_sizes;
   int max_iterations = 100;  // metric bundle adjustment (per model run)
   int num_threads = 1;
+  // Called with every record of the metric bundle adjustment (record 0 first);
+  // kStop ends it with its current iterate, skips kAuto's second model, and
+  // sets MetricUpgradeSummary::user_stopped.
+  IterationCallback callback;
 
   // Priors, as standard deviations; a prior residual r / σ weighs like one
   // pixel of reprojection error (the bundle adjustment's cost is in px²).
@@ -152,6 +156,7 @@ struct MetricUpgradeSummary {
   double initial_normalized_cost_px = 0, final_normalized_cost_px = 0;
   std::vector<IterationRecord> history;  // of the metric BA kept
   int iterations = 0;
+  bool user_stopped = false;  // options.callback stopped it
   double time_s = 0;
 
   bool IsSolutionUsable() const { return success; }

@@ -49,7 +49,8 @@ struct ReconstructionOptions {
   // After the projective stages, the metric upgrade (metric/self_calibration.h)
   // as a last stage "metric_upgrade": the result's cameras become K [R | t]
   // and its points Euclidean. When it fails the projective result is kept,
-  // with a "metric_upgrade_failed" warning. Its num_threads is overridden.
+  // with a "metric_upgrade_failed" warning. Its num_threads and callback are
+  // overridden by the ones here.
   bool metric = false;
   MetricUpgradeOptions metric_upgrade;
   // Called with every iteration record of every stage.
