@@ -3,8 +3,7 @@
 // bad input, and the Oxford sets against their ground truth (skipped when
 // ../shared/data is absent).
 //
-// The similarity alignment (Umeyama) and the relative errors are a helper of
-// this file (eval/ground_truth.h did not exist when it was written):
+// Errors are eval/ground_truth.h's similarity errors:
 //   centre error  = RMS of the aligned centres' errors / RMS distance of the
 //                   true centres from their centroid (aligned on the centres);
 //   point error   = mean of the aligned points' errors / RMS distance of the
@@ -17,6 +16,7 @@
 
 #include <Eigen/SVD>
 
+#include "psfm/eval/ground_truth.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/io/cameras_format.h"
 #include "psfm/io/oxford_format.h"
@@ -28,102 +28,31 @@
 namespace psfm {
 namespace {
 
-// Umeyama: s, R, t minimizing Σ ‖s R a_j + t − b_j‖² over the columns finite in both.
-struct Similarity {
-  double s = 1;
-  Mat3 R = Mat3::Identity();
-  Vec3 t = Vec3::Zero();
-  Vec3 Apply(const Vec3& a) const { return s * R * a + t; }
+std::vector<Vec3> Centres(const MetricReconstruction& r) {
+  std::vector<Vec3> c;
+  for (const MetricCamera& camera : r.cameras) c.push_back(camera.Centre());
+  return c;
+}
+
+Cameras CamerasOf(const MetricReconstruction& r) {
+  Cameras cameras;
+  for (const MetricCamera& camera : r.cameras) cameras.push_back(camera.P());
+  return cameras;
+}
+
+// Centre and point errors relative to the truth's size (eval/ground_truth.h:
+// the centres aligned on the centres, the points on the points, a left-handed
+// truth by a reflection); point -1 without true points.
+struct Errors {
+  double centre = -1, point = -1;
 };
-
-Similarity AlignSimilarity(const Points3& a, const Points3& b) {
-  std::vector<int> cols;
-  for (int j = 0; j < a.cols(); ++j) {
-    if (a.col(j).allFinite() && b.col(j).allFinite()) cols.push_back(j);
-  }
-  Vec3 ma = Vec3::Zero(), mb = Vec3::Zero();
-  for (int j : cols) ma += a.col(j), mb += b.col(j);
-  ma /= cols.size();
-  mb /= cols.size();
-  Mat3 C = Mat3::Zero();
-  double va = 0;
-  for (int j : cols) {
-    C += (b.col(j) - mb) * (a.col(j) - ma).transpose();
-    va += (a.col(j) - ma).squaredNorm();
-  }
-  Eigen::JacobiSVD<Mat3> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Mat3 D = Mat3::Identity();
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
-  Similarity sim;
-  sim.R = svd.matrixU() * D * svd.matrixV().transpose();
-  sim.s = (svd.singularValues().asDiagonal() * D).trace() / va;
-  sim.t = mb - sim.s * sim.R * ma;
-  return sim;
-}
-
-double RmsSpread(const Points3& b) {
-  Vec3 m = Vec3::Zero();
-  int n = 0;
-  for (int j = 0; j < b.cols(); ++j) {
-    if (b.col(j).allFinite()) m += b.col(j), ++n;
-  }
-  m /= n;
-  double sum = 0;
-  for (int j = 0; j < b.cols(); ++j) {
-    if (b.col(j).allFinite()) sum += (b.col(j) - m).squaredNorm();
-  }
-  return std::sqrt(sum / n);
-}
-
-// RMS (or mean) error of a aligned onto b, relative to b's RMS spread.
-double RelativeError(const Points3& a, const Points3& b, bool rms) {
-  const Similarity sim = AlignSimilarity(a, b);
-  double sum = 0;
-  int n = 0;
-  for (int j = 0; j < a.cols(); ++j) {
-    if (!a.col(j).allFinite() || !b.col(j).allFinite()) continue;
-    const double e = (sim.Apply(a.col(j)) - b.col(j)).norm();
-    sum += rms ? e * e : e;
-    ++n;
-  }
-  const double err = rms ? std::sqrt(sum / n) : sum / n;
-  return err / RmsSpread(b);
-}
-
-// Oxford house's ground truth is a left-handed frame: with det M > 0 every
-// point has a negative depth (M X)_3. A metric reconstruction (det R = +1,
-// points in front) is then its mirror image, which no proper similarity
-// aligns; the truth is mirrored (x -> -x, points and cameras) instead.
-bool LeftHanded(const Cameras& cameras, const Points3& points) {
-  int negative = 0, n = 0;
-  for (const Mat34& M : cameras) {
-    const double d = M.leftCols<3>().determinant();
-    for (int j = 0; j < points.cols(); ++j) {
-      if (!points.col(j).allFinite()) continue;
-      ++n;
-      if (d * (M * points.col(j).homogeneous())(2) < 0) ++negative;
-    }
-  }
-  return negative > n / 2;
-}
-
-void Mirror(Cameras* cameras, Points3* points) {
-  Mat4 D = Mat4::Identity();
-  D(0, 0) = -1;
-  for (Mat34& M : *cameras) M = M * D;
-  points->row(0) *= -1;
-}
-
-Points3 Centres(const MetricReconstruction& r) {
-  Points3 c(3, r.cameras.size());
-  for (size_t i = 0; i < r.cameras.size(); ++i) c.col(i) = r.cameras[i].Centre();
-  return c;
-}
-
-Points3 Centres(const Cameras& cameras) {
-  Points3 c(3, cameras.size());
-  for (size_t i = 0; i < cameras.size(); ++i) c.col(i) = Dehomogenize(CameraCenter(cameras[i]));
-  return c;
+Errors ErrorsAgainst(const MetricReconstruction& metric, const Cameras& truth_cameras,
+                     const Points3* truth_points) {
+  const Result<GroundTruthEvaluation> e =
+      EvaluateSimilarity(Centres(metric), metric.points, truth_cameras, truth_points);
+  EXPECT_TRUE(e.ok()) << e.status().ToString();
+  if (!e.ok()) return {};
+  return {e->camera_centre_error_rel, truth_points ? e->point_error_rel : -1};
 }
 
 bool HasWarning(const MetricUpgradeSummary& s, const std::string& code) {
@@ -198,8 +127,8 @@ TEST(UpgradeToMetric, SyntheticSharedFocalLengthWithinTwoPercent) {
   const MetricUpgradeSummary s = UpgradeToMetric({}, scene.tracks, projective.cameras,
                                                  projective.points, &metric);
   ASSERT_TRUE(s.success) << s.message;
-  const double centre = RelativeError(Centres(metric), Centres(scene.cameras), true);
-  const double point = RelativeError(metric.points, scene.points, false);
+  const Errors errors = ErrorsAgainst(metric, scene.cameras, &scene.points);
+  const double centre = errors.centre, point = errors.point;
   Print("synthetic (shared f, 1 px)", s, centre, point);
   EXPECT_LE(centre, 0.02);
   EXPECT_TRUE(s.shared_focal_length);
@@ -247,8 +176,8 @@ TEST(UpgradeToMetric, SyntheticVaryingFocalLengthChoosesPerFrame) {
   const MetricUpgradeSummary s = UpgradeToMetric({}, scene.tracks, projective.cameras,
                                                  projective.points, &metric);
   ASSERT_TRUE(s.success) << s.message;
-  const double centre = RelativeError(Centres(metric), Centres(scene.cameras), true);
-  const double point = RelativeError(metric.points, scene.points, false);
+  const Errors errors = ErrorsAgainst(metric, scene.cameras, &scene.points);
+  const double centre = errors.centre, point = errors.point;
   Print("synthetic (per-frame f ±20 %, 1 px)", s, centre, point);
   EXPECT_FALSE(s.shared_focal_length);
   EXPECT_LE(centre, 0.02);
@@ -270,8 +199,8 @@ TEST(UpgradeToMetric, InvariantToTheProjectiveFrame) {
     MetricReconstruction metric;
     const MetricUpgradeSummary s = UpgradeToMetric({}, scene.tracks, moved.cameras, moved.points, &metric);
     ASSERT_TRUE(s.success) << s.message;
-    const double centres = RelativeError(Centres(metric), Centres(reference), true);
-    const double points = RelativeError(metric.points, reference.points, true);
+    const Errors change = ErrorsAgainst(metric, CamerasOf(reference), &reference.points);
+    const double centres = change.centre, points = change.point;
     std::cout << "trial " << trial << ": centres change " << 100 * centres << " %, points "
               << 100 * points << " %, focal " << s.focal_length_px[0] << " vs "
               << s0.focal_length_px[0] << "\n";
@@ -291,8 +220,8 @@ TEST(UpgradeToMetric, TurntableIsFlaggedNearCritical) {
   MetricReconstruction metric;
   const MetricUpgradeSummary s = UpgradeToMetric({}, scene.tracks, projective.cameras,
                                                  projective.points, &metric);
-  const double centre = s.success ? RelativeError(Centres(metric), Centres(scene.cameras), true) : -1;
-  const double point = s.success ? RelativeError(metric.points, scene.points, false) : -1;
+  const Errors errors = s.success ? ErrorsAgainst(metric, scene.cameras, &scene.points) : Errors();
+  const double centre = errors.centre, point = errors.point;
   Print("synthetic turntable", s, centre, point);
   EXPECT_TRUE(HasWarning(s, "near_critical_motion")) << s.BriefReport();
   EXPECT_LT(s.critical_motion_score, 0.1);
@@ -427,9 +356,8 @@ TEST_P(RealSets, StaysWithinItsBounds) {
       ASSERT_LT(label, all.cols());
       truth.col(t) = all.col(label);
     }
-    if (LeftHanded(truth_cameras, truth)) {
-      std::cout << set.name << ": the ground truth is left-handed; mirrored\n";
-      Mirror(&truth_cameras, &truth);
+    if (TruthFrameIsMirrored(truth_cameras, truth)) {
+      std::cout << set.name << ": the ground truth is left-handed (aligned by a reflection)\n";
     }
   }
   const Reconstruction projective = Projective(*tracks);
@@ -439,8 +367,8 @@ TEST_P(RealSets, StaysWithinItsBounds) {
   const MetricUpgradeSummary s =
       UpgradeToMetric(options, *tracks, projective.cameras, projective.points, &metric);
   ASSERT_TRUE(s.success) << s.message;
-  const double centre = RelativeError(Centres(metric), Centres(truth_cameras), true);
-  const double point = set.points ? RelativeError(metric.points, truth, false) : -1;
+  const Errors errors = ErrorsAgainst(metric, truth_cameras, set.points ? &truth : nullptr);
+  const double centre = errors.centre, point = errors.point;
   Print(set.name, s, centre, point);
   std::cout << std::setprecision(6) << "  centre error " << centre << ", point error " << point << "\n";
   for (size_t i = 0; i < metric.cameras.size(); ++i) {
@@ -475,7 +403,7 @@ INSTANTIATE_TEST_SUITE_P(
 // metric frame (an unconstrained upgrade gives focal lengths of 30-70 px and a
 // third of the points behind the cameras). The upgrade must fail, keeping the
 // projective result, and say that the motion is near-critical: its camera
-// centres are coplanar to 0.025 in the points' frame.
+// centres are coplanar to 0.033 in the points' frame.
 TEST(UpgradeToMetricRealSets, DinosaurTrimmedFailsAsNearCritical) {
   const char* path = "oxford_dinosaur_trimmed/dinosaur_trimmed.measurements.txt";
   PSFM_REQUIRE_SHARED_DATA(path);
