@@ -18,20 +18,6 @@
 namespace psfm {
 namespace {
 
-// A random transformation of bounded condition number (U diag(s) V^T with s in
-// [e^-1, e]).
-Mat4 RandomTransform() {
-  std::normal_distribution<double> g;
-  std::uniform_real_distribution<double> u(-1, 1);
-  Mat4 A;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) A(r, c) = g(testing::Rng());
-  Eigen::JacobiSVD<Mat4> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Vec4 s;
-  for (int i = 0; i < 4; ++i) s(i) = std::exp(u(testing::Rng()));
-  return svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
-}
-
 Mat3 RandomRotation() {
   std::normal_distribution<double> g;
   Eigen::Quaterniond q(g(testing::Rng()), g(testing::Rng()), g(testing::Rng()), g(testing::Rng()));
@@ -103,7 +89,7 @@ TEST(GroundTruthAlignment, Names) {
 
 TEST(EvaluateProjective, RecoversAProjectivelyMovedTruthExactly) {
   const Scene truth = MakeScene(6, 40);
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   Cameras cameras;
   Points4 points;
   MoveProjectively(truth, H0, &cameras, &points);
@@ -125,7 +111,7 @@ TEST(EvaluateProjective, RecoversAProjectivelyMovedTruthExactly) {
 
 TEST(EvaluateProjective, ThreeCamerasSufficeAndPointsAreOptional) {
   const Scene truth = MakeScene(3, 20);
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   Cameras cameras;
   Points4 points;
   MoveProjectively(truth, H0, &cameras, &points);
@@ -142,7 +128,7 @@ TEST(EvaluateProjective, MeasuresAMovedPointExactlyAndCountsMissingOnes) {
   // is off by exactly |d|, and the others by nothing.
   const int n = 50;
   const Scene truth = MakeScene(5, n);
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   Cameras cameras;
   Points4 points;
   MoveProjectively(truth, H0, &cameras, &points);
@@ -190,7 +176,7 @@ TEST(EvaluateProjective, CentreErrorsAreInTheTruthsUnits) {
   const double delta_rms = std::sqrt(sum / num_cameras);
   Points3 spread_of(3, num_cameras);
   for (int i = 0; i < num_cameras; ++i) spread_of.col(i) = truth.centres[i];
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   Cameras cameras;
   Points4 points;
   MoveProjectively(moved, H0, &cameras, &points);
@@ -207,7 +193,7 @@ TEST(EvaluateProjective, RefusesBadInput) {
   const Scene truth = MakeScene(5, 20);
   Cameras cameras;
   Points4 points;
-  MoveProjectively(truth, RandomTransform(), &cameras, &points);
+  MoveProjectively(truth, testing::RandomProjectiveTransform(), &cameras, &points);
 
   Cameras fewer(truth.cameras.begin(), truth.cameras.end() - 1);
   Result<GroundTruthEvaluation> e = EvaluateProjective(cameras, points, fewer, &truth.points);

@@ -12,20 +12,6 @@
 namespace psfm {
 namespace {
 
-// A random transformation of bounded condition number (U diag(s) V^T with
-// s in [e^-1, e]).
-Mat4 RandomTransform() {
-  std::normal_distribution<double> g;
-  std::uniform_real_distribution<double> u(-1, 1);
-  Mat4 A;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) A(r, c) = g(testing::Rng());
-  Eigen::JacobiSVD<Mat4> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Vec4 s;
-  for (int i = 0; i < 4; ++i) s(i) = std::exp(u(testing::Rng()));
-  return svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
-}
-
 Points3 RandomTruth(int n) {
   std::uniform_real_distribution<double> u(-100, 100);
   Points3 X(3, n);
@@ -35,7 +21,7 @@ Points3 RandomTruth(int n) {
 
 TEST(PointErrorAfterProjectiveAlignment, IsZeroForAProjectivelyEquivalentReconstruction) {
   const Points3 truth = RandomTruth(30);
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   const Points4 reconstructed = H0.inverse() * HomogeneousPoints(truth);
   const Result<PointErrorStats> s = PointErrorAfterProjectiveAlignment(reconstructed, truth);
   ASSERT_TRUE(s.ok()) << s.status().ToString();

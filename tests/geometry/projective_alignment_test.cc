@@ -12,21 +12,6 @@
 namespace psfm {
 namespace {
 
-// A random transformation of bounded condition number (U diag(s) V^T with
-// s in [e^-1, e]): gaussian 4x4 matrices have a heavy tail of ill-conditioned
-// ones, for which no estimator recovers H to 1e-9.
-Mat4 RandomTransform() {
-  std::normal_distribution<double> g;
-  std::uniform_real_distribution<double> u(-1, 1);
-  Mat4 A;
-  for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) A(r, c) = g(testing::Rng());
-  Eigen::JacobiSVD<Mat4> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Vec4 s;
-  for (int i = 0; i < 4; ++i) s(i) = std::exp(u(testing::Rng()));
-  return svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
-}
-
 Points3 RandomPoints(int n, double radius) {
   std::uniform_real_distribution<double> u(-radius, radius);
   Points3 X(3, n);
@@ -58,7 +43,7 @@ TEST(AlignPointsProjective, RecoversRandomTransformsFromNoiseFreePoints) {
   for (int n : {5, 6, 50}) {
     for (int trial = 0; trial < 10; ++trial) {
       const Points3 X = RandomPoints(n, 100.0);
-      const Mat4 H0 = RandomTransform();
+      const Mat4 H0 = testing::RandomProjectiveTransform();
       const Points4 from = Unaligned(X, H0);
       const Result<Mat4> H = AlignPointsProjective(from, X);
       ASSERT_TRUE(H.ok()) << H.status().ToString();
@@ -76,7 +61,7 @@ TEST(AlignPointsProjective, RecoversRandomTransformsFromNoiseFreePoints) {
 
 TEST(AlignPointsProjective, SkipsColumnsWithNaN) {
   const Points3 X = RandomPoints(20, 1.0);
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   Points4 from = Unaligned(X, H0);
   Points3 to = X;
   from.col(3).setConstant(NAN);
@@ -89,7 +74,7 @@ TEST(AlignPointsProjective, SkipsColumnsWithNaN) {
 
 TEST(AlignPointsProjective, RefinementLowersTheEuclideanErrorUnderNoise) {
   const Points3 X = RandomPoints(40, 10.0);
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   const Points4 from = Unaligned(X, H0);
   Points3 noisy = X;
   std::normal_distribution<double> g(0.0, 0.2);
@@ -113,13 +98,13 @@ TEST(AlignPointsProjective, RefinementLowersTheEuclideanErrorUnderNoise) {
 
 TEST(AlignPointsProjective, FailsOnTooFewOrDegeneratePoints) {
   const Points3 X = RandomPoints(4, 1.0);
-  const Result<Mat4> few = AlignPointsProjective(Unaligned(X, RandomTransform()), X);
+  const Result<Mat4> few = AlignPointsProjective(Unaligned(X, testing::RandomProjectiveTransform()), X);
   ASSERT_FALSE(few.ok());
   EXPECT_THAT(few.status().message(), ::testing::HasSubstr("at least 5"));
 
   Points3 planar = RandomPoints(30, 1.0);
   planar.row(2).setConstant(0.5);
-  const Result<Mat4> flat = AlignPointsProjective(Unaligned(planar, RandomTransform()), planar);
+  const Result<Mat4> flat = AlignPointsProjective(Unaligned(planar, testing::RandomProjectiveTransform()), planar);
   ASSERT_FALSE(flat.ok());
   EXPECT_EQ(flat.status().code(), Status::Code::kFailed);
   EXPECT_THAT(flat.status().message(), ::testing::HasSubstr("coplanar"));
@@ -128,7 +113,7 @@ TEST(AlignPointsProjective, FailsOnTooFewOrDegeneratePoints) {
   Points3 four_coplanar = RandomPoints(5, 1.0);
   four_coplanar.block<1, 4>(2, 0).setConstant(0.25);
   const Result<Mat4> basis =
-      AlignPointsProjective(Unaligned(four_coplanar, RandomTransform()), four_coplanar);
+      AlignPointsProjective(Unaligned(four_coplanar, testing::RandomProjectiveTransform()), four_coplanar);
   ASSERT_FALSE(basis.ok());
   EXPECT_THAT(basis.status().message(), ::testing::HasSubstr("degenerate"));
 
@@ -138,7 +123,7 @@ TEST(AlignPointsProjective, FailsOnTooFewOrDegeneratePoints) {
 TEST(AlignCamerasProjective, RecoversTheTransformBetweenCameraSets) {
   std::normal_distribution<double> g;
   for (int n : {2, 3, 10}) {
-    const Mat4 H0 = RandomTransform();
+    const Mat4 H0 = testing::RandomProjectiveTransform();
     Cameras to, from;
     for (int i = 0; i < n; ++i) {
       Mat34 M;
@@ -158,7 +143,7 @@ TEST(AlignCamerasProjective, RecoversTheTransformBetweenCameraSets) {
 TEST(AlignCamerasProjective, AgreesWithThePointAlignment) {
   // Cameras and points of one reconstruction moved by H0: both alignments find H0.
   std::normal_distribution<double> g;
-  const Mat4 H0 = RandomTransform();
+  const Mat4 H0 = testing::RandomProjectiveTransform();
   Cameras to, from;
   for (int i = 0; i < 3; ++i) {
     Mat34 M;

@@ -69,8 +69,10 @@ Reconstruction Projective(const Tracks& tracks) {
   return r;
 }
 
-// A random, reasonably conditioned 4 × 4 (gaussian entries, condition < 100).
-Mat4 RandomTransform() {
+// A gaussian 4x4 transform of condition below 100: far worse conditioned
+// frames than testing::RandomProjectiveTransform's, which the upgrade must
+// not notice either.
+Mat4 RandomGaussianTransform() {
   std::normal_distribution<double> g;
   while (true) {
     Mat4 G;
@@ -195,7 +197,7 @@ TEST(UpgradeToMetric, InvariantToTheProjectiveFrame) {
       UpgradeToMetric({}, scene.tracks, projective.cameras, projective.points, &reference);
   ASSERT_TRUE(s0.success) << s0.message;
   for (int trial = 0; trial < 5; ++trial) {
-    const Reconstruction moved = Transformed(projective, RandomTransform());
+    const Reconstruction moved = Transformed(projective, RandomGaussianTransform());
     MetricReconstruction metric;
     const MetricUpgradeSummary s = UpgradeToMetric({}, scene.tracks, moved.cameras, moved.points, &metric);
     ASSERT_TRUE(s.success) << s.message;

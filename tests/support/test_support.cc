@@ -37,6 +37,18 @@ std::string SourcePath(const std::string& relative) {
   return std::string(PSFM_SOURCE_DIR) + "/" + relative;
 }
 
+Mat4 RandomProjectiveTransform() {
+  std::normal_distribution<double> g;
+  std::uniform_real_distribution<double> u(-1, 1);
+  Mat4 A;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) A(r, c) = g(Rng());
+  const Eigen::JacobiSVD<Mat4> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Vec4 s;
+  for (int i = 0; i < 4; ++i) s(i) = std::exp(u(Rng()));
+  return svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
+}
+
 std::string TempDir(const std::string& name) {
   const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
   std::filesystem::path dir = std::filesystem::temp_directory_path() / "psfm_tests";

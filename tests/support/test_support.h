@@ -32,6 +32,12 @@ std::string SourcePath(const std::string& relative);
 std::string TempDir(const std::string& name);
 bool PathExists(const std::string& path);
 
+// A random 4x4 projective transformation of bounded condition number:
+// U diag(s) Vᵀ of a gaussian matrix with s_i = e^u, u uniform in [−1, 1]
+// (condition at most e²). Gaussian matrices alone have a heavy tail of
+// ill-conditioned ones, for which no estimator recovers a frame to 1e-9.
+Mat4 RandomProjectiveTransform();
+
 // Angle-free comparison of two matrices up to a non-zero scale (sign included):
 // || a/|a| - s b/|b| || <= tol for s = ±1.
 double DistanceUpToScale(const MatX& a, const MatX& b);
