@@ -523,12 +523,16 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
       if (g.contains("error")) {
         out << "  ground truth: " << g.at("error").as_string() << "\n";
       } else {
-        out << "  ground truth (" << g.at("alignment").as_string() << " alignment): camera centres "
-            << 100 * g.at("camera_centre_error_rel").as_number() << " %";
-        if (g.contains("point_error_rel") && g.at("point_error_rel").is_number()) {
-          out << ", points " << 100 * g.at("point_error_rel").as_number() << " %";
-        }
-        out << " of the scene's size\n";
+        // Errors that are not finite (a centre aligned to infinity) are null.
+        auto percent = [&](const char* key) {
+          const io::Json& v = g.at(key);
+          return v.is_number() ? std::to_string(100 * v.as_number()) + " %" : std::string("not finite");
+        };
+        out << "  ground truth (" << g.at("alignment").as_string()
+            << " alignment, relative to the scene's size): camera centres "
+            << percent("camera_centre_error_rel");
+        if (g.contains("point_error_rel")) out << ", points " << percent("point_error_rel");
+        out << "\n";
       }
     }
   }

@@ -229,7 +229,7 @@ TEST(Cli, MetricGroundTruthAndColmapExport) {
   // Merton I's metric centres land within a few % of the scene's size (the
   // goal, 3 %, is measured with the true points in tests/metric).
   EXPECT_LT(truth.at("camera_centre_error_rel").as_number(), 0.03);
-  EXPECT_THAT(r.out, HasSubstr("ground truth (similarity alignment)"));
+  EXPECT_THAT(r.out, HasSubstr("ground truth (similarity alignment"));
   EXPECT_THAT(*io::ReadFileToString(dir + "/points.ply"), HasSubstr("comment metric reconstruction"));
   Result<RawTracks> colmap = io::ReadColmap(dir + "/colmap");
   ASSERT_TRUE(colmap.ok()) << colmap.status().ToString();
