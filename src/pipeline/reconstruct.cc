@@ -95,6 +95,13 @@ IterationRecord RecordOf(const Tracks& tracks, const Reconstruction& reconstruct
   return r;
 }
 
+// The gauge as the route names it: "ortho, affine charts", "free", ...
+std::string GaugeDescription(const BundleAdjustmentOptions& b) {
+  std::string text = ToString(b.gauge);
+  if (b.gauge == Gauge::kOrtho) text += std::string(", ") + ToString(b.ortho_chart) + " charts";
+  return text;
+}
+
 // Runs the stage `method` names and describes it in the common terms.
 StageSummary RunStage(const ReconstructionOptions& options, const std::string& method,
                       const Tracks& tracks, Reconstruction* reconstruction,
@@ -259,18 +266,18 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       route << "auto: a random start (seed " << options.seed << "), so pOSE by variable "
             << "projection with a continuation toward the projective error (the bilinear "
             << "method has no basin that wide), then bundle adjustment ("
-            << ToString(options.bundle_adjustment.gauge) << ")";
+            << GaugeDescription(options.bundle_adjustment) << ")";
     } else if (complete) {
       stages = {"factorization", "bundle_adjustment"};
       route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
-               "bundle adjustment (" << ToString(options.bundle_adjustment.gauge) << ")";
+               "bundle adjustment (" << GaugeDescription(options.bundle_adjustment) << ")";
     } else {
       stages = {options.initialization, "bilinear", "bundle_adjustment"};
       const double missing = 100.0 * (1.0 - static_cast<double>(tracks.num_observations()) /
                                                  static_cast<double>(std::max<std::int64_t>(cells, 1)));
       route << "auto: " << static_cast<int>(std::round(missing)) << " % missing data, so the "
             << options.initialization << " initialization, the bilinear method (Mahamud Table IV), "
-            << "then bundle adjustment (" << ToString(options.bundle_adjustment.gauge)
+            << "then bundle adjustment (" << GaugeDescription(options.bundle_adjustment)
             << ") from the better of the two";
     }
     summary.route = route.str();
