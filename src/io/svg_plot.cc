@@ -298,19 +298,31 @@ std::string FormatSvgDensity(int rows, int cols, const std::vector<std::pair<int
   const double cw = pw / nx, ch = ph / ny;
   std::string out = SvgHeader(W, H);
   out += Text(left + pw / 2, 20, "middle", options.title, " font-size=\"14\"");
+  // One rectangle per run of equal shade along a row: a video's band of
+  // tracks is a few runs per row, not a rectangle per cell.
+  auto shade = [&](int i, int j) -> std::string {
+    const double count =
+        filled[static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(j)];
+    if (count <= 0) return "";
+    const double covered = span(i, ny, rows) * span(j, nx, cols);
+    const double fraction = covered > 0 ? std::min(1.0, count / covered) : 1.0;
+    const int level = static_cast<int>(std::lround(255 * (1 - fraction)));
+    char color[8];
+    std::snprintf(color, sizeof color, "#%02x%02x%02x", level, level, 255);
+    if (level >= 250) std::snprintf(color, sizeof color, "#e8e8ff");
+    return color;
+  };
   for (int i = 0; i < ny; ++i) {
-    for (int j = 0; j < nx; ++j) {
-      const double count = filled[static_cast<std::size_t>(i) * static_cast<std::size_t>(nx) + static_cast<std::size_t>(j)];
-      if (count <= 0) continue;
-      const double covered = span(i, ny, rows) * span(j, nx, cols);
-      const double fraction = covered > 0 ? std::min(1.0, count / covered) : 1.0;
-      const int level = static_cast<int>(std::lround(255 * (1 - fraction)));
-      char color[8];
-      std::snprintf(color, sizeof color, "#%02x%02x%02x", level, level, 255);
-      if (level >= 250) std::snprintf(color, sizeof color, "#e8e8ff");
-      out += "<rect x=\"" + Fixed(left + j * cw) + "\" y=\"" + Fixed(top + i * ch) +
-             "\" width=\"" + Fixed(cw + 0.05) + "\" height=\"" + Fixed(ch + 0.05) + "\" fill=\"" +
-             color + "\"/>\n";
+    for (int j = 0; j < nx;) {
+      const std::string color = shade(i, j);
+      int end = j + 1;
+      while (end < nx && shade(i, end) == color) ++end;
+      if (!color.empty()) {
+        out += "<rect x=\"" + Fixed(left + j * cw) + "\" y=\"" + Fixed(top + i * ch) +
+               "\" width=\"" + Fixed((end - j) * cw + 0.05) + "\" height=\"" + Fixed(ch + 0.05) +
+               "\" fill=\"" + color + "\"/>\n";
+      }
+      j = end;
     }
   }
   out += "<rect x=\"" + Fixed(left) + "\" y=\"" + Fixed(top) + "\" width=\"" + Fixed(pw) +

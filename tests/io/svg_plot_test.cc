@@ -88,11 +88,14 @@ TEST(SvgDensity, BinsLargeMatricesAndShadesByFraction) {
   options.max_cells_y = 2;
   const std::string svg = FormatSvgDensity(4, 4, diagonal, options);
   EXPECT_EQ(Count(svg, "fill=\"#8080ff\""), 2u);
-  // A full 3 x 5 matrix on its own cells: 15 fully shaded rectangles.
+  // A full 3 x 5 matrix on its own cells: one fully shaded run per row, as
+  // wide as the plot (720 − 70 − 20 = 630 px, plus the 0.05 overlap).
   std::vector<std::pair<int, int>> full;
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 5; ++c) full.push_back({r, c});
-  EXPECT_EQ(Count(FormatSvgDensity(3, 5, full, {}), "fill=\"#0000ff\""), 15u);
+  const std::string runs = FormatSvgDensity(3, 5, full, {});
+  EXPECT_EQ(Count(runs, "fill=\"#0000ff\""), 3u);
+  EXPECT_EQ(Count(runs, "width=\"630.0\""), 4u);  // three runs and the frame
   // Out-of-range cells are ignored, not drawn.
   EXPECT_EQ(Count(FormatSvgDensity(2, 2, {{5, 5}, {-1, 0}}, {}), "fill=\"#"), 0u);
 }
