@@ -2,6 +2,7 @@
 
 #include "psfm/eval/ground_truth.h"
 #include "psfm/io/cameras_format.h"
+#include "psfm/pipeline/report.h"
 
 namespace psfm::cli {
 
@@ -67,11 +68,7 @@ io::Json EvaluateGroundTruth(const GroundTruthInput& truth, const Reconstruction
     json["point_error_mean"] = e->point_error_mean;
     json["point_error_max"] = e->point_error_max;
   }
-  io::Json transform = io::Json::MakeArray();
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) transform.as_array().push_back(e->transform(r, c));
-  }
-  json["transform"] = std::move(transform);
+  json["transform"] = RowMajorJson(e->transform);
   if (e->alignment == GroundTruthAlignment::kSimilarity) {
     json["scale"] = e->scale;
     json["truth_mirrored"] = e->truth_mirrored;

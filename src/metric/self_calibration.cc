@@ -493,9 +493,11 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   {
     Cameras adjusted;
     for (const MetricCamera& c : result->cameras) adjusted.push_back(c.P());
-    const double before = ReprojectionStats(tracks, cameras, points).normalized_cost_px;
-    const double after =
+    summary.initial_normalized_cost_px = ReprojectionStats(tracks, cameras, points).normalized_cost_px;
+    summary.final_normalized_cost_px =
         ReprojectionStats(tracks, adjusted, HomogeneousPoints(result->points)).normalized_cost_px;
+    const double before = summary.initial_normalized_cost_px;
+    const double after = summary.final_normalized_cost_px;
     std::ostringstream why;
     if (positive < options.min_points_in_front) {
       why << "only " << 100 * positive << " % of the observations are in front of their camera";
@@ -539,11 +541,6 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
     summary.warnings.push_back({"near_critical_motion", out.str()});
   }
 
-  Cameras metric_cameras;
-  for (const MetricCamera& c : result->cameras) metric_cameras.push_back(c.P());
-  summary.initial_normalized_cost_px = ReprojectionStats(tracks, cameras, points).normalized_cost_px;
-  summary.final_normalized_cost_px =
-      ReprojectionStats(tracks, metric_cameras, HomogeneousPoints(result->points)).normalized_cost_px;
   summary.history = chosen->ba.history;
   summary.iterations = chosen->ba.iterations;
   summary.success = true;

@@ -56,6 +56,14 @@ std::vector<Warning> ValidationWarnings(const ValidationSummary& validation) {
   return out;
 }
 
+io::Json RowMajorJson(const MatX& M) {
+  io::Json array = io::Json::MakeArray();
+  for (Eigen::Index r = 0; r < M.rows(); ++r) {
+    for (Eigen::Index c = 0; c < M.cols(); ++c) array.push_back(M(r, c));
+  }
+  return array;
+}
+
 io::Json ErrorStatsJson(const ErrorStats& stats) {
   io::Json j = io::Json::MakeObject();
   j["normalized_cost_px"] = stats.normalized_cost_px;
@@ -68,22 +76,6 @@ io::Json ErrorStatsJson(const ErrorStats& stats) {
 }
 
 namespace {
-
-io::Json Numbers(const double* values, int count) {
-  io::Json array = io::Json::MakeArray();
-  for (int k = 0; k < count; ++k) array.push_back(values[k]);
-  return array;
-}
-
-// Row-major entries of a fixed-size matrix.
-template <typename Matrix>
-io::Json RowMajor(const Matrix& M) {
-  io::Json array = io::Json::MakeArray();
-  for (Eigen::Index r = 0; r < M.rows(); ++r) {
-    for (Eigen::Index c = 0; c < M.cols(); ++c) array.push_back(M(r, c));
-  }
-  return array;
-}
 
 io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconstruction) {
   io::Json json = io::Json::MakeObject();
@@ -112,11 +104,10 @@ io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconst
     }
     if (have_cameras && f < reconstruction->metric.cameras.size()) {
       const MetricCamera& c = reconstruction->metric.cameras[f];
-      frame["K"] = RowMajor(c.K);
-      frame["R"] = RowMajor(c.R);
-      frame["t"] = Numbers(c.t.data(), 3);
-      const Vec3 centre = c.Centre();
-      frame["centre"] = Numbers(centre.data(), 3);
+      frame["K"] = RowMajorJson(c.K);
+      frame["R"] = RowMajorJson(c.R);
+      frame["t"] = RowMajorJson(c.t);
+      frame["centre"] = RowMajorJson(c.Centre());
     }
     frames.push_back(std::move(frame));
   }

@@ -144,7 +144,7 @@ TEST(UpgradeToMetric, SyntheticSharedFocalLengthWithinTwoPercent) {
   // from; with true-to-prior cameras it should lose almost nothing.
   EXPECT_GE(s.final_normalized_cost_px, s.initial_normalized_cost_px * 0.999);
   EXPECT_LE(s.final_normalized_cost_px, s.initial_normalized_cost_px * 1.05);
-  // P_metric ~ P_projective H.
+  // Every R a rotation.
   for (size_t i = 0; i < metric.cameras.size(); ++i) {
     EXPECT_GT(metric.cameras[i].R.determinant(), 0.999);
     EXPECT_NEAR((metric.cameras[i].R * metric.cameras[i].R.transpose() - Mat3::Identity()).norm(), 0, 1e-9);

@@ -25,6 +25,9 @@ std::vector<Warning> ValidationWarnings(const ValidationSummary& validation);
 
 io::Json ErrorStatsJson(const ErrorStats& stats);
 
+// A matrix (or vector) as a flat array of its entries, row by row.
+io::Json RowMajorJson(const MatX& M);
+
 // The whole report: input, stages with their histories, final errors,
 // the metric upgrade when one ran (with K, R, t per frame when `reconstruction`
 // is given and metric), warnings (validation's first), total time.
