@@ -1,6 +1,5 @@
 #include "progress.h"
 
-#include <cstdio>
 #include <iomanip>
 #include <iostream>
 #include <sstream>

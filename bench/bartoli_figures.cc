@@ -59,11 +59,13 @@ int main(int argc, char** argv) {
   }
   std::system(("mkdir -p '" + out_dir + "'").c_str());
   std::printf("views,noise_px,gauge,parameters,median_time_ms,median_iterations,median_ms_per_iteration,"
-              "median_final_px,at_best_fraction,failures,median_time_ratio_to_ortho\n");
+              "median_final_px,at_best_fraction,failures,median_time_ratio_to_ortho,"
+              "median_jacobian_ms_per_iteration\n");
   for (int views : {2, 10}) {
     for (double noise : {0.5, 1.0, 1.5, 2.0, 2.5, 3.0}) {
       struct Runs {
-        std::vector<double> time_ms, iterations, ms_per_iteration, final_px, time_ratio;
+        std::vector<double> time_ms, iterations, ms_per_iteration, final_px, time_ratio,
+            jacobian_ms_per_iteration;
         int at_best = 0, failures = 0, parameters = 0;
       };
       std::map<int, Runs> runs;
@@ -105,6 +107,8 @@ int main(int argc, char** argv) {
           r.time_ms.push_back(1e3 * s.solver_time_s);
           r.iterations.push_back(s.iterations);
           r.ms_per_iteration.push_back(1e3 * s.solver_time_s / std::max(1, s.iterations));
+          // Ceres' Jacobian evaluation alone: where the manifolds' cost shows.
+          r.jacobian_ms_per_iteration.push_back(1e3 * s.jacobian_time_s / std::max(1, s.iterations));
           r.final_px.push_back(s.final_normalized_cost_px);
           final_px[g] = s.final_normalized_cost_px;
           time_ms[g] = 1e3 * s.solver_time_s;
@@ -126,10 +130,11 @@ int main(int argc, char** argv) {
       }
       for (int g = 0; g < kNumGaugeVariants; ++g) {
         const Runs& r = runs[g];
-        std::printf("%d,%.1f,%s,%d,%.3f,%.1f,%.4f,%.6f,%.2f,%d,%.3f\n", views, noise, kGaugeVariants[g].name,
-                    r.parameters, Median(r.time_ms), Median(r.iterations), Median(r.ms_per_iteration),
-                    Median(r.final_px), static_cast<double>(r.at_best) / trials, r.failures,
-                    Median(r.time_ratio));
+        std::printf("%d,%.1f,%s,%d,%.3f,%.1f,%.4f,%.6f,%.2f,%d,%.3f,%.4f\n", views, noise,
+                    kGaugeVariants[g].name, r.parameters, Median(r.time_ms), Median(r.iterations),
+                    Median(r.ms_per_iteration), Median(r.final_px),
+                    static_cast<double>(r.at_best) / trials, r.failures, Median(r.time_ratio),
+                    Median(r.jacobian_ms_per_iteration));
       }
       std::fflush(stdout);
       if (noise == 0.5) {
