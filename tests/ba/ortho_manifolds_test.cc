@@ -8,27 +8,17 @@
 #include <vector>
 
 #include <ceres/ceres.h>
-#include <ceres/manifold_test_utils.h>
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
 #include "psfm/synthetic/scenes.h"
+#include "support/manifold_matchers.h"
 #include "support/test_support.h"
 
 namespace psfm {
 namespace {
 
 using ceres::Vector;
-
-// The matchers EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD expands to live in ceres::.
-using ceres::HasCorrectMinusJacobianAt;
-using ceres::HasCorrectPlusJacobianAt;
-using ceres::HasCorrectRightMultiplyByPlusJacobianAt;
-using ceres::MinusPlusIsIdentityAt;
-using ceres::MinusPlusJacobianIsIdentityAt;
-using ceres::PlusMinusIsIdentityAt;
-using ceres::XMinusXIsZeroAt;
-using ceres::XPlusZeroIsXAt;
 
 // Away from the conical points every invariant holds to ~1e-12 (measured over
 // many draws); 1e-10 leaves a margin without hiding a wrong Jacobian, which

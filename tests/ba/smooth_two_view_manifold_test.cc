@@ -3,26 +3,16 @@
 #include <cmath>
 #include <random>
 
-#include <ceres/manifold_test_utils.h>
 #include <Eigen/Dense>
 
 #include "psfm/ba/ortho_manifolds.h"
+#include "support/manifold_matchers.h"
 #include "support/test_support.h"
 
 namespace psfm {
 namespace {
 
 using ceres::Vector;
-
-// The matchers EXPECT_THAT_MANIFOLD_INVARIANTS_HOLD expands to live in ceres::.
-using ceres::HasCorrectMinusJacobianAt;
-using ceres::HasCorrectPlusJacobianAt;
-using ceres::HasCorrectRightMultiplyByPlusJacobianAt;
-using ceres::MinusPlusIsIdentityAt;
-using ceres::MinusPlusJacobianIsIdentityAt;
-using ceres::PlusMinusIsIdentityAt;
-using ceres::XMinusXIsZeroAt;
-using ceres::XPlusZeroIsXAt;
 
 // The set is smooth everywhere, so one tolerance serves every point; a wrong
 // Jacobian shows up at 1e-3 and above.
