@@ -21,6 +21,7 @@
 #include "psfm/core/check.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "schur_levenberg_marquardt.h"
 
 namespace psfm {
 
@@ -122,6 +123,26 @@ bool ParseOrthoChart(const std::string& name, OrthoChart* chart) {
   return false;
 }
 
+const char* ToString(IterativePreconditioner preconditioner) {
+  switch (preconditioner) {
+    case IterativePreconditioner::kJacobi: return "jacobi";
+    case IterativePreconditioner::kSchurJacobi: return "schur_jacobi";
+    case IterativePreconditioner::kGaugeCoarse: return "gauge_coarse";
+  }
+  return "unknown";
+}
+
+bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner) {
+  for (IterativePreconditioner p : {IterativePreconditioner::kJacobi, IterativePreconditioner::kSchurJacobi,
+                                    IterativePreconditioner::kGaugeCoarse}) {
+    if (name == ToString(p)) {
+      *preconditioner = p;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool BundleAdjustmentOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = "BundleAdjustmentOptions: " + m;
@@ -148,9 +169,11 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
     case BundleLinearSolver::kAuto: break;
     default: return fail("unknown linear solver");
   }
-  if (iterative_preconditioner != IterativePreconditioner::kJacobi &&
-      iterative_preconditioner != IterativePreconditioner::kSchurJacobi) {
-    return fail("unknown iterative preconditioner");
+  switch (iterative_preconditioner) {
+    case IterativePreconditioner::kJacobi:
+    case IterativePreconditioner::kSchurJacobi:
+    case IterativePreconditioner::kGaugeCoarse: break;
+    default: return fail("unknown iterative preconditioner");
   }
   if (!IsAvailable(linear_solver)) {
     return fail(std::string(ToString(linear_solver)) +
@@ -210,7 +233,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
 }
 
-using CameraBlocks = std::vector<Vec12, Eigen::aligned_allocator<Vec12>>;
+using ba_internal::CameraBlocks;
 
 Vec12 RowsOf(const Mat34& M) {
   Vec12 m;
@@ -224,12 +247,7 @@ Mat34 FromRows(const Vec12& m) {
   return M;
 }
 
-// An adjusted observation in the normalized coordinates of its frame.
-struct Term {
-  FrameIndex frame;
-  TrackIndex track;
-  double x, y;
-};
+using Term = ba_internal::ReprojectionTerm;
 
 // The hallucinated measurement of kNormalized: w (‖m‖² − 1), w in pixels.
 class CameraNormResidual final : public ceres::SizedCostFunction<1, 12> {
@@ -739,19 +757,29 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     }
   }
 
-  // The problem.
-  ceres::Problem::Options problem_options;
-  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  std::unique_ptr<ceres::LossFunction> loss;
-  const double a = options.loss_scale_px;
-  if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(a);
-  if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(a);
+  // The linear solver, and with it the loop: Ceres', or psfm's own for the
+  // gauge coarse space (schur_levenberg_marquardt.h).
+  BundleLinearSolver solver = options.linear_solver;
+  if (solver == BundleLinearSolver::kAuto) {
+    std::vector<int> lengths(N, 0);
+    for (const Term& t : state.terms) ++lengths[t.track];
+    solver = ChooseBundleLinearSolver(summary.num_adjusted_frames, lengths);
+  }
+  summary.linear_solver_used = solver;
   // kOrtho on affine charts: the second reference camera and the further
-  // views become chart coordinates δ (7 and 11 entries, zero at the start);
-  // state.m follows them through update_cameras.
+  // views move only in their free entries (7 and 11). For Ceres they become
+  // chart coordinates δ (zero at the start) that state.m follows through
+  // update_cameras; psfm's loop moves the free entries of state.m itself.
   const bool affine = options.gauge == Gauge::kOrtho && options.ortho_chart == OrthoChart::kAffine;
+  const bool own_loop = solver == BundleLinearSolver::kIterativeSchur &&
+                        options.iterative_preconditioner == IterativePreconditioner::kGaugeCoarse &&
+                        (options.gauge != Gauge::kOrtho || affine);
+  summary.preconditioner_used =
+      solver != BundleLinearSolver::kIterativeSchur ? ""
+      : own_loop ? ToString(IterativePreconditioner::kGaugeCoarse)
+      : options.iterative_preconditioner == IterativePreconditioner::kSchurJacobi
+          ? ToString(IterativePreconditioner::kSchurJacobi)
+          : ToString(IterativePreconditioner::kJacobi);
   AlignedVector<AffineCameraChart> charts(affine ? F : 0);
   std::vector<std::array<double, 11>> chart_coordinates(affine ? F : 0);
   auto charted = [&](FrameIndex f) {
@@ -768,83 +796,125 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     }
   }
   auto camera_block = [&](FrameIndex f) {
-    return charted(f) ? chart_coordinates[f].data() : state.m[f].data();
+    return charted(f) && !own_loop ? chart_coordinates[f].data() : state.m[f].data();
   };
   auto update_cameras = [&]() {
+    if (own_loop) return;
     for (FrameIndex f = 0; f < F; ++f) {
       if (charted(f)) state.m[f] = charts[f].At(chart_coordinates[f].data());
     }
   };
-  for (const Term& t : state.terms) {
-    ceres::CostFunction* cost = nullptr;
-    if (!charted(t.frame)) {
-      cost = new ProjectiveReprojectionError(t.x, t.y, state.scale[t.frame]);
-    } else if (charts[t.frame].tangent_size == 7) {
-      cost = new ChartedReprojectionError<7>(t.x, t.y, state.scale[t.frame], &charts[t.frame]);
-    } else {
-      cost = new ChartedReprojectionError<11>(t.x, t.y, state.scale[t.frame], &charts[t.frame]);
-    }
-    problem.AddResidualBlock(cost, loss.get(), camera_block(t.frame), state.P.col(t.track).data());
-  }
-  ceres::SphereManifold<4> sphere;
-  for (TrackIndex t = 0; t < N; ++t) {
-    if (adjusted[t]) problem.SetManifold(state.P.col(t).data(), &sphere);
-  }
-  std::vector<std::unique_ptr<ceres::Manifold>> camera_manifolds;
-  for (FrameIndex f = 0; f < F; ++f) {
-    if (frame_terms[f] == 0) continue;
-    double* block = camera_block(f);
-    switch (options.gauge) {
-      case Gauge::kFree: break;
-      case Gauge::kNormalized:
-        problem.AddResidualBlock(
-            new CameraNormResidual(options.normalization_weight / state.scale[f]), nullptr, block);
-        break;
-      case Gauge::kParfree:
-        if (f == summary.reference_frames[0]) problem.SetParameterBlockConstant(block);
-        break;
-      case Gauge::kOrtho:
-        if (f == summary.reference_frames[0]) {
-          problem.SetParameterBlockConstant(block);
-        } else if (affine) {
-          // Euclidean chart coordinates: no manifold.
-        } else if (f == summary.reference_frames[1]) {
-          if (options.ortho_chart == OrthoChart::kSmooth) {
-            camera_manifolds.push_back(std::make_unique<SmoothTwoViewManifold>());
-          } else {
-            camera_manifolds.push_back(std::make_unique<OrthoTwoViewManifold>());
-          }
-          problem.SetManifold(block, camera_manifolds.back().get());
-        } else {
-          // A further view's scale is invisible in its residuals, so the
-          // sphere of its 12 entries is a chart of the same 11-dimensional
-          // set (the orthonormal representation reads the same from it).
-          if (options.ortho_chart == OrthoChart::kSmooth) {
-            camera_manifolds.push_back(std::make_unique<ceres::SphereManifold<12>>());
-          } else {
-            camera_manifolds.push_back(std::make_unique<OrthoViewManifold>());
-          }
-          problem.SetManifold(block, camera_manifolds.back().get());
-        }
-        break;
-    }
-  }
-  summary.num_residuals = problem.NumResiduals();
 
+  // psfm's loop: which entries of each camera move.
+  ba_internal::SchurLmProblem own_problem;
+  if (own_loop) {
+    own_problem.cameras = &state.m;
+    own_problem.points = &state.P;
+    own_problem.terms = &state.terms;
+    own_problem.scale = &state.scale;
+    own_problem.free_entries.resize(F);
+    own_problem.loss = options.loss;
+    own_problem.loss_scale = options.loss_scale_px;
+    if (options.gauge == Gauge::kNormalized) {
+      own_problem.norm_weight.resize(F);
+      for (FrameIndex f = 0; f < F; ++f) {
+        own_problem.norm_weight[f] = options.normalization_weight / state.scale[f];
+      }
+    }
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (frame_terms[f] == 0) continue;
+      std::vector<int>& free = own_problem.free_entries[f];
+      if (charted(f)) {
+        free.assign(charts[f].free.begin(), charts[f].free.begin() + charts[f].tangent_size);
+      } else if (!((options.gauge == Gauge::kOrtho || options.gauge == Gauge::kParfree) &&
+                   f == summary.reference_frames[0])) {
+        free.resize(12);
+        std::iota(free.begin(), free.end(), 0);
+      }
+    }
+  }
+
+  // Ceres' problem.
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  std::unique_ptr<ceres::LossFunction> loss;
+  const double a = options.loss_scale_px;
+  if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(a);
+  if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(a);
+  ceres::SphereManifold<4> sphere;
+  std::vector<std::unique_ptr<ceres::Manifold>> camera_manifolds;
   // Points first in the elimination order: they never share a residual.
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
-  for (TrackIndex t = 0; t < N; ++t) {
-    if (adjusted[t]) ordering->AddElementToGroup(state.P.col(t).data(), 0);
-  }
-  for (FrameIndex f = 0; f < F; ++f) {
-    if (frame_terms[f] > 0) ordering->AddElementToGroup(camera_block(f), 1);
+  if (!own_loop) {
+    for (const Term& t : state.terms) {
+      ceres::CostFunction* cost = nullptr;
+      if (!charted(t.frame)) {
+        cost = new ProjectiveReprojectionError(t.x, t.y, state.scale[t.frame]);
+      } else if (charts[t.frame].tangent_size == 7) {
+        cost = new ChartedReprojectionError<7>(t.x, t.y, state.scale[t.frame], &charts[t.frame]);
+      } else {
+        cost = new ChartedReprojectionError<11>(t.x, t.y, state.scale[t.frame], &charts[t.frame]);
+      }
+      problem.AddResidualBlock(cost, loss.get(), camera_block(t.frame), state.P.col(t.track).data());
+    }
+    for (TrackIndex t = 0; t < N; ++t) {
+      if (adjusted[t]) problem.SetManifold(state.P.col(t).data(), &sphere);
+    }
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (frame_terms[f] == 0) continue;
+      double* block = camera_block(f);
+      switch (options.gauge) {
+        case Gauge::kFree: break;
+        case Gauge::kNormalized:
+          problem.AddResidualBlock(
+              new CameraNormResidual(options.normalization_weight / state.scale[f]), nullptr, block);
+          break;
+        case Gauge::kParfree:
+          if (f == summary.reference_frames[0]) problem.SetParameterBlockConstant(block);
+          break;
+        case Gauge::kOrtho:
+          if (f == summary.reference_frames[0]) {
+            problem.SetParameterBlockConstant(block);
+          } else if (affine) {
+            // Euclidean chart coordinates: no manifold.
+          } else if (f == summary.reference_frames[1]) {
+            if (options.ortho_chart == OrthoChart::kSmooth) {
+              camera_manifolds.push_back(std::make_unique<SmoothTwoViewManifold>());
+            } else {
+              camera_manifolds.push_back(std::make_unique<OrthoTwoViewManifold>());
+            }
+            problem.SetManifold(block, camera_manifolds.back().get());
+          } else {
+            // A further view's scale is invisible in its residuals, so the
+            // sphere of its 12 entries is a chart of the same 11-dimensional
+            // set (the orthonormal representation reads the same from it).
+            if (options.ortho_chart == OrthoChart::kSmooth) {
+              camera_manifolds.push_back(std::make_unique<ceres::SphereManifold<12>>());
+            } else {
+              camera_manifolds.push_back(std::make_unique<OrthoViewManifold>());
+            }
+            problem.SetManifold(block, camera_manifolds.back().get());
+          }
+          break;
+      }
+    }
+    for (TrackIndex t = 0; t < N; ++t) {
+      if (adjusted[t]) ordering->AddElementToGroup(state.P.col(t).data(), 0);
+    }
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (frame_terms[f] > 0) ordering->AddElementToGroup(camera_block(f), 1);
+    }
   }
 
   // Record 0.
   double initial_cost = 0.0;
-  if (!problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr, nullptr,
-                        nullptr) ||
-      !std::isfinite(initial_cost)) {
+  const bool initial_finite =
+      own_loop ? ba_internal::EvaluateCost(own_problem, &initial_cost)
+               : problem.Evaluate(ceres::Problem::EvaluateOptions(), &initial_cost, nullptr,
+                                  nullptr, nullptr);
+  if (!initial_finite || !std::isfinite(initial_cost)) {
     return fail("the cost is not finite at the start");
   }
   summary.initial_cost = summary.final_cost = initial_cost;
@@ -858,15 +928,22 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   }
   int parameters = 0;
   for (TrackIndex t = 0; t < N; ++t) parameters += adjusted[t] ? 3 : 0;
-  for (FrameIndex f = 0; f < F; ++f) {
-    if (frame_terms[f] == 0) continue;
-    const double* block = camera_block(f);
-    if (!problem.IsParameterBlockConstant(block)) parameters += problem.ParameterBlockTangentSize(block);
+  if (own_loop) {
+    for (const std::vector<int>& free : own_problem.free_entries) parameters += static_cast<int>(free.size());
+    summary.num_residuals = 2 * static_cast<std::int64_t>(state.terms.size()) +
+                            (options.gauge == Gauge::kNormalized ? summary.num_adjusted_frames : 0);
+  } else {
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (frame_terms[f] == 0) continue;
+      const double* block = camera_block(f);
+      if (!problem.IsParameterBlockConstant(block)) parameters += problem.ParameterBlockTangentSize(block);
+    }
+    summary.num_residuals = problem.NumResiduals();
   }
   summary.num_parameters = parameters;
 
-  // What Ceres changes goes back to pixels, in the frame of the start unless
-  // the gauge chose its own.
+  // What the solver changed goes back to pixels, in the frame of the start
+  // unless the gauge chose its own.
   auto write_back = [&]() {
     const Mat4& T = conditioning;
     for (FrameIndex f = 0; f < F; ++f) {
@@ -892,80 +969,117 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     summary.termination = stop_at_start ? Termination::kUserStopped : Termination::kMaxIterations;
     summary.message = stop_at_start ? "stopped by the callback at the start" : "max_iterations is 0";
   } else {
-    ceres::Solver::Options solver_options;
-    solver_options.minimizer_type = ceres::TRUST_REGION;
-    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    BundleLinearSolver solver = options.linear_solver;
-    if (solver == BundleLinearSolver::kAuto) {
-      std::vector<int> lengths(N, 0);
-      for (const Term& t : state.terms) ++lengths[t.track];
-      solver = ChooseBundleLinearSolver(summary.num_adjusted_frames, lengths);
-    }
-    summary.linear_solver_used = solver;
-    solver_options.linear_solver_type = CeresSolver(solver);
-    if (solver == BundleLinearSolver::kSparseSchur) {
-      solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-    }
-    if (solver == BundleLinearSolver::kIterativeSchur) {
-      solver_options.preconditioner_type =
-          options.iterative_preconditioner == IterativePreconditioner::kJacobi ? ceres::JACOBI
-                                                                               : ceres::SCHUR_JACOBI;
-    }
-    solver_options.linear_solver_ordering = ordering;
-    solver_options.num_threads = options.num_threads;
-    solver_options.max_num_iterations = options.max_iterations;
-    solver_options.function_tolerance = options.function_tolerance;
-    solver_options.gradient_tolerance = options.gradient_tolerance;
-    solver_options.parameter_tolerance = options.parameter_tolerance;
-    solver_options.max_solver_time_in_seconds = 1e9;
+    const double initial_radius =
+        options.initial_trust_region_radius > 0 ? options.initial_trust_region_radius
+        : options.gauge == Gauge::kOrtho      ? 1e6
+                                              : 1e4;
     // Keeps LM's damping above 1e-10 of diag(JᵀJ): the free gauges leave the
     // normal equations singular along the gauge, and with Ceres' default cap
     // (1e16) the damped system loses positive definiteness near the optimum
     // (failed Cholesky steps, measured with robust losses); the minimal gauge
     // does not notice the cap.
-    solver_options.max_trust_region_radius = 1e10;
-    solver_options.initial_trust_region_radius =
-        options.initial_trust_region_radius > 0 ? options.initial_trust_region_radius
-        : options.gauge == Gauge::kOrtho      ? 1e6
-                                              : 1e4;
-    solver_options.logging_type = ceres::SILENT;
-    solver_options.minimizer_progress_to_stdout = false;
-    // The callback reads the iterate; Ceres keeps it at the best one so far.
-    solver_options.update_state_every_iteration = true;
-    RecordingCallback recorder(options, state, update_cameras, start, &summary.history);
-    solver_options.callbacks.push_back(&recorder);
-    std::string invalid;
-    if (!solver_options.IsValid(&invalid)) return fail("Ceres options: " + invalid);
-
-    // Ceres leaves the parameter blocks as they end; keep the start to give
+    const double max_radius = 1e10;
+    // Either loop leaves the parameters as they end; keep the start to give
     // back on failure.
     const CameraBlocks start_m = state.m;
     const Points4 start_P = state.P;
-    ceres::Solver::Summary ceres_summary;
     const auto solve_start = std::chrono::steady_clock::now();
-    ceres::Solve(solver_options, &problem, &ceres_summary);
-    summary.solver_time_s = Seconds(solve_start);
-    summary.ceres_message = ceres_summary.message;
-    summary.ceres_report = ceres_summary.FullReport();
-    summary.jacobian_time_s = ceres_summary.jacobian_evaluation_time_in_seconds;
-    summary.residual_time_s = ceres_summary.residual_evaluation_time_in_seconds;
-    summary.linear_solver_time_s = ceres_summary.linear_solver_time_in_seconds;
-    for (const ceres::IterationSummary& it : ceres_summary.iterations) {
-      summary.linear_solver_iterations += it.linear_solver_iterations;
+    if (own_loop) {
+      ba_internal::SchurLmOptions lm;
+      lm.max_iterations = options.max_iterations;
+      lm.function_tolerance = options.function_tolerance;
+      lm.gradient_tolerance = options.gradient_tolerance;
+      lm.parameter_tolerance = options.parameter_tolerance;
+      lm.initial_trust_region_radius = initial_radius;
+      lm.max_trust_region_radius = max_radius;
+      bool stopped = false;
+      lm.callback = [&](int iteration, double cost) {
+        IterationRecord r;
+        r.iteration = iteration;
+        r.cost = cost;
+        if (options.record_normalized_cost) state.Errors(&r);
+        r.time_s = Seconds(start);
+        summary.history.push_back(r);
+        stopped = options.callback && options.callback(r) == CallbackReturn::kStop;
+        return !stopped;
+      };
+      const ba_internal::SchurLmSummary lm_summary =
+          ba_internal::SolveSchurLevenbergMarquardt(lm, &own_problem);
+      summary.solver_time_s = Seconds(solve_start);
+      summary.jacobian_time_s = lm_summary.jacobian_time_s;
+      summary.residual_time_s = lm_summary.residual_time_s;
+      summary.linear_solver_time_s = lm_summary.linear_solver_time_s;
+      summary.linear_solver_iterations = lm_summary.linear_solver_iterations;
+      summary.iterations = lm_summary.iterations;
+      summary.successful_steps = lm_summary.successful_steps;
+      summary.unsuccessful_steps = lm_summary.unsuccessful_steps;
+      summary.termination = lm_summary.termination;
+      if (summary.termination == Termination::kFailed) {
+        state.m = start_m;
+        state.P = start_P;
+        summary.history.resize(1);
+        return fail("psfm's Levenberg–Marquardt failed: " + lm_summary.message);
+      }
+      summary.final_cost = lm_summary.final_cost;
+      summary.message = lm_summary.message;
+    } else {
+      ceres::Solver::Options solver_options;
+      solver_options.minimizer_type = ceres::TRUST_REGION;
+      solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+      solver_options.linear_solver_type = CeresSolver(solver);
+      if (solver == BundleLinearSolver::kSparseSchur) {
+        solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+      }
+      if (solver == BundleLinearSolver::kIterativeSchur) {
+        solver_options.preconditioner_type =
+            options.iterative_preconditioner == IterativePreconditioner::kSchurJacobi
+                ? ceres::SCHUR_JACOBI
+                : ceres::JACOBI;
+      }
+      solver_options.linear_solver_ordering = ordering;
+      solver_options.num_threads = options.num_threads;
+      solver_options.max_num_iterations = options.max_iterations;
+      solver_options.function_tolerance = options.function_tolerance;
+      solver_options.gradient_tolerance = options.gradient_tolerance;
+      solver_options.parameter_tolerance = options.parameter_tolerance;
+      solver_options.max_solver_time_in_seconds = 1e9;
+      solver_options.max_trust_region_radius = max_radius;
+      solver_options.initial_trust_region_radius = initial_radius;
+      solver_options.logging_type = ceres::SILENT;
+      solver_options.minimizer_progress_to_stdout = false;
+      // The callback reads the iterate; Ceres keeps it at the best one so far.
+      solver_options.update_state_every_iteration = true;
+      RecordingCallback recorder(options, state, update_cameras, start, &summary.history);
+      solver_options.callbacks.push_back(&recorder);
+      std::string invalid;
+      if (!solver_options.IsValid(&invalid)) return fail("Ceres options: " + invalid);
+
+      ceres::Solver::Summary ceres_summary;
+      ceres::Solve(solver_options, &problem, &ceres_summary);
+      summary.solver_time_s = Seconds(solve_start);
+      summary.ceres_message = ceres_summary.message;
+      summary.ceres_report = ceres_summary.FullReport();
+      summary.jacobian_time_s = ceres_summary.jacobian_evaluation_time_in_seconds;
+      summary.residual_time_s = ceres_summary.residual_evaluation_time_in_seconds;
+      summary.linear_solver_time_s = ceres_summary.linear_solver_time_in_seconds;
+      for (const ceres::IterationSummary& it : ceres_summary.iterations) {
+        summary.linear_solver_iterations += it.linear_solver_iterations;
+      }
+      summary.iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
+      summary.successful_steps = ceres_summary.num_successful_steps;
+      summary.unsuccessful_steps = ceres_summary.num_unsuccessful_steps;
+      summary.termination = FromCeres(ceres_summary.termination_type);
+      if (recorder.stopped()) summary.termination = Termination::kUserStopped;
+      if (summary.termination == Termination::kFailed) {
+        state.m = start_m;
+        state.P = start_P;
+        summary.history.resize(1);
+        return fail("Ceres failed: " + ceres_summary.message);
+      }
+      summary.final_cost = ceres_summary.final_cost;
+      update_cameras();
+      summary.message = ceres_summary.message;
     }
-    summary.iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
-    summary.successful_steps = ceres_summary.num_successful_steps;
-    summary.unsuccessful_steps = ceres_summary.num_unsuccessful_steps;
-    summary.termination = FromCeres(ceres_summary.termination_type);
-    if (recorder.stopped()) summary.termination = Termination::kUserStopped;
-    if (summary.termination == Termination::kFailed) {
-      state.m = start_m;
-      state.P = start_P;
-      summary.history.resize(1);
-      return fail("Ceres failed: " + ceres_summary.message);
-    }
-    summary.final_cost = ceres_summary.final_cost;
-    update_cameras();
     if (affine) {
       // A chart stretches as its camera turns away from the anchor: the
       // metric LM used is off by the factor the held entries shrank by.
@@ -995,11 +1109,10 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     if (summary.history.back().iteration != last) {
       IterationRecord r;
       r.iteration = last;
-      r.cost = ceres_summary.final_cost;
+      r.cost = summary.final_cost;
       r.time_s = Seconds(start);
       summary.history.push_back(r);
     }
-    summary.message = ceres_summary.message;
   }
   IterationRecord& final_record = summary.history.back();
   if (!std::isfinite(final_record.normalized_cost_px)) state.Errors(&final_record);

@@ -68,13 +68,14 @@ struct GaugeRun {
   double cost = 0;  // normalized, px, by ReprojectionStats of the output
 };
 
-GaugeRun Run(Gauge gauge, OrthoChart chart, const SyntheticScene& scene, const Cameras& cameras0,
-             const Points4& points0) {
+GaugeRun Run(Gauge gauge, OrthoChart chart, BundleLinearSolver solver, const SyntheticScene& scene,
+             const Cameras& cameras0, const Points4& points0) {
   Cameras cameras = cameras0;
   Points4 points = points0;
   GaugeRun run;
   BundleAdjustmentOptions options = Tight(gauge);
   options.ortho_chart = chart;
+  options.linear_solver = solver;
   run.summary = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
   run.cost = ReprojectionStats(scene.tracks, cameras, points).normalized_cost_px;
   return run;
@@ -87,16 +88,27 @@ void ExpectOneOptimum(const SyntheticScene& scene, const Cameras& cameras, const
   struct Variant {
     Gauge gauge;
     OrthoChart chart;
+    BundleLinearSolver solver;
   };
-  // kOrtho on each of its charts: the default affine ones first.
-  for (Variant v : {Variant{Gauge::kOrtho, OrthoChart::kAffine},
-                    Variant{Gauge::kOrtho, OrthoChart::kSmooth},
-                    Variant{Gauge::kOrtho, OrthoChart::kPaper}, Variant{Gauge::kFree, {}},
-                    Variant{Gauge::kNormalized, {}}, Variant{Gauge::kParfree, {}}}) {
+  // kOrtho on each of its charts, the default affine ones first, then every
+  // gauge in psfm's own loop (iterative_schur with the gauge coarse space).
+  constexpr BundleLinearSolver kAuto = BundleLinearSolver::kAuto;
+  constexpr BundleLinearSolver kOwn = BundleLinearSolver::kIterativeSchur;
+  for (Variant v : {Variant{Gauge::kOrtho, OrthoChart::kAffine, kAuto},
+                    Variant{Gauge::kOrtho, OrthoChart::kSmooth, kAuto},
+                    Variant{Gauge::kOrtho, OrthoChart::kPaper, kAuto}, Variant{Gauge::kFree, {}, kAuto},
+                    Variant{Gauge::kNormalized, {}, kAuto}, Variant{Gauge::kParfree, {}, kAuto},
+                    Variant{Gauge::kOrtho, OrthoChart::kAffine, kOwn}, Variant{Gauge::kFree, {}, kOwn},
+                    Variant{Gauge::kNormalized, {}, kOwn}, Variant{Gauge::kParfree, {}, kOwn}}) {
     const Gauge gauge = v.gauge;
-    runs.push_back(Run(gauge, v.chart, scene, cameras, points));
+    runs.push_back(Run(gauge, v.chart, v.solver, scene, cameras, points));
     const BundleAdjustmentSummary& s = runs.back().summary;
-    std::cout << name << " " << s.BriefReport() << "\n";
+    std::cout << name << " " << s.BriefReport() << " (" << ToString(s.linear_solver_used) << ", "
+              << (s.preconditioner_used.empty() ? "direct" : s.preconditioner_used) << ")\n";
+    if (v.solver == kOwn) {
+      EXPECT_EQ(s.preconditioner_used, "gauge_coarse");
+      EXPECT_TRUE(s.ceres_report.empty());
+    }
     ASSERT_TRUE(s.IsSolutionUsable()) << ToString(gauge) << ": " << s.message;
     EXPECT_EQ(s.termination, Termination::kConverged) << ToString(gauge) << ": " << s.message;
     EXPECT_DOUBLE_EQ(s.final_normalized_cost_px, runs.back().cost);

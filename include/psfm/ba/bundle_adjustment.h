@@ -64,9 +64,22 @@ BundleLinearSolver ChooseBundleLinearSolver(int frames, const std::vector<int>& 
 
 // The preconditioner of kIterativeSchur.
 enum class IterativePreconditioner {
-  kJacobi,       // block Jacobi of the cameras' normal matrix: cheap to build
-  kSchurJacobi,  // block Jacobi of the Schur complement: fewer CG iterations, dearer
+  kJacobi,       // Ceres: block Jacobi of the cameras' normal matrix, cheap to build
+  kSchurJacobi,  // Ceres: block Jacobi of the Schur complement, fewer CG iterations, dearer
+  // psfm's own Levenberg–Marquardt (the same trust-region rules as Ceres')
+  // with block Jacobi plus the 16 gauge directions M_i ↦ M_i E as a coarse
+  // space. A gauge fixed by holding cameras (kOrtho, kParfree) makes each step
+  // carry a global change of frame that Jacobi-preconditioned CG assembles
+  // slowly (about 4x FREE's CG iterations at 192 000 observations); the coarse
+  // space solves it directly at O(observations) cost. For the free gauges it
+  // is block Jacobi in psfm's loop. Supports every gauge with
+  // OrthoChart::kAffine; kOrtho on the other charts falls back to kJacobi.
+  // docs/bundle_adjustment.md has the derivation and measurements.
+  kGaugeCoarse,
 };
+// "jacobi", "schur_jacobi", "gauge_coarse".
+const char* ToString(IterativePreconditioner preconditioner);
+bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner);
 
 // kOrtho's charts. All three fix the same gauge with the same parameter counts
 // and return in Bartoli's canonical frame.
@@ -104,9 +117,9 @@ struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;
   OrthoChart ortho_chart = OrthoChart::kAffine;
   BundleLinearSolver linear_solver = DefaultBundleLinearSolver();
-  // Measured per LM iteration at 192 000 observations (bench_ba_speed): the
-  // same steps with half the linear-solver time of kSchurJacobi.
-  IterativePreconditioner iterative_preconditioner = IterativePreconditioner::kJacobi;
+  // Measured per LM iteration at 192 000 observations (bench_ba_speed,
+  // docs/bundle_adjustment.md).
+  IterativePreconditioner iterative_preconditioner = IterativePreconditioner::kGaugeCoarse;
   int num_threads = 1;
 
   RobustLoss loss = RobustLoss::kNone;
@@ -228,6 +241,10 @@ struct BundleAdjustmentSummary {
   int linear_solver_iterations = 0;
   std::string ceres_report;  // Solver::Summary::FullReport(), empty if Ceres did not run
   BundleLinearSolver linear_solver_used = BundleLinearSolver::kAuto;  // kAuto resolved
+  // With kIterativeSchur, the preconditioner that ran (ToString of
+  // IterativePreconditioner: kGaugeCoarse means psfm's own loop, whose
+  // ceres_message and ceres_report are empty); empty otherwise.
+  std::string preconditioner_used;
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

@@ -1,0 +1,712 @@
+#include "schur_levenberg_marquardt.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "psfm/core/check.h"
+
+namespace psfm::ba_internal {
+namespace {
+
+using Mat2x12 = Eigen::Matrix<double, 2, 12>;
+using Mat2x3 = Eigen::Matrix<double, 2, 3>;
+using Mat2x4 = Eigen::Matrix<double, 2, 4>;
+using Mat4x3 = Eigen::Matrix<double, 4, 3>;
+using Mat12 = Eigen::Matrix<double, 12, 12>;
+using Mat12x16 = Eigen::Matrix<double, 12, 16>;
+using Mat16 = Eigen::Matrix<double, 16, 16>;
+using Mat3x16 = Eigen::Matrix<double, 3, 16>;
+using Mat3x4 = Eigen::Matrix<double, 3, 4>;
+using Eigen::VectorXd;
+
+constexpr double kMinDiagonal = 1e-6;  // Ceres' min_lm_diagonal and max_lm_diagonal
+constexpr double kMaxDiagonal = 1e32;
+constexpr double kMinRelativeDecrease = 1e-3;
+constexpr double kMinTrustRegionRadius = 1e-32;
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+// ρ(s) and ρ'(s) of the robust loss on s = ‖r‖² (Ceres' definitions).
+struct Loss {
+  RobustLoss kind;
+  double a;
+  double Rho(double s) const {
+    switch (kind) {
+      case RobustLoss::kNone: return s;
+      case RobustLoss::kHuber: return s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a;
+      case RobustLoss::kCauchy: return a * a * std::log1p(s / (a * a));
+    }
+    return s;
+  }
+  double Derivative(double s) const {
+    switch (kind) {
+      case RobustLoss::kNone: return 1.0;
+      case RobustLoss::kHuber: return s <= a * a ? 1.0 : a / std::sqrt(s);
+      case RobustLoss::kCauchy: return 1.0 / (1.0 + s / (a * a));
+    }
+    return 1.0;
+  }
+};
+
+// An orthonormal basis of the tangent space of the unit sphere at P: the
+// columns of the Householder reflection taking P to ±e_a other than a.
+Mat4x3 TangentBasis(const Vec4& P) {
+  int a = 0;
+  P.cwiseAbs().maxCoeff(&a);
+  Vec4 h = P;
+  h(a) += P(a) >= 0.0 ? 1.0 : -1.0;
+  const Mat4 H = Mat4::Identity() - (2.0 / h.squaredNorm()) * h * h.transpose();
+  Mat4x3 B;
+  for (int c = 0, k = 0; c < 4; ++c) {
+    if (c != a) B.col(k++) = H.col(c);
+  }
+  return B;
+}
+
+enum class CameraKind {
+  kConstant,  // no free entry
+  kScaleHeld,  // 12 free, or 11 with one entry held: only the scale is fixed, J_m vec(M E) = J_P E P
+  kOther,     // more held (ORTHO's two-view camera): coarse rows summed explicitly
+};
+
+// The damped normal equations of one LM step, cameras padded to 12 slots.
+class SchurSystem {
+ public:
+  explicit SchurSystem(const SchurLmProblem& problem)
+      : problem_(problem),
+        terms_(*problem.terms),
+        F_(static_cast<int>(problem.cameras->size())),
+        N_(static_cast<int>(problem.points->cols())),
+        loss_{problem.loss, problem.loss_scale} {
+    kind_.resize(F_);
+    held_.assign(F_, -1);
+    for (FrameIndex f = 0; f < F_; ++f) {
+      const std::vector<int>& free = problem.free_entries[f];
+      const int K = static_cast<int>(free.size());
+      kind_[f] = K == 0 ? CameraKind::kConstant
+                 : K >= 11 ? CameraKind::kScaleHeld
+                           : CameraKind::kOther;
+      if (K == 11) {
+        for (int e = 0, k = 0; e < 12; ++e) {
+          if (k < K && free[k] == e) {
+            ++k;
+          } else {
+            held_[f] = e;
+          }
+        }
+      }
+      has_held_entries_ = has_held_entries_ || K < 12;
+    }
+    moving_point_.assign(N_, 0);
+    for (const ReprojectionTerm& t : terms_) moving_point_[t.track] = 1;
+  }
+
+  bool has_held_entries() const { return has_held_entries_; }
+  int size() const { return 12 * F_; }
+
+  // ½ Σ ρ(‖r‖²) + ½ Σ (norm residual)², false when not finite.
+  bool Cost(const CameraBlocks& m, const Points4& P, double* cost) const {
+    const std::vector<double>& scale = *problem_.scale;
+    double sum = 0.0;
+    for (const ReprojectionTerm& t : terms_) {
+      const Vec12& c = m[t.frame];
+      const auto p = P.col(t.track);
+      const double u = c.segment<4>(0).dot(p), v = c.segment<4>(4).dot(p),
+                   w = c.segment<4>(8).dot(p);
+      const double dx = (u / w - t.x) / scale[t.frame], dy = (v / w - t.y) / scale[t.frame];
+      sum += loss_.Rho(dx * dx + dy * dy);
+    }
+    for (FrameIndex f = 0; f < F_; ++f) {
+      const double w = NormWeight(f);
+      if (w == 0.0) continue;
+      const double r = w * (m[f].squaredNorm() - 1.0);
+      sum += r * r;
+    }
+    *cost = 0.5 * sum;
+    return std::isfinite(*cost);
+  }
+
+  // Jacobians, gradient and undamped blocks at the problem's iterate. The
+  // Jacobi column scaling is taken from the first call (as Ceres does).
+  void Linearize() {
+    if (Jc_.size() != terms_.size()) Allocate();
+    LinearizeAllocated();
+  }
+
+ private:
+  void Allocate() {
+    Jc_.resize(terms_.size());
+    Jp_.resize(terms_.size());
+    r_.resize(terms_.size());
+    U0_.resize(F_);
+    U_.resize(F_);
+    U_inverse_.resize(F_);
+    gc_.resize(F_);
+    V0_.resize(N_);
+    V_inverse_.resize(N_);
+    gp_.resize(N_);
+    G_.resize(N_);
+    B_.resize(N_);
+    JP_.resize(terms_.size());
+  }
+
+  void LinearizeAllocated() {
+    const CameraBlocks& m = *problem_.cameras;
+    const Points4& P = *problem_.points;
+    const std::vector<double>& scale = *problem_.scale;
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (moving_point_[t]) B_[t] = TangentBasis(P.col(t));
+    }
+    // Unscaled Jacobians first (the scaling needs their column norms once).
+    AlignedVector<Mat2x4>& JP = JP_;
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      const Vec12& c = m[t.frame];
+      const Vec4 p = P.col(t.track);
+      const double u = c.segment<4>(0).dot(p), v = c.segment<4>(4).dot(p),
+                   w = c.segment<4>(8).dot(p);
+      const double g = 1.0 / (w * scale[t.frame]);
+      const double x = u / w, y = v / w;
+      Vec2 r((x - t.x) / scale[t.frame], (y - t.y) / scale[t.frame]);
+      const double weight = std::sqrt(loss_.Derivative(r.squaredNorm()));
+      r *= weight;
+      const double gw = g * weight;
+      Mat2x12 J_m = Mat2x12::Zero();
+      J_m.block<1, 4>(0, 0) = gw * p.transpose();
+      J_m.block<1, 4>(0, 8) = -gw * x * p.transpose();
+      J_m.block<1, 4>(1, 4) = gw * p.transpose();
+      J_m.block<1, 4>(1, 8) = -gw * y * p.transpose();
+      JP[k].row(0) = gw * (c.segment<4>(0) - x * c.segment<4>(8)).transpose();
+      JP[k].row(1) = gw * (c.segment<4>(4) - y * c.segment<4>(8)).transpose();
+      const std::vector<int>& free = problem_.free_entries[t.frame];
+      Mat2x12& Jc = Jc_[k];
+      Jc.setZero();
+      for (std::size_t e = 0; e < free.size(); ++e) Jc.col(e) = J_m.col(free[e]);
+      Jp_[k] = JP[k] * B_[t.track];
+      r_[k] = r;
+    }
+    if (!scaled_) {
+      camera_scale_.assign(F_, Vec12::Zero());
+      point_scale_.assign(N_, Vec3::Zero());
+      for (std::size_t k = 0; k < terms_.size(); ++k) {
+        camera_scale_[terms_[k].frame] += Jc_[k].colwise().squaredNorm().transpose();
+        point_scale_[terms_[k].track] += Jp_[k].colwise().squaredNorm().transpose();
+      }
+      for (FrameIndex f = 0; f < F_; ++f) {
+        const double w = NormWeight(f);
+        if (w != 0.0) {
+          for (std::size_t e = 0; e < problem_.free_entries[f].size(); ++e) {
+            const double j = 2.0 * w * m[f](problem_.free_entries[f][e]);
+            camera_scale_[f](static_cast<Eigen::Index>(e)) += j * j;
+          }
+        }
+        for (int e = 0; e < 12; ++e) {
+          camera_scale_[f](e) = 1.0 / (1.0 + std::sqrt(camera_scale_[f](e)));
+        }
+      }
+      for (Vec3& s : point_scale_) {
+        for (int e = 0; e < 3; ++e) s(e) = 1.0 / (1.0 + std::sqrt(s(e)));
+      }
+      scaled_ = true;
+    }
+    for (FrameIndex f = 0; f < F_; ++f) {
+      U0_[f].setZero();
+      gc_[f].setZero();
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      V0_[t].setZero();
+      gp_[t].setZero();
+      G_[t].setZero();
+    }
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const FrameIndex f = terms_[k].frame;
+      const TrackIndex t = terms_[k].track;
+      Jc_[k] = Jc_[k] * camera_scale_[f].asDiagonal();
+      Jp_[k] = Jp_[k] * point_scale_[t].asDiagonal();
+      U0_[f].noalias() += Jc_[k].transpose() * Jc_[k];
+      gc_[f].noalias() += Jc_[k].transpose() * r_[k];
+      V0_[t].noalias() += Jp_[k].transpose() * Jp_[k];
+      gp_[t].noalias() += Jp_[k].transpose() * r_[k];
+      if (kind_[f] == CameraKind::kScaleHeld) G_[t].noalias() += JP[k].transpose() * JP[k];
+    }
+    norm_jacobian_.assign(F_, Vec12::Zero());
+    norm_residual_.assign(F_, 0.0);
+    for (FrameIndex f = 0; f < F_; ++f) {
+      const double w = NormWeight(f);
+      if (w == 0.0) continue;
+      const std::vector<int>& free = problem_.free_entries[f];
+      for (std::size_t e = 0; e < free.size(); ++e) {
+        norm_jacobian_[f](static_cast<Eigen::Index>(e)) =
+            2.0 * w * m[f](free[e]) * camera_scale_[f](static_cast<Eigen::Index>(e));
+      }
+      norm_residual_[f] = w * (m[f].squaredNorm() - 1.0);
+      U0_[f].noalias() += norm_jacobian_[f] * norm_jacobian_[f].transpose();
+      gc_[f] += norm_residual_[f] * norm_jacobian_[f];
+    }
+  }
+
+ public:
+  // The max-norm of the gradient in the unscaled tangent coordinates.
+  double GradientMaxNorm() const {
+    double g = 0.0;
+    for (FrameIndex f = 0; f < F_; ++f) {
+      for (std::size_t e = 0; e < problem_.free_entries[f].size(); ++e) {
+        const auto i = static_cast<Eigen::Index>(e);
+        g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
+      }
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (moving_point_[t]) g = std::max(g, (gp_[t].array() / point_scale_[t].array()).abs().maxCoeff());
+    }
+    return g;
+  }
+
+  // Damping λ diag(JᵀJ) (clamped) on the free slots; the padded slots get an
+  // identity so that they decouple and stay zero.
+  void SetDamping(double lambda) {
+    lambda_ = lambda;
+    U_damping_.resize(F_);
+    for (FrameIndex f = 0; f < F_; ++f) {
+      const int K = static_cast<int>(problem_.free_entries[f].size());
+      Mat12 U = U0_[f];
+      U_damping_[f].setZero();
+      for (int e = 0; e < 12; ++e) {
+        if (e < K) {
+          U_damping_[f](e) = lambda * std::clamp(U0_[f](e, e), kMinDiagonal, kMaxDiagonal);
+          U(e, e) += U_damping_[f](e);
+        } else {
+          U.row(e).setZero();
+          U.col(e).setZero();
+          U(e, e) = 1.0;
+        }
+      }
+      U_[f] = U;  // kept for the product
+      Eigen::LLT<Mat12> llt(U);
+      U_inverse_[f] = llt.info() == Eigen::Success ? Mat12(llt.solve(Mat12::Identity()))
+                                                   : Mat12(Mat12::Identity());
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (!moving_point_[t]) continue;
+      Mat3 V = V0_[t];
+      for (int e = 0; e < 3; ++e) V(e, e) += lambda * std::clamp(V0_[t](e, e), kMinDiagonal, kMaxDiagonal);
+      V_inverse_[t] = V.inverse();
+    }
+  }
+
+  // y = S x, S = U − W V⁻¹ Wᵀ.
+  void Multiply(const VectorXd& x, VectorXd* y) const {
+    y->resize(size());
+    for (FrameIndex f = 0; f < F_; ++f) y->segment<12>(12 * f).noalias() = U_[f] * x.segment<12>(12 * f);
+    std::vector<Vec3>& s = scratch_;
+    s.assign(N_, Vec3::Zero());
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      s[t.track].noalias() += Jp_[k].transpose() * (Jc_[k] * x.segment<12>(12 * t.frame));
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (moving_point_[t]) s[t] = V_inverse_[t] * s[t];
+    }
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      y->segment<12>(12 * t.frame).noalias() -= Jc_[k].transpose() * (Jp_[k] * s[t.track]);
+    }
+  }
+
+  VectorXd Rhs() const {
+    VectorXd b(size());
+    for (FrameIndex f = 0; f < F_; ++f) b.segment<12>(12 * f) = -gc_[f];
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      b.segment<12>(12 * t.frame).noalias() +=
+          Jc_[k].transpose() * (Jp_[k] * (V_inverse_[t.track] * gp_[t.track]));
+    }
+    return b;
+  }
+
+  // dp = V⁻¹ (−g_p − Wᵀ dc).
+  void BackSubstitute(const VectorXd& dc, std::vector<Vec3>* dp) const {
+    dp->assign(N_, Vec3::Zero());
+    for (TrackIndex t = 0; t < N_; ++t) (*dp)[t] = -gp_[t];
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      (*dp)[t.track].noalias() -= Jp_[k].transpose() * (Jc_[k] * dc.segment<12>(12 * t.frame));
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      (*dp)[t] = moving_point_[t] ? Vec3(V_inverse_[t] * (*dp)[t]) : Vec3::Zero();
+    }
+  }
+
+  // The decrease of the Gauss–Newton model, −(gᵀδ + ½ δᵀ JᵀJ δ).
+  double ModelCostChange(const VectorXd& dc, const std::vector<Vec3>& dp) const {
+    double gd = 0.0, quadratic = 0.0;
+    for (FrameIndex f = 0; f < F_; ++f) {
+      gd += gc_[f].dot(dc.segment<12>(12 * f));
+      const double n = norm_jacobian_[f].dot(dc.segment<12>(12 * f));
+      quadratic += n * n;
+    }
+    for (TrackIndex t = 0; t < N_; ++t) gd += gp_[t].dot(dp[t]);
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      quadratic += (Jc_[k] * dc.segment<12>(12 * t.frame) + Jp_[k] * dp[t.track]).squaredNorm();
+    }
+    return -(gd + 0.5 * quadratic);
+  }
+
+  // The iterate moved by the (scaled) step; *step_norm is the unscaled norm.
+  void Step(const VectorXd& dc, const std::vector<Vec3>& dp, CameraBlocks* m, Points4* P,
+            double* step_norm) const {
+    double squared = 0.0;
+    for (FrameIndex f = 0; f < F_; ++f) {
+      const std::vector<int>& free = problem_.free_entries[f];
+      for (std::size_t e = 0; e < free.size(); ++e) {
+        const auto i = static_cast<Eigen::Index>(e);
+        const double d = camera_scale_[f](i) * dc(12 * f + i);
+        (*m)[f](free[e]) += d;
+        squared += d * d;
+      }
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (!moving_point_[t]) continue;
+      const Vec3 d = point_scale_[t].cwiseProduct(dp[t]);
+      squared += d.squaredNorm();
+      P->col(t) = (P->col(t) + B_[t] * d).normalized();
+    }
+    *step_norm = std::sqrt(squared);
+  }
+
+  double StateNorm() const {
+    double squared = 0.0;
+    for (FrameIndex f = 0; f < F_; ++f) {
+      if (!problem_.free_entries[f].empty()) squared += (*problem_.cameras)[f].squaredNorm();
+    }
+    for (TrackIndex t = 0; t < N_; ++t) squared += moving_point_[t] ? 1.0 : 0.0;
+    return std::sqrt(squared);
+  }
+
+  // The coarse basis Z (16 columns: M_i ↦ M_i E_ab, scale removed, in the
+  // scaled coordinates) and the pseudo-inverse of Zᵀ S Z at the current damping.
+  void BuildCoarseSpace() {
+    const CameraBlocks& m = *problem_.cameras;
+    const Points4& P = *problem_.points;
+    Z_.setZero(size(), 16);
+    for (FrameIndex f = 0; f < F_; ++f) {
+      if (kind_[f] == CameraKind::kConstant) continue;
+      Z_.block<12, 16>(12 * f, 0) = CameraCoarseRows(f, m[f]);
+    }
+    Mat16 E = Mat16::Zero();
+    for (FrameIndex f = 0; f < F_; ++f) {
+      if (kind_[f] == CameraKind::kConstant) continue;
+      const Mat12x16 Zf = Z_.block<12, 16>(12 * f, 0);
+      E.noalias() += Zf.transpose() * U_damping_[f].asDiagonal() * Zf;
+      const Eigen::Matrix<double, 1, 16> n = norm_jacobian_[f].transpose() * Zf;
+      E.noalias() += n.transpose() * n;
+    }
+    // Observations of kOther cameras: their rows of J_c Z, per point.
+    std::vector<int> special(N_, -1);
+    std::vector<Mat16, Eigen::aligned_allocator<Mat16>> special_H;
+    std::vector<Mat3x16, Eigen::aligned_allocator<Mat3x16>> special_A;
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      const ReprojectionTerm& t = terms_[k];
+      if (kind_[t.frame] != CameraKind::kOther) continue;
+      if (special[t.track] < 0) {
+        special[t.track] = static_cast<int>(special_H.size());
+        special_H.push_back(Mat16::Zero());
+        special_A.push_back(Mat3x16::Zero());
+      }
+      const Eigen::Matrix<double, 2, 16> JZ = Jc_[k] * Z_.block<12, 16>(12 * t.frame, 0);
+      special_H[special[t.track]].noalias() += JZ.transpose() * JZ;
+      special_A[special[t.track]].noalias() += Jp_[k].transpose() * JZ;
+    }
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (!moving_point_[t]) continue;
+      const Vec4 p = P.col(t);
+      // Σ (J_P ⊗ pᵀ)ᵀ (J_P ⊗ pᵀ) = G ⊗ p pᵀ and Σ J_pᵀ (J_P ⊗ pᵀ) = (Sᵀ Bᵀ G) ⊗ pᵀ.
+      const Mat4 ppT = p * p.transpose();
+      const Mat3x4 C = point_scale_[t].asDiagonal() * B_[t].transpose() * G_[t];
+      Mat16 H;
+      Mat3x16 A;
+      for (int a = 0; a < 4; ++a) {
+        for (int b = 0; b < 4; ++b) {
+          A.col(4 * a + b) = C.col(a) * p(b);
+          for (int c = 0; c < 4; ++c) {
+            for (int d = 0; d < 4; ++d) H(4 * a + b, 4 * c + d) = G_[t](a, c) * ppT(b, d);
+          }
+        }
+      }
+      if (special[t] >= 0) {
+        H += special_H[special[t]];
+        A += special_A[special[t]];
+      }
+      E.noalias() += H - A.transpose() * V_inverse_[t] * A;
+    }
+    coarse_ = E;
+    const Eigen::SelfAdjointEigenSolver<Mat16> eigen(0.5 * (E + E.transpose()));
+    const double largest = eigen.eigenvalues().cwiseAbs().maxCoeff();
+    Eigen::Matrix<double, 16, 1> inverse = Eigen::Matrix<double, 16, 1>::Zero();
+    for (int i = 0; i < 16; ++i) {
+      const double e = eigen.eigenvalues()(i);
+      if (e > 1e-12 * largest) inverse(i) = 1.0 / e;
+    }
+    coarse_inverse_ = eigen.eigenvectors() * inverse.asDiagonal() * eigen.eigenvectors().transpose();
+    use_coarse_ = largest > 0.0 && std::isfinite(largest);
+  }
+
+  // z = B⁻¹ r (+ Z (Zᵀ S Z)⁺ Zᵀ r with the coarse space).
+  void Precondition(const VectorXd& r, VectorXd* z) const {
+    z->resize(size());
+    for (FrameIndex f = 0; f < F_; ++f) z->segment<12>(12 * f).noalias() = U_inverse_[f] * r.segment<12>(12 * f);
+    if (use_coarse_) {
+      const Eigen::Matrix<double, 16, 1> c = coarse_inverse_ * (Z_.transpose() * r);
+      z->noalias() += Z_ * c;
+    }
+  }
+
+  const Eigen::MatrixXd& Z() const { return Z_; }
+  const Mat16& coarse() const { return coarse_; }
+
+ private:
+  double NormWeight(FrameIndex f) const {
+    return problem_.norm_weight.empty() ? 0.0 : problem_.norm_weight[f];
+  }
+
+  // Camera f's 12 x 16 block of Z: vec(M E_ab) with the camera's own scale
+  // removed the way its chart fixes it, restricted to the free entries, in
+  // scaled coordinates.
+  Mat12x16 CameraCoarseRows(FrameIndex f, const Vec12& m) const {
+    const std::vector<int>& free = problem_.free_entries[f];
+    Mat12x16 rows = Mat12x16::Zero();
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) {
+        Vec12 d = Vec12::Zero();
+        for (int r = 0; r < 3; ++r) d(4 * r + b) = m(4 * r + a);
+        if (kind_[f] == CameraKind::kScaleHeld) {
+          d -= held_[f] >= 0 ? Vec12(d(held_[f]) / m(held_[f]) * m)
+                             : Vec12(d.dot(m) / m.squaredNorm() * m);
+        }
+        for (std::size_t e = 0; e < free.size(); ++e) {
+          const auto i = static_cast<Eigen::Index>(e);
+          rows(i, 4 * a + b) = d(free[e]) / camera_scale_[f](i);
+        }
+      }
+    }
+    return rows;
+  }
+
+  const SchurLmProblem& problem_;
+  const std::vector<ReprojectionTerm>& terms_;
+  const int F_, N_;
+  const Loss loss_;
+  std::vector<CameraKind> kind_;
+  std::vector<int> held_;
+  bool has_held_entries_ = false;
+  std::vector<char> moving_point_;
+
+  bool scaled_ = false;
+  AlignedVector<Vec12> camera_scale_;
+  AlignedVector<Vec3> point_scale_;
+
+  AlignedVector<Mat2x12> Jc_;
+  AlignedVector<Mat2x3> Jp_;
+  AlignedVector<Mat2x4> JP_;  // unscaled, in the homogeneous point
+  AlignedVector<Vec2> r_;
+  AlignedVector<Mat12> U0_, U_, U_inverse_;
+  AlignedVector<Vec12> gc_, U_damping_, norm_jacobian_;
+  std::vector<double> norm_residual_;
+  AlignedVector<Mat3> V0_, V_inverse_;
+  AlignedVector<Vec3> gp_;
+  AlignedVector<Mat4> G_;
+  AlignedVector<Mat4x3> B_;
+  double lambda_ = 0.0;
+
+  Eigen::MatrixXd Z_;
+  Mat16 coarse_ = Mat16::Zero();
+  Mat16 coarse_inverse_ = Mat16::Zero();
+  bool use_coarse_ = false;
+  mutable std::vector<Vec3> scratch_;
+};
+
+// Preconditioned CG on S x = b from x = 0, stopped by the Nash–Sofer test on
+// Q(x) = ½ xᵀ S x − bᵀ x. Returns the iterations.
+int ConjugateGradients(const SchurSystem& system, const VectorXd& b, double eta, int max_iterations,
+                       VectorXd* x) {
+  x->setZero(b.size());
+  VectorXd r = b, z, p, q;
+  system.Precondition(r, &z);
+  p = z;
+  double rz = r.dot(z);
+  double Q0 = 0.0;
+  int i = 0;
+  while (i < max_iterations) {
+    ++i;
+    system.Multiply(p, &q);
+    const double pq = p.dot(q);
+    if (!(pq > 0.0) || !std::isfinite(pq)) break;
+    const double alpha = rz / pq;
+    x->noalias() += alpha * p;
+    r.noalias() -= alpha * q;
+    const double Q1 = -0.5 * x->dot(b + r);
+    if (Q1 < 0.0 && i * (Q1 - Q0) / Q1 < eta) break;
+    Q0 = Q1;
+    system.Precondition(r, &z);
+    const double rz_next = r.dot(z);
+    if (!(rz_next > 0.0)) break;
+    p = z + (rz_next / rz) * p;
+    rz = rz_next;
+  }
+  return i;
+}
+
+}  // namespace
+
+SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, SchurLmProblem* problem) {
+  PSFM_CHECK(problem != nullptr && problem->cameras != nullptr && problem->points != nullptr &&
+             problem->terms != nullptr && problem->scale != nullptr);
+  PSFM_CHECK(problem->free_entries.size() == problem->cameras->size());
+  SchurLmSummary summary;
+  SchurSystem system(*problem);
+  CameraBlocks& m = *problem->cameras;
+  Points4& P = *problem->points;
+
+  double cost = 0.0;
+  auto timed = std::chrono::steady_clock::now();
+  if (!system.Cost(m, P, &cost)) {
+    summary.message = "the cost is not finite at the start";
+    return summary;
+  }
+  summary.residual_time_s += Seconds(timed);
+  summary.initial_cost = summary.final_cost = cost;
+  timed = std::chrono::steady_clock::now();
+  system.Linearize();
+  summary.jacobian_time_s += Seconds(timed);
+  if (system.GradientMaxNorm() <= options.gradient_tolerance) {
+    summary.termination = Termination::kConverged;
+    summary.message = "gradient tolerance reached at the start";
+    return summary;
+  }
+  const bool coarse = options.coarse_space && system.has_held_entries();
+  summary.used_coarse_space = coarse;
+
+  double radius = options.initial_trust_region_radius;
+  double decrease_factor = 2.0;
+  CameraBlocks candidate_m;
+  Points4 candidate_P;
+  VectorXd dc;
+  std::vector<Vec3> dp;
+  summary.termination = Termination::kMaxIterations;
+  summary.message = "maximum number of iterations reached";
+  for (int iteration = 1; iteration <= options.max_iterations; ++iteration) {
+    summary.iterations = iteration;
+    timed = std::chrono::steady_clock::now();
+    system.SetDamping(1.0 / radius);
+    if (coarse) system.BuildCoarseSpace();
+    const VectorXd b = system.Rhs();
+    summary.linear_solver_iterations +=
+        ConjugateGradients(system, b, options.eta, options.max_cg_iterations, &dc);
+    system.BackSubstitute(dc, &dp);
+    const double model_change = system.ModelCostChange(dc, dp);
+    summary.linear_solver_time_s += Seconds(timed);
+
+    candidate_m = m;
+    candidate_P = P;
+    double step_norm = 0.0;
+    system.Step(dc, dp, &candidate_m, &candidate_P, &step_norm);
+    bool done = false;
+    if (step_norm <= options.parameter_tolerance * (system.StateNorm() + options.parameter_tolerance)) {
+      summary.termination = Termination::kConverged;
+      summary.message = "parameter tolerance reached";
+      done = true;
+    } else {
+      double candidate_cost = 0.0;
+      timed = std::chrono::steady_clock::now();
+      const bool finite = system.Cost(candidate_m, candidate_P, &candidate_cost);
+      summary.residual_time_s += Seconds(timed);
+      const double rho = finite && model_change > 0.0 ? (cost - candidate_cost) / model_change
+                                                      : -std::numeric_limits<double>::infinity();
+      if (rho > kMinRelativeDecrease) {
+        ++summary.successful_steps;
+        const double decrease = cost - candidate_cost;
+        std::swap(m, candidate_m);
+        std::swap(P, candidate_P);
+        const double previous = cost;
+        cost = candidate_cost;
+        radius = std::min(options.max_trust_region_radius,
+                          radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * rho - 1.0, 3)));
+        decrease_factor = 2.0;
+        if (decrease <= options.function_tolerance * previous) {
+          summary.termination = Termination::kConverged;
+          summary.message = "function tolerance reached";
+          done = true;
+        } else {
+          timed = std::chrono::steady_clock::now();
+          system.Linearize();
+          summary.jacobian_time_s += Seconds(timed);
+          if (system.GradientMaxNorm() <= options.gradient_tolerance) {
+            summary.termination = Termination::kConverged;
+            summary.message = "gradient tolerance reached";
+            done = true;
+          }
+        }
+      } else {
+        ++summary.unsuccessful_steps;
+        if (finite && std::abs(cost - candidate_cost) <= options.function_tolerance * cost) {
+          summary.termination = Termination::kConverged;
+          summary.message = "function tolerance reached";
+          done = true;
+        }
+        radius /= decrease_factor;
+        decrease_factor *= 2.0;
+        if (radius < kMinTrustRegionRadius) {
+          summary.termination = Termination::kConverged;
+          summary.message = "minimum trust region radius reached";
+          done = true;
+        }
+      }
+    }
+    summary.final_cost = cost;
+    if (options.callback && !options.callback(iteration, cost)) {
+      if (!done) {
+        summary.termination = Termination::kUserStopped;
+        summary.message = "stopped by the callback";
+      }
+      break;
+    }
+    if (done) break;
+  }
+  return summary;
+}
+
+bool EvaluateCost(const SchurLmProblem& problem, double* cost) {
+  return SchurSystem(problem).Cost(*problem.cameras, *problem.points, cost);
+}
+
+ReducedCameraSystemForTest BuildReducedCameraSystemForTest(const SchurLmProblem& problem,
+                                                           double lambda) {
+  SchurSystem system(problem);
+  system.Linearize();
+  system.SetDamping(lambda);
+  system.BuildCoarseSpace();
+  ReducedCameraSystemForTest out;
+  const int n = system.size();
+  out.S.resize(n, n);
+  VectorXd e = VectorXd::Zero(n), y;
+  for (int i = 0; i < n; ++i) {
+    e(i) = 1.0;
+    system.Multiply(e, &y);
+    out.S.col(i) = y;
+    e(i) = 0.0;
+  }
+  out.Z = system.Z();
+  out.coarse = system.coarse();
+  out.rhs = system.Rhs();
+  return out;
+}
+
+}  // namespace psfm::ba_internal
