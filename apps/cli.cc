@@ -236,6 +236,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("linear-solver", &linear_solver, "S",
                    "bundle adjustment linear solver: auto (default: by the problem's size and "
                    "visibility), dense_schur, sparse_schur or iterative_schur");
+  std::string preconditioner = ToString(options.bundle_adjustment.iterative_preconditioner);
+  parser.AddString("preconditioner", &preconditioner, "P",
+                   "preconditioner of --linear-solver iterative_schur: gauge_coarse (default; "
+                   "psfm's own loop, block Jacobi plus the gauge directions as a coarse space), "
+                   "jacobi or schur_jacobi (Ceres' ITERATIVE_SCHUR)");
   int drop_last = 0;
   parser.AddInt("drop-last", &drop_last, "K",
                 "drop the last K observations of every track (Mahamud 5.4), then tracks "
@@ -311,6 +316,12 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   if (!ParseBundleLinearSolver(linear_solver, &options.bundle_adjustment.linear_solver)) {
     err << "psfm reconstruct: --linear-solver must be auto, dense_schur, sparse_schur or "
            "iterative_schur, not '" << linear_solver << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseIterativePreconditioner(preconditioner,
+                                    &options.bundle_adjustment.iterative_preconditioner)) {
+    err << "psfm reconstruct: --preconditioner must be gauge_coarse, jacobi or schur_jacobi, not '"
+        << preconditioner << "'\n";
     return kExitUsage;
   }
   if (!ParseFocalLengthModel(focal_length, &options.metric_upgrade.focal_length)) {

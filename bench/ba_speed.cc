@@ -4,7 +4,8 @@
 // Ceres' Schur solvers (ITERATIVE_SCHUR with the Schur-Jacobi
 // preconditioner, DENSE_SCHUR, SPARSE_SCHUR). Then psfm's bundle adjustment
 // on the same start, per gauge and linear solver, and with its own choice.
-// Both from the same start (psfm's incremental initialization), a fixed
+// psfm's iterative_schur runs both ways: its own loop with the gauge coarse
+// space (the default) and Ceres' with block Jacobi. Both from the same start (psfm's incremental initialization), a fixed
 // number of iterations (all tolerances 0), one
 // thread; seconds per LM iteration (Ceres' total solve time over its
 // iterations). Problems: synthetic ring scene (c) 192 frames × 2480 tracks,
@@ -12,6 +13,7 @@
 // when ../shared/data is there.
 //
 //   bench_ba_speed [--iterations 5] [--data DIR] [--small]
+#include <algorithm>
 #include <cstdio>
 #include <cmath>
 #include <cstdlib>
@@ -105,9 +107,12 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
     std::fflush(stdout);
   }
   for (const psfm_bench::GaugeVariant& v : psfm_bench::kGaugeVariants) {
-    for (int solver = -1; solver < 3; ++solver) {  // -1: the automatic choice
+    // -1: the automatic choice; 3: iterative_schur with Ceres' block Jacobi
+    // instead of psfm's loop and its gauge coarse space.
+    for (int solver = -1; solver < 4; ++solver) {
       psfm::BundleAdjustmentOptions options = v.Options();
-      if (solver >= 0) options.linear_solver = static_cast<psfm::BundleLinearSolver>(solver);
+      if (solver >= 0) options.linear_solver = static_cast<psfm::BundleLinearSolver>(std::min(solver, 2));
+      if (solver == 3) options.iterative_preconditioner = psfm::IterativePreconditioner::kJacobi;
       if (!psfm::IsAvailable(options.linear_solver)) continue;
       if (options.linear_solver == psfm::BundleLinearSolver::kDenseSchur && tracks.num_frames() > 400) continue;
       options.max_iterations = iterations;
@@ -116,8 +121,11 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
       psfm::Cameras c = cameras;
       psfm::Points4 p = points;
       const psfm::BundleAdjustmentSummary s = psfm::RunBundleAdjustment(options, tracks, &c, &p);
+      const std::string solver_name =
+          std::string(psfm::ToString(s.linear_solver_used)) +
+          (s.preconditioner_used.empty() ? "" : "/" + s.preconditioner_used);
       std::printf("psfm,%s,%s%s,%.4f,%d,%.4f,%.4f,%d,%.6f%s\n", v.name,
-                  solver < 0 ? "auto=" : "", psfm::ToString(s.linear_solver_used),
+                  solver < 0 ? "auto=" : "", solver_name.c_str(),
                   s.solver_time_s / std::max(1, s.iterations), s.iterations, s.jacobian_time_s,
                   s.linear_solver_time_s, s.linear_solver_iterations, s.final_normalized_cost_px, s.IsSolutionUsable() ? "" : (" FAILED: " + s.message).c_str());
       std::fflush(stdout);

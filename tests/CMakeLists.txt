@@ -3,7 +3,8 @@ find_package(GTest 1.10 REQUIRED)
 # manifold_test_utils.h needs it.
 
 add_library(psfm_test_support STATIC support/test_main.cc support/test_support.cc)
-target_include_directories(psfm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# src/ for the tests of internal pieces (src/<module>/*.h).
+target_include_directories(psfm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(psfm_test_support PUBLIC psfm::psfm GTest::gmock GTest::gtest)
 target_compile_definitions(psfm_test_support PUBLIC
   PSFM_SHARED_DATA_DIR="${PSFM_SHARED_DATA_DIR}"

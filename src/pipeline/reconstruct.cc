@@ -186,6 +186,8 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
         RunBundleAdjustment(b, tracks, &reconstruction->cameras, &reconstruction->points);
     take(s);
     if (stage.message.empty()) stage.message = s.ceres_message;
+    stage.solver = ToString(s.linear_solver_used);
+    if (!s.preconditioner_used.empty()) stage.solver += ", " + s.preconditioner_used;
     stage.history = s.history;
     stage.iterations = s.iterations;
     return stage;

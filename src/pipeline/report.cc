@@ -128,6 +128,7 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
     stage["name"] = s.name;
     stage["method"] = s.method;
     if (!s.start.empty()) stage["start"] = s.start;
+    if (!s.solver.empty()) stage["solver"] = s.solver;
     stage["iterations"] = s.iterations;
     stage["termination"] = ToString(s.termination);
     stage["message"] = s.message;

@@ -73,6 +73,9 @@ struct StageSummary {
   // The stage whose result this one started from, when not the one before it
   // (bundle adjustment starts from the lowest normalized cost so far).
   std::string start;
+  // Bundle adjustment: the linear solver that ran, and for iterative_schur
+  // its preconditioner ("dense_schur", "iterative_schur, gauge_coarse", …).
+  std::string solver;
   std::vector<IterationRecord> history;
 };
 
