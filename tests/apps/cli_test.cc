@@ -128,6 +128,19 @@ TEST(Cli, BundleAdjustmentOptionsAreCheckedByName) {
   r = RunCli({"reconstruct", "--quiet", "--linear-solver", "magic", "--out", dir});
   EXPECT_EQ(r.code, kExitUsage);
   EXPECT_THAT(r.err, HasSubstr("--linear-solver"));
+  r = RunCli({"reconstruct", "--quiet", "--preconditioner", "ilu", "--out", dir});
+  EXPECT_EQ(r.code, kExitUsage);
+  EXPECT_THAT(r.err, HasSubstr("--preconditioner must be gauge_coarse, jacobi or schur_jacobi"));
+  // The report names the solver that ran, psfm's loop or Ceres'.
+  for (const char* preconditioner : {"gauge_coarse", "jacobi"}) {
+    r = RunCli({"reconstruct", "--quiet", "--method", "ba", "--linear-solver", "iterative_schur",
+                "--preconditioner", preconditioner, "--out", dir});
+    ASSERT_EQ(r.code, kExitOk) << preconditioner << ": " << r.err;
+    const io::Json report = ReadJson(dir + "/report.json");
+    ASSERT_EQ(report.at("stages").size(), 2u);
+    EXPECT_EQ(report.at("stages")[1].at("solver").as_string(),
+              std::string("iterative_schur, ") + preconditioner);
+  }
   for (const char* gauge : {"free", "normalized", "parfree"}) {
     r = RunCli({"reconstruct", "--quiet", "--method", "ba", "--gauge", gauge, "--loss", "huber",
                 "--loss-scale", "2", "--out", dir});
