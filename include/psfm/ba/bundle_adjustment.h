@@ -1,4 +1,6 @@
-// Projective bundle adjustment on Ceres: minimizes the reprojection error in
+// Projective bundle adjustment, on Ceres' Levenberg–Marquardt or, for
+// conjugate gradients with the gauge coarse space (kIterativeSchur with
+// IterativePreconditioner::kGaugeCoarse), on psfm's own: minimizes the reprojection error in
 // pixels, Σ_ij ρ(‖π(M_i P_j) − x_ij‖²), over every camera and point, with the
 // gauge (the 15-dimensional projective ambiguity and the scale of each camera
 // and point) handled in one of the four ways Bartoli (2002, §5–6) compares:
@@ -39,7 +41,7 @@ const char* ToString(Gauge gauge);
 // The inverse of ToString; false (and *gauge untouched) for any other name.
 bool ParseGauge(const std::string& name, Gauge* gauge);
 
-// How Ceres solves the reduced camera system (points are always eliminated).
+// How the reduced camera system is solved (points are always eliminated).
 enum class BundleLinearSolver {
   kDenseSchur,      // dense Cholesky of the Schur complement: small problems
   kSparseSchur,     // sparse Cholesky of the Schur complement (SuiteSparse)
