@@ -11,6 +11,7 @@ endif()
 option(PSFM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PSFM_BUILD_APPS "Build the psfm command line" ON)
 option(PSFM_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
+option(PSFM_BUILD_TRACKING "Build the OpenCV tracking front end (psfm track) when OpenCV is found" ON)
 option(PSFM_WERROR "Treat warnings in psfm's own code as errors" OFF)
 set(PSFM_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the large real data sets (tests that need it skip when it is absent)")
@@ -36,6 +37,20 @@ target_link_libraries(psfm PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
 set_target_properties(psfm PROPERTIES POSITION_INDEPENDENT_CODE ON
                                       VERSION ${PROJECT_VERSION} SOVERSION 0)
 psfm_target_warnings(psfm)
+
+# ---- tracking front end (OpenCV) -------------------------------------------
+set(PSFM_HAVE_TRACKING OFF)
+if(PSFM_BUILD_TRACKING)
+  find_package(OpenCV 4 QUIET COMPONENTS core imgproc imgcodecs videoio video features2d calib3d)
+  if(OpenCV_FOUND)
+    set(PSFM_OPENCV_LIBS opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio opencv_video
+                         opencv_features2d opencv_calib3d)
+    add_subdirectory(tracking)
+    set(PSFM_HAVE_TRACKING ON)
+  else()
+    message(STATUS "OpenCV 4 not found: psfm track is not built (apt-get install libopencv-dev)")
+  endif()
+endif()
 
 # ---- command line ----------------------------------------------------------
 if(PSFM_BUILD_APPS)

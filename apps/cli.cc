@@ -32,6 +32,7 @@ constexpr const char* kTopUsage =
     "commands:\n"
     "  info INPUT          read and validate a track file, print what it holds\n"
     "  reconstruct [INPUT] projective reconstruction (the bundled sample without INPUT)\n"
+    "  track INPUT         a folder of images or a video -> point tracks (OpenCV front end)\n"
     "\n"
     "`psfm <command> --help` describes each command.\n";
 
@@ -126,6 +127,7 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   if (command == "info") return RunInfo(rest, out, err);
   if (command == "reconstruct") return RunReconstruct(rest, out, err);
+  if (command == "track") return RunTrack(rest, out, err);
   if (command == "-h" || command == "--help" || command == "help") {
     out << kTopUsage;
     return kExitOk;

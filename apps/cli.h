@@ -18,6 +18,8 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 
 int RunInfo(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+// Image sequence -> tracks (track_command.cc; needs the OpenCV front end).
+int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
 // The bundled sample `psfm reconstruct` runs on without INPUT.
 std::string DefaultSamplePath();

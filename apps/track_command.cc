@@ -1,0 +1,158 @@
+// `psfm track INPUT --out TRACKS`: the tracking front end (psfm_tracking,
+// OpenCV) on a folder of images or a video. Built only with OpenCV
+// (PSFM_HAVE_TRACKING); otherwise the command says so.
+#include <chrono>
+#include <iomanip>
+#include <iostream>
+
+#include "args.h"
+#include "cli.h"
+#include "interrupt.h"
+#include "progress.h"
+#include "psfm/io/track_io.h"
+
+#ifdef PSFM_HAVE_TRACKING
+#include <opencv2/imgcodecs.hpp>
+
+#include "psfm/tracking/klt_tracker.h"
+#include "psfm/tracking/track_drawing.h"
+#endif
+
+namespace psfm::cli {
+
+#ifndef PSFM_HAVE_TRACKING
+int RunTrack(const std::vector<std::string>&, std::ostream&, std::ostream& err) {
+  err << "psfm track: this psfm was built without OpenCV (apt-get install libopencv-dev, then "
+         "rebuild)\n";
+  return kExitFailure;
+}
+#else
+
+int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  ArgParser parser("track", "INPUT --out TRACKS [options]  (INPUT: a folder of images or a video)");
+  tracking::TrackerOptions options;
+  std::string output, format = "psfm", guide = ToString(options.guide), draw;
+  int draw_frame = -1;
+  bool quiet = false, verbose = false;
+  parser.AddString("out", &output, "TRACKS", "the track file to write");
+  parser.AddString("format", &format, "F", "its format: psfm (default), matrix or blender");
+  parser.AddInt("max-features", &options.max_features, "N",
+                "features kept alive per frame by re-detection (default 1000)");
+  parser.AddInt("min-track-length", &options.min_track_length, "K",
+                "drop tracks seen in fewer than K frames, after --drop-last (default 10, Mahamud 5.4)");
+  parser.AddInt("drop-last", &options.drop_last, "K",
+                "drop the last K observations of every track (default 5, Mahamud 5.4)");
+  parser.AddDouble("quality", &options.quality_level, "Q",
+                   "corner quality relative to the frame's best (default 0.01)");
+  parser.AddDouble("min-distance", &options.min_distance_px, "PX", "between features (default 8)");
+  parser.AddInt("window", &options.window_px, "PX", "Lucas-Kanade window, odd (default 21)");
+  parser.AddInt("levels", &options.pyramid_levels, "L", "pyramid levels (default 3)");
+  parser.AddDouble("fb-threshold", &options.forward_backward_px, "PX",
+                   "forward-backward check: largest distance back from the start (default 0.5)");
+  parser.AddDouble("ransac-threshold", &options.ransac_threshold_px, "PX",
+                   "RANSAC on the fundamental matrix: distance to the epipolar line (default 1)");
+  parser.AddString("guide", &guide, "G",
+                   "motion prediction for wide baselines: sift (default, SIFT matches) or none");
+  parser.AddString("draw", &draw, "PNG", "also draw the kept tracks on a frame into this picture");
+  parser.AddInt("draw-frame", &draw_frame, "K", "the frame --draw uses (default: the middle one)");
+  parser.AddFlag("quiet", &quiet, "print only errors");
+  parser.AddFlag("verbose", &verbose, "print one line per frame");
+  std::vector<std::string> positional;
+  bool help = false;
+  std::string error;
+  if (!parser.Parse(args, &positional, &help, &error)) {
+    err << "psfm track: " << error << "\n" << parser.Usage();
+    return kExitUsage;
+  }
+  if (help) {
+    out << parser.Usage();
+    return kExitOk;
+  }
+  if (positional.size() != 1 || output.empty()) {
+    err << "psfm track: expected one INPUT and --out TRACKS\n" << parser.Usage();
+    return kExitUsage;
+  }
+  io::TrackFormat track_format;
+  if (!io::ParseTrackFormat(format, &track_format) ||
+      (track_format != io::TrackFormat::kPsfm && track_format != io::TrackFormat::kMatrix &&
+       track_format != io::TrackFormat::kBlender)) {
+    err << "psfm track: --format must be psfm, matrix or blender, not '" << format << "'\n";
+    return kExitUsage;
+  }
+  if (!tracking::ParseMotionGuide(guide, &options.guide)) {
+    err << "psfm track: --guide must be sift or none, not '" << guide << "'\n";
+    return kExitUsage;
+  }
+  if (!options.Check(&error)) {
+    err << "psfm track: " << error << "\n";
+    return kExitUsage;
+  }
+  Result<tracking::ImageSequence> sequence = tracking::ImageSequence::Open(positional[0]);
+  if (!sequence.ok()) {
+    err << "psfm track: " << sequence.status().ToString() << "\n";
+    return kExitFailure;
+  }
+
+  // Progress: one live line on a terminal, a line per frame with --verbose.
+  const bool live = !quiet && !verbose && IsTerminal(out);
+  const int total = sequence->size_hint();
+  InterruptGuard interrupt;
+  auto last_draw = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+  options.progress = [&](int done, int alive) {
+    const auto now = std::chrono::steady_clock::now();
+    if (verbose) {
+      out << "frame " << done << (total > 0 ? "/" + std::to_string(total) : "") << ": " << alive
+          << " features alive\n";
+    } else if (live && (now - last_draw > std::chrono::milliseconds(100) || done == total)) {
+      last_draw = now;
+      std::string bar;
+      if (total > 0) {
+        const int filled = 30 * done / total;
+        bar = "[" + std::string(static_cast<std::size_t>(filled), '#') +
+              std::string(static_cast<std::size_t>(30 - filled), ' ') + "] ";
+      }
+      out << "\rtracking " << bar << done << (total > 0 ? "/" + std::to_string(total) : "")
+          << " frames, " << alive << " features alive" << std::flush;
+    }
+    return !interrupt.requested();
+  };
+  tracking::TrackerSummary summary;
+  Result<Tracks> tracks = tracking::TrackSequence(&*sequence, options, &summary);
+  if (live) out << "\n";
+  if (!tracks.ok()) {
+    err << "psfm track: " << tracks.status().ToString() << "\n";
+    return kExitFailure;
+  }
+  const Status written = io::WriteTracks(output, *tracks, track_format);
+  if (!written.ok()) {
+    err << "psfm track: " << written.ToString() << "\n";
+    return kExitFailure;
+  }
+  if (!quiet) {
+    out << positional[0] << " -> " << output << " (" << format << ")\n" << summary.Report() << "\n"
+        << "  " << std::fixed << std::setprecision(1) << summary.time_s << " s\n";
+  }
+  if (summary.tracks_kept == 0) {
+    err << "psfm track: warning: no track survived the filter (--min-track-length "
+        << options.min_track_length << ", --drop-last " << options.drop_last << ")\n";
+  }
+  if (!draw.empty()) {
+    const int frame = draw_frame >= 0 ? draw_frame : summary.frames / 2;
+    Result<tracking::ImageSequence> again = tracking::ImageSequence::Open(positional[0]);
+    cv::Mat grey, colour;
+    int f = -1;
+    while (again.ok() && f < frame && again->Next(&grey, &colour)) ++f;
+    if (f != frame) {
+      err << "psfm track: --draw-frame " << frame << " is not a frame of the sequence\n";
+      return kExitFailure;
+    }
+    if (!cv::imwrite(draw, tracking::DrawTracks(colour, *tracks, frame))) {
+      err << "psfm track: cannot write " << draw << "\n";
+      return kExitFailure;
+    }
+  }
+  return kExitOk;
+}
+#endif
+
+}  // namespace psfm::cli

@@ -1,0 +1,100 @@
+// Image sequence → point tracks, the front end Mahamud et al. built their
+// largest experiment from (§5.4, KLT tracks of a teddy bear).
+//
+// Per frame: Shi–Tomasi corners, followed by pyramidal Lucas–Kanade into the
+// next frame; a step is kept when tracking back lands within
+// forward_backward_px of where it started (forward–backward consistency) and
+// when it agrees with the fundamental matrix RANSAC fits to all of the frame
+// pair's steps; lost features are replaced by new detections away from the
+// live ones, so that about max_features stay alive.
+//
+// Wide baselines (a turntable moves its object ~10° a frame, tens of pixels):
+// plain LK loses most features there, because its linearization only reaches
+// a few pixels per pyramid level. With `guide = kSift` (the default) SIFT
+// descriptors are matched between the two frames (ratio test, then RANSAC on
+// the fundamental matrix), and each feature's LK search starts from its
+// position moved by the median motion of the matches around it. The
+// descriptors only predict: every observation is still LK's, sub-pixel and
+// consistent along the track, and still passes both checks. (The other use,
+// linking a lost track to a SIFT keypoint, would splice a different image
+// point into it.)
+//
+// Then Mahamud's filter (§5.4): the last drop_last observations of every
+// track are dropped (KLT drifts before it loses a feature) and tracks
+// shorter than min_track_length are dropped.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "psfm/core/status.h"
+#include "psfm/core/tracks.h"
+#include "psfm/tracking/image_sequence.h"
+
+namespace psfm::tracking {
+
+enum class MotionGuide { kNone, kSift };
+// "none", "sift".
+const char* ToString(MotionGuide guide);
+bool ParseMotionGuide(const std::string& name, MotionGuide* guide);
+
+struct TrackerOptions {
+  int max_features = 1000;        // kept alive per frame (the paper kept about 1000)
+  double quality_level = 0.01;    // Shi–Tomasi: corners above this fraction of the frame's best
+  double min_distance_px = 8.0;   // between features (detection and re-detection)
+  int block_size = 5;             // Shi–Tomasi's window
+  int window_px = 21;             // Lucas–Kanade's window (odd)
+  int pyramid_levels = 3;         // LK pyramid levels above the image
+  double forward_backward_px = 0.5;
+  double ransac_threshold_px = 1.0;  // distance to the epipolar line
+  double ransac_confidence = 0.999;
+  int border_px = 4;              // features closer to the image border are lost
+  MotionGuide guide = MotionGuide::kSift;
+  double guide_ratio = 0.75;      // Lowe's ratio test
+  double guide_radius_px = 60.0;  // matches within this distance predict a feature's motion
+  int min_track_length = 10;      // §5.4: drop shorter tracks (after drop_last)
+  int drop_last = 5;              // §5.4: drop the last observations of every track
+
+  // After each frame: (frames done, features alive); false stops tracking,
+  // which keeps what was tracked so far (Ctrl-C).
+  std::function<bool(int frames_done, int alive)> progress;
+
+  bool Check(std::string* why) const;
+};
+
+struct TrackerSummary {
+  int frames = 0;
+  int width = 0, height = 0;
+  bool stopped = false;  // by the progress callback
+  // Tracking.
+  std::int64_t features_detected = 0;  // tracks started
+  std::int64_t steps_tracked = 0;      // frame-to-frame steps kept
+  std::int64_t steps_guided = 0;       // of which the descriptors predicted
+  std::int64_t lost_by_lk = 0;         // LK found no match, or the feature left the image
+  std::int64_t lost_forward_backward = 0;
+  std::int64_t lost_ransac = 0;
+  std::int64_t descriptor_matches = 0;  // SIFT matches kept by RANSAC, over all frame pairs
+  // Filtering.
+  std::int64_t observations_dropped_at_end = 0;
+  std::int64_t tracks_too_short = 0;
+  std::int64_t tracks_kept = 0;
+  std::int64_t observations_kept = 0;
+  double mean_track_length = 0.0;  // of the kept tracks
+  int longest_track = 0;
+  double time_s = 0.0;
+
+  // A few lines: what was kept and why the rest was dropped.
+  std::string Report() const;
+};
+
+// Tracks of every frame of `sequence` (its frames in order, frame infos with
+// the file names and image size). Errors: options failing Check (UsageError,
+// thrown), a frame that cannot be read (the sequence's status), fewer than
+// 2 frames (InvalidInput). No track surviving the filter is not an error: the
+// result is empty and the summary says why.
+Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& options,
+                             TrackerSummary* summary);
+
+}  // namespace psfm::tracking
