@@ -14,9 +14,74 @@ std::string_view StripComment(std::string_view line) {
   return hash == std::string_view::npos ? line : line.substr(0, hash);
 }
 
+// Middlebury's "NAME k11 … k33 r11 … r33 t1 t2 t3" lines (after a count line):
+// P = K [R | t].
+Result<Cameras> ParseMiddleburyCameras(std::string_view text, const std::string& source) {
+  LineCursor cursor(text);
+  Cameras cameras;
+  long long expected = -1;
+  std::string_view line;
+  while (cursor.Next(&line)) {
+    const std::vector<std::string_view> fields = SplitFields(StripComment(line), true);
+    if (fields.empty()) continue;
+    const long long n = cursor.line_number();
+    if (expected < 0) {
+      double count = 0;
+      if (fields.size() != 1 || !ParseDouble(fields[0], &count) || count < 1 ||
+          count != std::floor(count)) {
+        return Status::InvalidInput(LocatedMessage(source, n, "expected the number of cameras"));
+      }
+      expected = static_cast<long long>(count);
+      continue;
+    }
+    if (fields.size() != 22) {
+      return Status::InvalidInput(LocatedMessage(
+          source, n, "expected NAME and 21 values (K, R, t), found " + std::to_string(fields.size()) +
+                         " fields"));
+    }
+    double v[21];
+    for (int c = 0; c < 21; ++c) {
+      if (!ParseDouble(fields[static_cast<std::size_t>(c + 1)], &v[c]) || !std::isfinite(v[c])) {
+        return Status::InvalidInput(LocatedMessage(
+            source, n, "value " + std::to_string(c + 1) + " is not a finite number: " +
+                           Quote(fields[static_cast<std::size_t>(c + 1)])));
+      }
+    }
+    Mat3 K, R;
+    Mat34 Rt;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) {
+        K(r, c) = v[3 * r + c];
+        R(r, c) = v[9 + 3 * r + c];
+      }
+    }
+    Rt << R, Vec3(v[18], v[19], v[20]);
+    cameras.push_back(K * Rt);
+  }
+  if (expected < 0 || static_cast<long long>(cameras.size()) != expected) {
+    return Status::InvalidInput(LocatedMessage(
+        source, cursor.line_number(),
+        "the count line says " + std::to_string(expected) + " cameras, the file has " +
+            std::to_string(cameras.size())));
+  }
+  return cameras;
+}
+
 }  // namespace
 
 Result<Cameras> ParseCameras(std::string_view text, const std::string& source) {
+  // A first line with a single value, and one with 22 after it: Middlebury's
+  // multi-view stereo calibration (templeR_par.txt).
+  {
+    LineCursor probe(text);
+    std::string_view line;
+    std::vector<std::size_t> sizes;
+    while (sizes.size() < 2 && probe.Next(&line)) {
+      const std::vector<std::string_view> fields = SplitFields(StripComment(line), true);
+      if (!fields.empty()) sizes.push_back(fields.size());
+    }
+    if (sizes.size() == 2 && sizes[0] == 1 && sizes[1] == 22) return ParseMiddleburyCameras(text, source);
+  }
   LineCursor cursor(text);
   Cameras cameras;
   Mat34 M;

@@ -77,7 +77,8 @@ TEST(CamerasFormat, ReadsTheOxfordHouseCameras) {
 }
 
 void ExpectError(const std::string& text, const std::string& located, const std::string& what) {
-  const Result<Cameras> cameras = io::ParseCameras(text, "cams.txt");
+  const Result<Cameras> cameras =
+      io::ParseCameras(text, located.rfind("par.txt", 0) == 0 ? "par.txt" : "cams.txt");
   ASSERT_FALSE(cameras.ok()) << "accepted:\n" << text;
   EXPECT_EQ(cameras.status().code(), Status::Code::kInvalidInput);
   EXPECT_THAT(cameras.status().message(), ::testing::HasSubstr(located));
@@ -94,6 +95,25 @@ TEST(CamerasFormat, MalformedInputNamesTheLine) {
   ExpectError(good + "1 2 3 4\n\n5 6 7 8\n# end\n", "cams.txt:", "ends inside camera 1 (begun at line 4): 2 of 3 rows");
   ExpectError("", "cams.txt", "no camera");
   ExpectError("# only a comment\n", "cams.txt", "no camera");
+}
+
+// Middlebury's calibration (templeR_par.txt): P = K [R | t] per line.
+TEST(CamerasFormat, ReadsMiddleburyCalibration) {
+  const std::string text =
+      "2\n"
+      "a.png 100 0 50 0 110 40 0 0 1  1 0 0 0 1 0 0 0 1  0.5 -1 3\n"
+      "b.png 100 0 50 0 110 40 0 0 1  0 -1 0 1 0 0 0 0 1  1 2 4\n";
+  const Result<Cameras> cameras = io::ParseCameras(text, "par.txt");
+  ASSERT_TRUE(cameras.ok()) << cameras.status().ToString();
+  ASSERT_EQ(cameras->size(), 2u);
+  Mat3 K;
+  K << 100, 0, 50, 0, 110, 40, 0, 0, 1;
+  Mat34 Rt;
+  Rt << 0, -1, 0, 1, 1, 0, 0, 2, 0, 0, 1, 4;
+  EXPECT_TRUE((*cameras)[1].isApprox(K * Rt, 1e-15));
+  EXPECT_DOUBLE_EQ((*cameras)[0](0, 3), 100 * 0.5 + 50 * 3);
+  ExpectError("3\na.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n", "par.txt", "says 3 cameras, the file has 1");
+  ExpectError("1\na.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 x\n", "par.txt:2:", "value 21 is not a finite number");
 }
 
 TEST(CamerasFormat, MissingFileIsAnIoError) {

@@ -133,6 +133,9 @@ bool TrackerOptions::Check(std::string* why) const {
   if (guide != MotionGuide::kNone && guide != MotionGuide::kSift) return fail("unknown motion guide");
   if (!(guide_ratio > 0 && guide_ratio <= 1)) return fail("guide_ratio must be in (0, 1]");
   if (!(guide_radius_px > 0 && std::isfinite(guide_radius_px))) return fail("guide_radius_px must be > 0");
+  if (!(max_unaligned_rotation_deg > 0 && max_unaligned_rotation_deg <= 180)) {
+    return fail("max_unaligned_rotation_deg must be in (0, 180]");
+  }
   if (min_track_length < 1) return fail("min_track_length must be >= 1");
   if (drop_last < 0) return fail("drop_last must be >= 0");
   return true;
@@ -143,6 +146,8 @@ std::string TrackerSummary::Report() const {
   o << frames << " frames (" << width << "x" << height << "): " << features_detected
     << " features detected, " << steps_tracked << " frame-to-frame steps kept";
   if (steps_guided > 0) o << " (" << steps_guided << " predicted by SIFT matches)";
+  if (frames_aligned > 0) o << ", " << frames_aligned << " frames tracked against a rotated or zoomed copy";
+  if (tracks_seeded > 0) o << ", " << tracks_seeded << " tracks started from SIFT matches";
   o << "\n  lost: " << lost_by_lk << " by Lucas–Kanade or at the border, " << lost_forward_backward
     << " by the forward–backward check, " << lost_ransac << " by RANSAC on the fundamental matrix\n"
     << "  filter: " << observations_dropped_at_end << " observations dropped at track ends, "
@@ -171,7 +176,7 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   std::vector<LiveFeature> live;
   std::vector<FrameInfo> frames;
   cv::Mat grey;
-  std::vector<cv::Mat> previous_pyramid, pyramid;
+  std::vector<cv::Mat> previous_pyramid, pyramid, aligned_pyramid;
   Descriptors previous_descriptors, descriptors;
 
   // New features in `image` away from the live ones.
@@ -206,11 +211,43 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
       std::vector<cv::Point2f> from, motion;
       if (sift) GuideMatches(previous_descriptors, descriptors, options, &from, &motion);
       s.descriptor_matches += static_cast<std::int64_t>(from.size());
+      // A large in-plane rotation or zoom (a camera turned upside down, as
+      // in parts of Middlebury's templeRing) defeats LK's translation-only
+      // window even from a good prediction: LK then runs against the frame
+      // warped back by the similarity the matches fit, and its results are
+      // mapped forward again.
+      cv::Mat similarity;
+      const std::vector<cv::Mat>* target = &pyramid;
+      if (from.size() >= 10) {
+        std::vector<cv::Point2f> to(from.size());
+        for (std::size_t i = 0; i < from.size(); ++i) to[i] = from[i] + motion[i];
+        const cv::Mat S = cv::estimateAffinePartial2D(from, to, cv::noArray(), cv::RANSAC, 3.0);
+        if (!S.empty()) {
+          const double scale = std::hypot(S.at<double>(0, 0), S.at<double>(1, 0));
+          const double angle = std::atan2(S.at<double>(1, 0), S.at<double>(0, 0));
+          if (std::abs(angle) > options.max_unaligned_rotation_deg * CV_PI / 180.0 || scale > 1.25 ||
+              scale < 0.8) {
+            similarity = S;
+            cv::Mat aligned;
+            cv::warpAffine(grey, aligned, S, grey.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP);
+            cv::buildOpticalFlowPyramid(aligned, aligned_pyramid, window, options.pyramid_levels);
+            target = &aligned_pyramid;
+            ++s.frames_aligned;
+          }
+        }
+      }
+      cv::Mat inverse_similarity;
+      if (!similarity.empty()) cv::invertAffineTransform(similarity, inverse_similarity);
+      auto apply = [](const cv::Mat& A, const cv::Point2f& p) {
+        return cv::Point2f(static_cast<float>(A.at<double>(0, 0) * p.x + A.at<double>(0, 1) * p.y + A.at<double>(0, 2)),
+                           static_cast<float>(A.at<double>(1, 0) * p.x + A.at<double>(1, 1) * p.y + A.at<double>(1, 2)));
+      };
       std::vector<cv::Point2f> p0, p1, predicted_motion, back;
       std::vector<char> guided;
       for (const LiveFeature& f : live) {
         cv::Point2f predicted = f.at;
         const bool g = !from.empty() && PredictMotion(f.at, from, motion, options.guide_radius_px, &predicted);
+        if (!similarity.empty()) predicted = apply(inverse_similarity, predicted);
         p0.push_back(f.at);
         p1.push_back(predicted);
         predicted_motion.push_back(predicted - f.at);
@@ -218,13 +255,16 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
       }
       std::vector<unsigned char> status, status_back;
       std::vector<float> error;
-      cv::calcOpticalFlowPyrLK(previous_pyramid, pyramid, p0, p1, status, error, window,
+      cv::calcOpticalFlowPyrLK(previous_pyramid, *target, p0, p1, status, error, window,
                                options.pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
       // Backward from where LK landed, started by the prediction reversed
       // (not at p0: starting at the answer would make the check lenient).
       for (std::size_t i = 0; i < p0.size(); ++i) back.push_back(p1[i] - predicted_motion[i]);
-      cv::calcOpticalFlowPyrLK(pyramid, previous_pyramid, p1, back, status_back, error, window,
+      cv::calcOpticalFlowPyrLK(*target, previous_pyramid, p1, back, status_back, error, window,
                                options.pyramid_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+      if (!similarity.empty()) {
+        for (cv::Point2f& p : p1) p = apply(similarity, p);
+      }
       std::vector<std::size_t> kept;
       for (std::size_t i = 0; i < p0.size(); ++i) {
         if (!status[i] || !Inside(p1[i], grey.size(), options.border_px)) {
@@ -262,6 +302,28 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
         if (guided[i]) ++s.steps_guided;
       }
       live = std::move(next);
+      // Seeds: where the matches show a point no live feature follows, a
+      // track starts in the previous frame. Across a wide gap (templeRing
+      // skips 46° of its ring twice) these are the only tracks that connect
+      // the two sides; LK follows them from here on.
+      for (std::size_t i = 0; i < from.size(); ++i) {
+        if (static_cast<int>(live.size()) >= options.max_features) break;
+        const cv::Point2f q = from[i] + motion[i];
+        if (!Inside(q, grey.size(), options.border_px)) continue;
+        bool near = false;
+        const float d2 = static_cast<float>(options.min_distance_px * options.min_distance_px);
+        for (const LiveFeature& f : live) {
+          const cv::Point2f d = f.at - q;
+          if (d.dot(d) < d2) {
+            near = true;
+            break;
+          }
+        }
+        if (near) continue;
+        live.push_back({tracks.size(), q});
+        tracks.push_back({{frame - 1, from[i].x, from[i].y}, {frame, q.x, q.y}});
+        ++s.tracks_seeded;
+      }
     }
     detect(grey, frame);
     std::swap(previous_pyramid, pyramid);

@@ -5,6 +5,9 @@
 //   m31 m32 m33 m34
 //   ...                    <- camera 1, ...
 // one 3x4 matrix per frame, frames in order; blanks or commas separate values.
+// Also read: Middlebury's multi-view stereo calibration (templeR_par.txt): a
+// line with the number of cameras, then "NAME k11 … k33 r11 … r33 t1 t2 t3"
+// per camera, P = K [R | t], in the file's order.
 #pragma once
 
 #include <string>

@@ -54,6 +54,9 @@ struct TrackerOptions {
   MotionGuide guide = MotionGuide::kSift;
   double guide_ratio = 0.75;      // Lowe's ratio test
   double guide_radius_px = 60.0;  // matches within this distance predict a feature's motion
+  // Beyond this in-plane rotation (or a zoom beyond 0.8–1.25) between two
+  // frames, fitted to the matches, LK runs on the frame warped back.
+  double max_unaligned_rotation_deg = 20.0;
   int min_track_length = 10;      // §5.4: drop shorter tracks (after drop_last)
   int drop_last = 5;              // §5.4: drop the last observations of every track
 
@@ -69,13 +72,15 @@ struct TrackerSummary {
   int width = 0, height = 0;
   bool stopped = false;  // by the progress callback
   // Tracking.
-  std::int64_t features_detected = 0;  // tracks started
+  std::int64_t features_detected = 0;  // tracks started by Shi–Tomasi detection
   std::int64_t steps_tracked = 0;      // frame-to-frame steps kept
   std::int64_t steps_guided = 0;       // of which the descriptors predicted
   std::int64_t lost_by_lk = 0;         // LK found no match, or the feature left the image
   std::int64_t lost_forward_backward = 0;
   std::int64_t lost_ransac = 0;
   std::int64_t descriptor_matches = 0;  // SIFT matches kept by RANSAC, over all frame pairs
+  std::int64_t tracks_seeded = 0;  // started from a SIFT match where no live feature was
+  int frames_aligned = 0;  // tracked against the frame warped back (a large rotation or zoom)
   // Filtering.
   std::int64_t observations_dropped_at_end = 0;
   std::int64_t tracks_too_short = 0;
