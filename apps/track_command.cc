@@ -41,7 +41,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   parser.AddInt("min-track-length", &options.min_track_length, "K",
                 "drop tracks seen in fewer than K frames, after --drop-last (default 10, Mahamud 5.4)");
   parser.AddInt("drop-last", &options.drop_last, "K",
-                "drop the last K observations of every track (default 5, Mahamud 5.4)");
+                "drop the last K observations of every track lost before the last frame (default 5, Mahamud 5.4)");
   parser.AddDouble("quality", &options.quality_level, "Q",
                    "corner quality relative to the frame's best (default 0.01)");
   parser.AddDouble("min-distance", &options.min_distance_px, "PX", "between features (default 8)");

@@ -348,8 +348,13 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   // §5.4's filter.
   std::vector<Observation> observations;
   TrackIndex kept_tracks = 0;
-  for (std::vector<TrackPoint>& t : tracks) {
-    const std::size_t drop = std::min(t.size(), static_cast<std::size_t>(options.drop_last));
+  // A track alive in the last frame was not lost: its end has not drifted.
+  std::vector<char> alive_at_end(tracks.size(), 0);
+  for (const LiveFeature& f : live) alive_at_end[f.track] = 1;
+  for (std::size_t j = 0; j < tracks.size(); ++j) {
+    std::vector<TrackPoint>& t = tracks[j];
+    const std::size_t drop =
+        alive_at_end[j] ? 0 : std::min(t.size(), static_cast<std::size_t>(options.drop_last));
     s.observations_dropped_at_end += static_cast<std::int64_t>(drop);
     t.resize(t.size() - drop);
     if (static_cast<int>(t.size()) < options.min_track_length) {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "psfm/core/check.h"
 
@@ -16,6 +17,7 @@ constexpr double kBackground = 96;  // grey level of rays that hit nothing
 // A ray must leave its origin by this much before a hit counts, so that a ray
 // started on a surface does not find that surface again.
 constexpr double kMinHit = 1e-9;
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // splitmix64: a fixed, portable stream (std distributions differ between
 // standard libraries, and the images should not).
@@ -49,17 +51,21 @@ class Stream {
   bool has_spare_ = false;
 };
 
+// Independent streams for independent purposes: the textures do not change
+// with the noise, nor one frame's noise with another's.
 std::uint64_t SubSeed(std::uint64_t seed, std::uint64_t purpose) {
   return Stream(seed ^ (purpose * 0xd1b54a32d192ed03ULL)).Next();
 }
 
-// Scales of the texture. The finest ones give the corners a tracker needs at
+// ---- Texture ---------------------------------------------------------------
+
+// Scales of the texture. The finer ones give the corners a tracker needs at
 // the depths of the boxes (about 100 px per unit); the coarse one keeps large
 // areas from looking uniform once the fine ones fade out in the distance.
 struct Octave {
-  float cell;       // lattice spacing, world units
+  float cell;  // lattice spacing, world units
   float amplitude;
-  bool sharp;       // tiles with soft edges rather than smooth blobs
+  bool sharp;  // tiles with soft edges rather than smooth blobs
 };
 constexpr std::array<Octave, 4> kOctaves = {{
     {0.80f, 0.50f, false},
@@ -75,8 +81,8 @@ constexpr float kContrast = 0.8f;  // gain on the sum of the octaves
 typedef float Float4 __attribute__((vector_size(16)));
 typedef std::int32_t Int4 __attribute__((vector_size(16)));
 static_assert(kOctaves.size() == 4, "one octave per lane of Float4");
-constexpr Float4 kInvCell = {1 / kOctaves[0].cell, 1 / kOctaves[1].cell,
-                             1 / kOctaves[2].cell, 1 / kOctaves[3].cell};
+constexpr Float4 kInvCell = {1 / kOctaves[0].cell, 1 / kOctaves[1].cell, 1 / kOctaves[2].cell,
+                             1 / kOctaves[3].cell};
 constexpr Float4 kSharpLane = {kOctaves[0].sharp, kOctaves[1].sharp, kOctaves[2].sharp,
                                kOctaves[3].sharp};
 
@@ -84,16 +90,18 @@ constexpr int kTableBits = 8;
 constexpr int kTableSize = 1 << kTableBits;  // lattice values repeat after this many cells
 constexpr int kTableMask = kTableSize - 1;
 // Keeps lattice coordinates positive for any point of the scene, so that a
-// truncating cast is a floor: the scene spans less than 100 units, i.e. fewer
-// than 100 / 0.045 cells.
+// truncating conversion is a floor: the scene spans less than 100 units, i.e.
+// fewer than 100 / 0.045 cells.
 constexpr float kLatticeShift = 4096;
 
+// ---- Geometry --------------------------------------------------------------
+
 // The scene is fixed (only its textures come from the seed), so its surfaces
-// are constants and a ray's state fits in fixed arrays.
+// are constants and the hit tests unroll over them.
 struct Rect {
-  int axis;            // the plane x[axis] = level
+  int axis;  // the plane x[axis] = level
   double level;
-  int a1, a2;          // the two other axes, and the bounds on them
+  int a1, a2;  // the two other axes, and the bounds on them
   double lo1, hi1, lo2, hi2;
 };
 struct Box {
@@ -102,7 +110,7 @@ struct Box {
 // Large enough that their outer borders stay out of view for the default
 // camera; the wall's top is low enough to leave a background strip.
 constexpr std::array<Rect, 2> kRects = {{
-    {1, -1.0, 0, 2, -30, 30, -8, 30},  // ground y = -1
+    {1, -1.0, 0, 2, -30, 30, -8, 30},   // ground y = -1
     {2, -8.0, 0, 1, -30, 30, -1, 1.8},  // back wall z = -8
 }};
 constexpr std::array<Box, 3> kBoxes = {{
@@ -112,67 +120,156 @@ constexpr std::array<Box, 3> kBoxes = {{
 }};
 // Surfaces: the rectangles, then 6 faces per box (2 * axis + 1 for the face
 // whose normal is +axis), so that a hit names its surface without a search.
-constexpr int kNumSurfaces = static_cast<int>(kRects.size() + 6 * kBoxes.size());
+constexpr std::size_t kNumSurfaces = kRects.size() + 6 * kBoxes.size();
+constexpr unsigned kAllBoxes = (1u << kBoxes.size()) - 1;
+
+struct Surface {
+  int u_axis, v_axis;  // world axes used as texture coordinates
+  int normal_axis;
+  float shade;  // Lambert factor of the face
+  // Per octave, where the surface's (u, v) origin falls in the lattice, so
+  // that faces do not look alike.
+  Float4 offset_u, offset_v;
+};
+
+// Everything a ray of one frame needs that does not depend on the ray. Plain
+// arrays rather than Eigen: the hot loop should not carry index checks.
+struct View {
+  double centre[3];
+  // Direction of the ray through (x, y): first + x * per_x + y * per_y. Its
+  // component along the optical axis is 1, so a hit's ray parameter is its
+  // depth.
+  double first[3], per_x[3], per_y[3];
+  // Bounds relative to the centre: the same subtractions for every ray.
+  double rect_level[kRects.size()];
+  double box_lo[kBoxes.size()][3], box_hi[kBoxes.size()][3];
+  // Image rectangle (x0, y0, x1, y1) outside which a box cannot be hit: the
+  // renderer skips most box tests with it.
+  int box_window[kBoxes.size()][4];
+};
+
+struct Hit {
+  double t = kInf;
+  int surface = -1;  // -1: background
+};
+
+void RayDirection(const View& v, double x, double y, double dir[3]) {
+  // Written out: -O2 does not unroll, and a loop costs twice the arithmetic.
+  dir[0] = v.first[0] + x * v.per_x[0] + y * v.per_y[0];
+  dir[1] = v.first[1] + x * v.per_x[1] + y * v.per_y[1];
+  dir[2] = v.first[2] + x * v.per_x[2] + y * v.per_y[2];
+}
+
+template <std::size_t I>
+void HitRect(const View& view, const double dir[3], Hit* best) {
+  constexpr Rect r = kRects[I];
+  const double t = view.rect_level[I] / dir[r.axis];
+  if (!(t > kMinHit && t < best->t)) return;
+  const double p1 = view.centre[r.a1] + t * dir[r.a1];
+  const double p2 = view.centre[r.a2] + t * dir[r.a2];
+  if (p1 >= r.lo1 && p1 <= r.hi1 && p2 >= r.lo2 && p2 <= r.hi2) *best = {t, static_cast<int>(I)};
+}
+
+// Slabs: the entry parameter is the largest of the per-axis entries, and the
+// axis that gives it is the face entered.
+template <std::size_t B>
+void HitBox(const View& view, const double dir[3], const double inv[3], Hit* best) {
+  double enter[3], t_far = kInf;
+  for (int a = 0; a < 3; ++a) {
+    const double t0 = view.box_lo[B][a] * inv[a], t1 = view.box_hi[B][a] * inv[a];
+    enter[a] = std::min(t0, t1);
+    t_far = std::min(t_far, std::max(t0, t1));
+  }
+  const double t_near = std::max(enter[0], std::max(enter[1], enter[2]));
+  if (!(t_near <= t_far && t_near > kMinHit && t_near < best->t)) return;
+  const int axis = t_near == enter[0] ? 0 : t_near == enter[1] ? 1 : 2;
+  // A ray going down the axis enters through the face whose normal is +axis.
+  const int positive_face = dir[axis] < 0 ? 1 : 0;
+  *best = {t_near, static_cast<int>(kRects.size() + 6 * B) + 2 * axis + positive_face};
+}
+
+template <std::size_t... I, std::size_t... B>
+Hit IntersectAll(const View& view, const double dir[3], unsigned boxes,
+                 std::index_sequence<I...>, std::index_sequence<B...>) {
+  Hit best;
+  (HitRect<I>(view, dir, &best), ...);
+  if (boxes != 0) {
+    const double inv[3] = {1 / dir[0], 1 / dir[1], 1 / dir[2]};
+    ((boxes & (1u << B) ? HitBox<B>(view, dir, inv, &best) : void()), ...);
+  }
+  return best;
+}
+
+// The nearest hit of centre + t dir with t > kMinHit among the rectangles and
+// the boxes in `boxes` (a bit mask). Culling boxes that cannot be hit changes
+// nothing, so the render and BackProject agree exactly.
+Hit Intersect(const View& view, const double dir[3], unsigned boxes) {
+  return IntersectAll(view, dir, boxes, std::make_index_sequence<kRects.size()>(),
+                      std::make_index_sequence<kBoxes.size()>());
+}
+
+// The image rectangle that holds a box in a view, or the whole plane when the
+// box reaches behind the camera.
+void BoxWindow(const View& v, std::size_t b, const Vec3& right, const Vec3& down,
+               const Vec3& forward, double focal, double cx, double cy, int window[4]) {
+  double x0 = kInf, y0 = kInf, x1 = -kInf, y1 = -kInf;
+  // The box is the convex hull of its corners, so their image bounds hold all
+  // of it as long as every corner is in front of the camera.
+  for (int corner = 0; corner < 8; ++corner) {
+    const Vec3 rel(corner & 1 ? v.box_hi[b][0] : v.box_lo[b][0],
+                   corner & 2 ? v.box_hi[b][1] : v.box_lo[b][1],
+                   corner & 4 ? v.box_hi[b][2] : v.box_lo[b][2]);
+    const double depth = forward.dot(rel);
+    if (!(depth > 0)) {
+      window[0] = window[1] = std::numeric_limits<int>::min();
+      window[2] = window[3] = std::numeric_limits<int>::max();
+      return;
+    }
+    const double x = cx + focal * right.dot(rel) / depth;
+    const double y = cy + focal * down.dot(rel) / depth;
+    x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  }
+  // Two pixels of margin: samples reach half a pixel beyond their pixel, and
+  // rounding must never cull a hit.
+  auto to_int = [](double value) { return static_cast<int>(std::clamp(value, -1e6, 1e6)); };
+  window[0] = to_int(std::floor(x0) - 2), window[1] = to_int(std::floor(y0) - 2);
+  window[2] = to_int(std::ceil(x1) + 2), window[3] = to_int(std::ceil(y1) + 2);
+}
+
+unsigned BoxesAt(const View& view, int x, int y) {
+  unsigned mask = 0;
+  for (std::size_t b = 0; b < kBoxes.size(); ++b) {
+    const int* w = view.box_window[b];
+    if (x >= w[0] && y >= w[1] && x <= w[2] && y <= w[3]) mask |= 1u << b;
+  }
+  return mask;
+}
 
 }  // namespace
 
+// The surfaces' looks and the frames' views; the geometry itself is kRects and
+// kBoxes.
 class RenderedScene {
  public:
-  struct Surface {
-    int u_axis, v_axis;  // world axes used as texture coordinates
-    int normal_axis;
-    float shade;         // Lambert factor of the face
-    // Per octave: where the surface's (u, v) origin falls in the lattice, so
-    // that faces do not look alike.
-    Float4 offset_u, offset_v;
-  };
-  // Everything a ray of one frame needs that does not depend on the ray.
-  struct View {
-    Vec3 centre;
-    // Direction of the ray through (x, y): first + x * per_x + y * per_y. Its
-    // component along the optical axis is 1, so the hit's ray parameter is its
-    // depth.
-    Vec3 first, per_x, per_y;
-    // Bounds relative to the centre, the same subtractions for every ray.
-    double rect_level[kRects.size()];
-    double box_lo[kBoxes.size()][3], box_hi[kBoxes.size()][3];
-    // Image rectangle (x0, y0, x1, y1) outside which a box cannot be hit: the
-    // renderer skips most box tests with it.
-    int box_window[kBoxes.size()][4];
-  };
-  static constexpr unsigned kAllBoxes = (1u << kBoxes.size()) - 1;
-
   RenderedScene(const RenderedSequenceOptions& options, std::uint64_t seed);
 
-  // The nearest hit of centre + t dir with t > kMinHit, among the rectangles
-  // and the boxes in `boxes` (a bit mask); surface -1 and t infinite when there
-  // is none. Culling boxes that cannot be hit changes nothing: the render and
-  // BackProject agree exactly.
-  struct Hit {
-    double t;
-    int surface;
-  };
-  Hit Intersect(const View& view, const Vec3& dir, unsigned boxes) const;
-  // The grey level (0..255 scale, before noise) seen along dir at the hit,
-  // with the octaves' contrast from OctaveWeights.
-  double Grey(const View& view, const Vec3& dir, double t, int surface,
+  // How much of each octave survives band-limiting at a hit, times its
+  // amplitude.
+  Float4 OctaveWeights(const View& view, const double dir[3], const Hit& hit) const;
+  // The grey level (0..255 scale, before noise) seen along dir at the hit.
+  double Grey(const View& view, const double dir[3], const Hit& hit,
               const Float4& weights) const;
-  // How much of each octave survives band-limiting at a hit (surface >= 0),
-  // times its amplitude.
-  Float4 OctaveWeights(const Vec3& dir, double t, int surface, double inv_dir_norm) const;
-  // The boxes whose window contains pixel (x, y).
-  unsigned BoxesAt(const View& view, int x, int y) const {
-    unsigned mask = 0;
-    for (std::size_t b = 0; b < kBoxes.size(); ++b) {
-      const int* w = view.box_window[b];
-      if (x >= w[0] && y >= w[1] && x <= w[2] && y <= w[3]) mask |= 1u << b;
-    }
-    return mask;
-  }
+  void Render(int frame, double noise_sigma, int supersampling, std::uint64_t noise_seed,
+              cv::Mat* image) const;
 
-  const View& view(int frame) const { return views_.at(static_cast<std::size_t>(frame)); }
-  static Vec3 Direction(const View& v, double x, double y) {
-    return v.first + x * v.per_x + y * v.per_y;
+  const View& view(int frame) const {
+    PSFM_CHECK_MSG(frame >= 0 && frame < static_cast<int>(views_.size()), "frame " << frame);
+    return views_[static_cast<std::size_t>(frame)];
+  }
+  Hit Cast(int frame, double x, double y, double dir[3]) const {
+    const View& v = view(frame);
+    RayDirection(v, x, y, dir);
+    return Intersect(v, dir, kAllBoxes);
   }
 
  private:
@@ -182,6 +279,10 @@ class RenderedScene {
   // corners (x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1): one load per octave.
   std::vector<Float4> cells_;
   double focal_;
+  // The band-limiting is worked out for the first camera and used for all:
+  // the texture is then a fixed function on the surfaces, seen alike by every
+  // frame (brightness constancy), not faded differently per view.
+  Vec3 reference_centre_;
 };
 
 RenderedScene::RenderedScene(const RenderedSequenceOptions& options, std::uint64_t seed)
@@ -193,8 +294,11 @@ RenderedScene::RenderedScene(const RenderedSequenceOptions& options, std::uint64
   for (int y = 0; y < kTableSize; ++y) {
     for (int x = 0; x < kTableSize; ++x) {
       const int x1 = (x + 1) & kTableMask, y1 = (y + 1) & kTableMask;
-      cells_[y * kTableSize + x] = Float4{lattice[y * kTableSize + x], lattice[y * kTableSize + x1],
-                                          lattice[y1 * kTableSize + x], lattice[y1 * kTableSize + x1]};
+      cells_[static_cast<std::size_t>(y * kTableSize + x)] =
+          Float4{lattice[static_cast<std::size_t>(y * kTableSize + x)],
+                 lattice[static_cast<std::size_t>(y * kTableSize + x1)],
+                 lattice[static_cast<std::size_t>(y1 * kTableSize + x)],
+                 lattice[static_cast<std::size_t>(y1 * kTableSize + x1)]};
     }
   }
 
@@ -208,7 +312,7 @@ RenderedScene::RenderedScene(const RenderedSequenceOptions& options, std::uint64
     // keep different brightness, like real boxes.
     const double cosine = normal_sign * light[normal_axis];
     s.shade = static_cast<float>(0.55 + 0.45 * std::max(0.0, cosine));
-    for (std::size_t k = 0; k < kOctaves.size(); ++k) {
+    for (int k = 0; k < 4; ++k) {
       s.offset_u[k] = kLatticeShift + static_cast<float>(texture_stream.Uniform()) * kTableSize;
       s.offset_v[k] = kLatticeShift + static_cast<float>(texture_stream.Uniform()) * kTableSize;
     }
@@ -224,127 +328,71 @@ RenderedScene::RenderedScene(const RenderedSequenceOptions& options, std::uint64
   }
 
   const double elevation = kElevationDeg * kPi / 180;
+  const double f = options.focal_px;
   const double cx = (options.width - 1) / 2.0, cy = (options.height - 1) / 2.0;
-  for (int f = 0; f < options.num_frames; ++f) {
-    const double azimuth = f * options.degrees_per_frame * kPi / 180;
-    View v;
-    v.centre = options.distance * Vec3(std::cos(elevation) * std::sin(azimuth),
-                                       std::sin(elevation),
-                                       std::cos(elevation) * std::cos(azimuth));
-    const Vec3 forward = -v.centre.normalized();
+  for (int frame = 0; frame < options.num_frames; ++frame) {
+    const double azimuth = frame * options.degrees_per_frame * kPi / 180;
+    const Vec3 centre = options.distance * Vec3(std::cos(elevation) * std::sin(azimuth),
+                                                std::sin(elevation),
+                                                std::cos(elevation) * std::cos(azimuth));
+    const Vec3 forward = -centre.normalized();
     const Vec3 right = forward.cross(Vec3::UnitY()).normalized();
     const Vec3 down = forward.cross(right);
     // R's rows are right, down, forward; the ray through (x, y) is
     // R^T K^-1 (x, y, 1).
-    v.first = forward - (cx / options.focal_px) * right - (cy / options.focal_px) * down;
-    v.per_x = right / options.focal_px;
-    v.per_y = down / options.focal_px;
+    const Vec3 first = forward - (cx / f) * right - (cy / f) * down;
+    View v;
+    for (int a = 0; a < 3; ++a) {
+      v.centre[a] = centre[a];
+      v.first[a] = first[a];
+      v.per_x[a] = right[a] / f;
+      v.per_y[a] = down[a] / f;
+    }
     for (std::size_t i = 0; i < kRects.size(); ++i) {
-      v.rect_level[i] = kRects[i].level - v.centre[kRects[i].axis];
+      v.rect_level[i] = kRects[i].level - centre[kRects[i].axis];
     }
     for (std::size_t b = 0; b < kBoxes.size(); ++b) {
-      double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
-      bool all_in_front = true;
       for (int a = 0; a < 3; ++a) {
-        v.box_lo[b][a] = kBoxes[b].lo[a] - v.centre[a];
-        v.box_hi[b][a] = kBoxes[b].hi[a] - v.centre[a];
+        v.box_lo[b][a] = kBoxes[b].lo[a] - centre[a];
+        v.box_hi[b][a] = kBoxes[b].hi[a] - centre[a];
       }
-      // The box is the convex hull of its corners, so their image bounds hold
-      // all of it as long as every corner is in front of the camera.
-      for (int corner = 0; corner < 8; ++corner) {
-        const Vec3 rel(corner & 1 ? v.box_hi[b][0] : v.box_lo[b][0],
-                       corner & 2 ? v.box_hi[b][1] : v.box_lo[b][1],
-                       corner & 4 ? v.box_hi[b][2] : v.box_lo[b][2]);
-        const double depth = forward.dot(rel);
-        if (depth <= 0) all_in_front = false;
-        const double x = cx + options.focal_px * right.dot(rel) / depth;
-        const double y = cy + options.focal_px * down.dot(rel) / depth;
-        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
-      }
-      int* w = v.box_window[b];
-      if (all_in_front) {
-        // Two pixels of margin: samples reach half a pixel beyond the pixel, and
-        // rounding must never cull a hit.
-        auto to_int = [](double value) {
-          return static_cast<int>(std::clamp(value, -1e6, 1e6));
-        };
-        w[0] = to_int(std::floor(x0) - 2), w[1] = to_int(std::floor(y0) - 2);
-        w[2] = to_int(std::ceil(x1) + 2), w[3] = to_int(std::ceil(y1) + 2);
-      } else {
-        w[0] = w[1] = std::numeric_limits<int>::min();
-        w[2] = w[3] = std::numeric_limits<int>::max();
-      }
+      BoxWindow(v, b, right, down, forward, f, cx, cy, v.box_window[b]);
     }
     views_.push_back(v);
+    if (frame == 0) reference_centre_ = centre;
   }
 }
 
-RenderedScene::Hit RenderedScene::Intersect(const View& view, const Vec3& dir,
-                                            unsigned boxes) const {
-  double best = std::numeric_limits<double>::infinity();
-  int surface = -1;
-  for (std::size_t i = 0; i < kRects.size(); ++i) {
-    const Rect& r = kRects[i];
-    const double t = view.rect_level[i] / dir[r.axis];
-    if (!(t > kMinHit && t < best)) continue;
-    const double p1 = view.centre[r.a1] + t * dir[r.a1];
-    const double p2 = view.centre[r.a2] + t * dir[r.a2];
-    if (p1 >= r.lo1 && p1 <= r.hi1 && p2 >= r.lo2 && p2 <= r.hi2) {
-      best = t;
-      surface = static_cast<int>(i);
-    }
-  }
-  // Slabs: the entry parameter is the largest of the per-axis entries, and the
-  // axis that gives it is the face entered.
-  double inv[3] = {0, 0, 0};
-  if (boxes != 0) inv[0] = 1 / dir[0], inv[1] = 1 / dir[1], inv[2] = 1 / dir[2];
-  for (std::size_t b = 0; b < kBoxes.size(); ++b) {
-    if (!(boxes & (1u << b))) continue;
-    double enter[3], t_far = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-      const double t0 = view.box_lo[b][a] * inv[a], t1 = view.box_hi[b][a] * inv[a];
-      enter[a] = std::min(t0, t1);
-      t_far = std::min(t_far, std::max(t0, t1));
-    }
-    const double t_near = std::max(enter[0], std::max(enter[1], enter[2]));
-    if (t_near <= t_far && t_near > kMinHit && t_near < best) {
-      best = t_near;
-      const int axis = t_near == enter[0] ? 0 : t_near == enter[1] ? 1 : 2;
-      // A ray going down the axis enters through the face whose normal is +axis.
-      const int positive_face = dir[axis] < 0 ? 1 : 0;
-      surface = static_cast<int>(kRects.size() + 6 * b + 2 * axis + positive_face);
-    }
-  }
-  return {best, surface};
-}
-
-Float4 RenderedScene::OctaveWeights(const Vec3& dir, double t, int surface,
-                                   double inv_dir_norm) const {
-  const Surface& s = surfaces_[static_cast<std::size_t>(surface)];
-  // World size of one pixel on the surface: the depth over the focal length,
-  // stretched by obliquity. The square root of the cosine is a compromise
-  // between the short and the long axis of the footprint, so that the ground
-  // far away neither aliases nor goes flat.
-  const double cosine = std::max(std::abs(dir[s.normal_axis]) * inv_dir_norm, 1e-3);
-  const float pixels_per_unit = static_cast<float>(focal_ * std::sqrt(cosine) / t);
+Float4 RenderedScene::OctaveWeights(const View& view, const double dir[3],
+                                    const Hit& hit) const {
+  const Surface& s = surfaces_[static_cast<std::size_t>(hit.surface)];
+  Vec3 ray;  // from the reference camera to the hit
+  for (int a = 0; a < 3; ++a) ray[a] = view.centre[a] + hit.t * dir[a] - reference_centre_[a];
+  const double distance = ray.norm();
+  // Pixels per world unit on the surface in the reference camera: the focal
+  // length over the distance, shrunk by obliquity. The square root of the
+  // cosine is a compromise between the short and the long axis of the
+  // footprint, so that the ground far away neither aliases nor goes flat.
+  const double cosine = std::max(std::abs(ray[s.normal_axis]) / distance, 1e-3);
+  const float pixels_per_unit = static_cast<float>(focal_ * std::sqrt(cosine) / distance);
   Float4 weights;
-  for (std::size_t k = 0; k < kOctaves.size(); ++k) {
+  for (int k = 0; k < 4; ++k) {
     // Full contrast from 4 pixels per cell, none below 2: finer cells would
     // only alias, and at their mean they leave the brightness unchanged.
-    weights[k] = kOctaves[k].amplitude *
-                 std::min(1.0f, std::max(0.0f, kOctaves[k].cell * pixels_per_unit * 0.5f - 1.0f));
+    const float ramp = kOctaves[k].cell * pixels_per_unit * 0.5f - 1.0f;
+    weights[k] = kOctaves[k].amplitude * std::min(1.0f, std::max(0.0f, ramp));
   }
   return weights;
 }
 
 // Value noise per octave: the lattice values around the point, interpolated
 // with a smoothstep (C1, so the image gradients a tracker sees are continuous).
-double RenderedScene::Grey(const View& view, const Vec3& dir, double t, int surface,
+double RenderedScene::Grey(const View& view, const double dir[3], const Hit& hit,
                            const Float4& weights) const {
-  if (surface < 0) return kBackground;
-  const Surface& s = surfaces_[static_cast<std::size_t>(surface)];
-  const float u = static_cast<float>(view.centre[s.u_axis] + t * dir[s.u_axis]);
-  const float v = static_cast<float>(view.centre[s.v_axis] + t * dir[s.v_axis]);
+  if (hit.surface < 0) return kBackground;
+  const Surface& s = surfaces_[static_cast<std::size_t>(hit.surface)];
+  const float u = static_cast<float>(view.centre[s.u_axis] + hit.t * dir[s.u_axis]);
+  const float v = static_cast<float>(view.centre[s.v_axis] + hit.t * dir[s.v_axis]);
   const Float4 x = u * kInvCell + s.offset_u, y = v * kInvCell + s.offset_v;
   const Int4 ix = __builtin_convertvector(x, Int4), iy = __builtin_convertvector(y, Int4);
   Float4 fx = x - __builtin_convertvector(ix, Float4);
@@ -352,7 +400,7 @@ double RenderedScene::Grey(const View& view, const Vec3& dir, double t, int surf
   fx = fx * fx * (3 - 2 * fx);
   fy = fy * fy * (3 - 2 * fy);
   // The smoothstep applied twice is steeper in the middle and flatter at the
-  // ends: flat tiles with soft edges, still C1 for sub-pixel tracking.
+  // ends: flat tiles with soft edges, still C1.
   fx += kSharpLane * (fx * fx * (3 - 2 * fx) - fx);
   fy += kSharpLane * (fy * fy * (3 - 2 * fy) - fy);
   const Int4 index = (iy & kTableMask) * kTableSize + (ix & kTableMask);
@@ -360,9 +408,8 @@ double RenderedScene::Grey(const View& view, const Vec3& dir, double t, int surf
   const Float4 c1 = cells_[static_cast<std::size_t>(index[1])];
   const Float4 c2 = cells_[static_cast<std::size_t>(index[2])];
   const Float4 c3 = cells_[static_cast<std::size_t>(index[3])];
-  // Transposed, so that each corner holds the four octaves. Built in one
-  // expression each: filling lanes one by one goes through memory and stalls
-  // on store forwarding.
+  // Transposed so that each corner holds the four octaves, in one expression
+  // each: filling lanes one at a time goes through memory and stalls.
   const Float4 t00 = {c0[0], c1[0], c2[0], c3[0]};
   const Float4 t10 = {c0[1], c1[1], c2[1], c3[1]};
   const Float4 t01 = {c0[2], c1[2], c2[2], c3[2]};
@@ -375,21 +422,57 @@ double RenderedScene::Grey(const View& view, const Vec3& dir, double t, int surf
   return s.shade * (16 + 224 * value);
 }
 
+void RenderedScene::Render(int frame, double noise_sigma, int supersampling,
+                           std::uint64_t noise_seed, cv::Mat* image) const {
+  const View& v = view(frame);
+  const int s = supersampling;
+  const double inv_samples = 1.0 / (s * s);
+  // Sample positions within a pixel: the centres of an s x s grid of cells.
+  std::vector<double> offsets(static_cast<std::size_t>(s));
+  for (int i = 0; i < s; ++i) offsets[static_cast<std::size_t>(i)] = (i + 0.5) / s - 0.5;
+  Stream noise(noise_seed);
+  for (int y = 0; y < image->rows; ++y) {
+    std::uint8_t* row = image->ptr<std::uint8_t>(y);
+    for (int x = 0; x < image->cols; ++x) {
+      const unsigned boxes = BoxesAt(v, x, y);
+      // Distance and obliquity change little within a pixel: the band-limiting
+      // of the texture is worked out once per surface per pixel.
+      Float4 weights = {};
+      int weights_surface = -1;
+      double sum = 0;
+      for (const double offset_y : offsets) {
+        const double sy = y + offset_y;
+        for (const double offset_x : offsets) {
+          const double sx = x + offset_x;
+          double dir[3];
+          RayDirection(v, sx, sy, dir);
+          const Hit hit = Intersect(v, dir, boxes);
+          if (hit.surface >= 0 && hit.surface != weights_surface) {
+            weights = OctaveWeights(v, dir, hit);
+            weights_surface = hit.surface;
+          }
+          sum += Grey(v, dir, hit, weights);
+        }
+      }
+      const double grey = sum * inv_samples + noise_sigma * noise.Gaussian();
+      // Non-negative once clamped, so truncation after + 0.5 rounds.
+      row[x] = static_cast<std::uint8_t>(std::min(255.0, std::max(0.0, grey)) + 0.5);
+    }
+  }
+}
+
 bool RenderedSequence::BackProject(int frame, double x, double y, Vec3* X) const {
-  PSFM_CHECK(frame >= 0 && frame < static_cast<int>(cameras.size()));
-  const RenderedScene::View& view = scene->view(frame);
-  const Vec3 dir = RenderedScene::Direction(view, x, y);
-  const RenderedScene::Hit hit = scene->Intersect(view, dir, RenderedScene::kAllBoxes);
+  double dir[3];
+  const Hit hit = scene->Cast(frame, x, y, dir);
   if (hit.surface < 0) return false;
-  *X = view.centre + hit.t * dir;
+  const View& v = scene->view(frame);
+  for (int a = 0; a < 3; ++a) (*X)[a] = v.centre[a] + hit.t * dir[a];
   return true;
 }
 
 int RenderedSequence::SurfaceAt(int frame, double x, double y) const {
-  PSFM_CHECK(frame >= 0 && frame < static_cast<int>(cameras.size()));
-  const RenderedScene::View& view = scene->view(frame);
-  return scene->Intersect(view, RenderedScene::Direction(view, x, y), RenderedScene::kAllBoxes)
-      .surface;
+  double dir[3];
+  return scene->Cast(frame, x, y, dir).surface;
 }
 
 bool RenderedSequence::OnOneSurface(int frame, double x, double y, double radius) const {
@@ -423,49 +506,23 @@ RenderedSequence RenderSequence(const RenderedSequenceOptions& options, std::uin
   const double cx = (options.width - 1) / 2.0, cy = (options.height - 1) / 2.0;
   Mat3 K;
   K << f, 0, cx, 0, f, cy, 0, 0, 1;
-
-  const int s = options.supersampling;
-  const double inv_samples = 1.0 / (s * s);
   for (int frame = 0; frame < options.num_frames; ++frame) {
-    const RenderedScene::View& view = scene->view(frame);
+    const View& v = scene->view(frame);
+    const Vec3 per_x(v.per_x[0], v.per_x[1], v.per_x[2]);
+    const Vec3 per_y(v.per_y[0], v.per_y[1], v.per_y[2]);
+    const Vec3 first(v.first[0], v.first[1], v.first[2]);
+    const Vec3 centre(v.centre[0], v.centre[1], v.centre[2]);
     Mat3 R;
-    R.row(0) = view.per_x.transpose() * f;
-    R.row(1) = view.per_y.transpose() * f;
-    R.row(2) = view.first + cx * view.per_x + cy * view.per_y;
+    R.row(0) = f * per_x.transpose();
+    R.row(1) = f * per_y.transpose();
+    R.row(2) = (first + cx * per_x + cy * per_y).transpose();
     Mat34 Rt;
-    Rt << R, -R * view.centre;
+    Rt << R, -R * centre;
     sequence.cameras.push_back(K * Rt);
 
     cv::Mat image(options.height, options.width, CV_8UC1);
-    Stream noise(SubSeed(seed, 1000 + static_cast<std::uint64_t>(frame)));
-    for (int y = 0; y < options.height; ++y) {
-      std::uint8_t* row = image.ptr<std::uint8_t>(y);
-      for (int x = 0; x < options.width; ++x) {
-        const double inv_norm = 1 / RenderedScene::Direction(view, x, y).norm();
-        const unsigned boxes = scene->BoxesAt(view, x, y);
-        // Depth and obliquity change little within a pixel: the band-limiting
-        // of the texture is worked out once per surface per pixel.
-        Float4 weights = {};
-        int weights_surface = -1;
-        double sum = 0;
-        for (int j = 0; j < s; ++j) {
-          const double sy = y + (j + 0.5) / s - 0.5;
-          for (int i = 0; i < s; ++i) {
-            const double sx = x + (i + 0.5) / s - 0.5;
-            const Vec3 dir = view.first + sx * view.per_x + sy * view.per_y;
-            const auto [t, surface] = scene->Intersect(view, dir, boxes);
-            if (surface >= 0 && surface != weights_surface) {
-              weights = scene->OctaveWeights(dir, t, surface, inv_norm);
-              weights_surface = surface;
-            }
-            sum += scene->Grey(view, dir, t, surface, weights);
-          }
-        }
-        const double grey = sum * inv_samples + options.noise_sigma * noise.Gaussian();
-        // Non-negative once clamped, so truncation after + 0.5 rounds.
-        row[x] = static_cast<std::uint8_t>(std::min(255.0, std::max(0.0, grey)) + 0.5);
-      }
-    }
+    scene->Render(frame, options.noise_sigma, options.supersampling,
+                  SubSeed(seed, 1000 + static_cast<std::uint64_t>(frame)), &image);
     sequence.images.push_back(image);
   }
   sequence.scene = std::move(scene);

@@ -20,8 +20,10 @@
 // point into it.)
 //
 // Then Mahamud's filter (§5.4): the last drop_last observations of every
-// track are dropped (KLT drifts before it loses a feature) and tracks
-// shorter than min_track_length are dropped.
+// track that was lost are dropped (KLT drifts before it loses a feature; a
+// track still followed in the last frame was not lost, and keeps its end, or
+// the last frame would lose every observation), then tracks shorter than
+// min_track_length.
 #pragma once
 
 #include <cstdint>
@@ -58,7 +60,7 @@ struct TrackerOptions {
   // frames, fitted to the matches, LK runs on the frame warped back.
   double max_unaligned_rotation_deg = 20.0;
   int min_track_length = 10;      // §5.4: drop shorter tracks (after drop_last)
-  int drop_last = 5;              // §5.4: drop the last observations of every track
+  int drop_last = 5;              // §5.4: drop the last observations of every lost track
 
   // After each frame: (frames done, features alive); false stops tracking,
   // which keeps what was tracked so far (Ctrl-C).
