@@ -1,5 +1,7 @@
 #include "ground_truth_option.h"
 
+#include <map>
+
 #include "psfm/eval/ground_truth.h"
 #include "psfm/io/cameras_format.h"
 #include "psfm/pipeline/report.h"
@@ -19,7 +21,24 @@ Result<GroundTruthInput> LoadGroundTruth(const std::string& cameras_path,
                                 " cameras for an input of " +
                                 std::to_string(validation.input_frames) + " frames");
   }
-  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+  // A file that names its images (Middlebury's) is matched by name when every
+  // frame has one there: tracks made in another order (psfm track --frames)
+  // still meet their cameras.
+  Result<std::vector<std::string>> names = io::ReadCameraNames(cameras_path);
+  if (!names.ok()) return names.status();
+  if (!names->empty()) {
+    std::map<std::string, std::size_t> by_name;
+    for (std::size_t i = 0; i < names->size(); ++i) by_name[(*names)[i]] = i;
+    bool all = true;
+    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) all = all && by_name.count(tracks.frame_info(f).name) > 0;
+    if (all) {
+      for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+        truth.cameras.push_back((*file_cameras)[by_name[tracks.frame_info(f).name]]);
+      }
+      truth.matched_by_name = true;
+    }
+  }
+  for (FrameIndex f = 0; f < tracks.num_frames() && !truth.matched_by_name; ++f) {
     const std::int64_t label = tracks.frame_info(f).label;
     if (label < 0 || label >= static_cast<std::int64_t>(file_cameras->size())) {
       return Status::InvalidInput(cameras_path + ": no camera for frame " + std::to_string(label) +

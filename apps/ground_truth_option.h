@@ -21,10 +21,13 @@ struct GroundTruthInput {
   std::string cameras_path, points_path;
   Cameras cameras;                // one per frame of the tracks, in their order
   std::optional<Points3> points;  // one column per track of the tracks
+  bool matched_by_name = false;   // the file named its images, and the frames were found by name
 };
 
 // Camera i of the file belongs to the input frame with label i (the frame's
-// position for the Oxford, matrix and psfm formats). InvalidInput, naming the
+// position for the Oxford, matrix and psfm formats), unless the file names
+// its images (Middlebury's calibration) and every frame's name is among
+// them: then by name. InvalidInput, naming the
 // file, when a frame's label has no camera there or the counts differ.
 Result<GroundTruthInput> LoadGroundTruth(const std::string& cameras_path,
                                          const std::string& points_path, const Tracks& tracks,

@@ -31,7 +31,7 @@ int RunTrack(const std::vector<std::string>&, std::ostream&, std::ostream& err) 
 int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   ArgParser parser("track", "INPUT --out TRACKS [options]  (INPUT: a folder of images or a video)");
   tracking::TrackerOptions options;
-  std::string output, format = "psfm", guide = ToString(options.guide), draw;
+  std::string output, format = "psfm", guide = ToString(options.guide), draw, frame_list;
   int draw_frame = -1;
   bool quiet = false, verbose = false;
   parser.AddString("out", &output, "TRACKS", "the track file to write");
@@ -53,6 +53,8 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
                    "RANSAC on the fundamental matrix: distance to the epipolar line (default 1)");
   parser.AddString("guide", &guide, "G",
                    "motion prediction for wide baselines: sift (default, SIFT matches) or none");
+  parser.AddString("frames", &frame_list, "LIST",
+                   "the folder's images in this order (one file name a line) instead of by name");
   parser.AddString("draw", &draw, "PNG", "also draw the kept tracks on a frame into this picture");
   parser.AddInt("draw-frame", &draw_frame, "K", "the frame --draw uses (default: the middle one)");
   parser.AddFlag("quiet", &quiet, "print only errors");
@@ -87,7 +89,11 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
     err << "psfm track: " << error << "\n";
     return kExitUsage;
   }
-  Result<tracking::ImageSequence> sequence = tracking::ImageSequence::Open(positional[0]);
+  auto open = [&]() {
+    return frame_list.empty() ? tracking::ImageSequence::Open(positional[0])
+                              : tracking::ImageSequence::OpenWithList(positional[0], frame_list);
+  };
+  Result<tracking::ImageSequence> sequence = open();
   if (!sequence.ok()) {
     err << "psfm track: " << sequence.status().ToString() << "\n";
     return kExitFailure;
@@ -138,7 +144,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   }
   if (!draw.empty()) {
     const int frame = draw_frame >= 0 ? draw_frame : summary.frames / 2;
-    Result<tracking::ImageSequence> again = tracking::ImageSequence::Open(positional[0]);
+    Result<tracking::ImageSequence> again = open();
     cv::Mat grey, colour;
     int f = -1;
     while (again.ok() && f < frame && again->Next(&grey, &colour)) ++f;

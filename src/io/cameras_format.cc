@@ -136,6 +136,22 @@ Result<Cameras> ReadCameras(const std::string& path) {
   return ParseCameras(*text, path);
 }
 
+Result<std::vector<std::string>> ReadCameraNames(const std::string& path) {
+  Result<std::string> text = ReadFileToString(path);
+  if (!text.ok()) return text.status();
+  Result<Cameras> cameras = ParseCameras(*text, path);
+  if (!cameras.ok()) return cameras.status();
+  std::vector<std::string> names;
+  LineCursor cursor(*text);
+  std::string_view line;
+  while (cursor.Next(&line)) {
+    const std::vector<std::string_view> fields = SplitFields(StripComment(line), true);
+    if (fields.size() == 22) names.emplace_back(fields[0]);
+  }
+  if (names.size() != cameras->size()) names.clear();
+  return names;
+}
+
 std::string FormatCameras(const Cameras& cameras, const std::string& comment) {
   std::string out;
   if (!comment.empty()) {

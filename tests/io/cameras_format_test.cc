@@ -112,6 +112,14 @@ TEST(CamerasFormat, ReadsMiddleburyCalibration) {
   Rt << 0, -1, 0, 1, 1, 0, 0, 2, 0, 0, 1, 4;
   EXPECT_TRUE((*cameras)[1].isApprox(K * Rt, 1e-15));
   EXPECT_DOUBLE_EQ((*cameras)[0](0, 3), 100 * 0.5 + 50 * 3);
+  const std::string path = testing::TempDir("middlebury") + "/par.txt";
+  ASSERT_TRUE(io::WriteStringToFile(path, text).ok());
+  const Result<std::vector<std::string>> names = io::ReadCameraNames(path);
+  ASSERT_TRUE(names.ok());
+  EXPECT_EQ(*names, (std::vector<std::string>{"a.png", "b.png"}));
+  const std::string plain = testing::TempDir("plain") + "/cams.txt";
+  ASSERT_TRUE(io::WriteStringToFile(plain, "1 2 3 4\n5 6 7 8\n9 10 11 12\n").ok());
+  EXPECT_TRUE(io::ReadCameraNames(plain)->empty());
   ExpectError("3\na.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n", "par.txt", "says 3 cameras, the file has 1");
   ExpectError("1\na.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 x\n", "par.txt:2:", "value 21 is not a finite number");
 }

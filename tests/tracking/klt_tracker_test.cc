@@ -190,6 +190,25 @@ TEST(KltTracker, FilterDropsLostTracksEndsThenShortTracks) {
   EXPECT_EQ(filtered.tracks_kept + filtered.tracks_too_short, all.tracks_kept);
 }
 
+TEST(KltTracker, FrameListGivesTheOrder) {
+  const std::string dir = testing::TempDir("klt_list");
+  ASSERT_TRUE(cv::imwrite(dir + "/a.png", cv::Mat(40, 50, CV_8UC1, cv::Scalar(10))));
+  ASSERT_TRUE(cv::imwrite(dir + "/b.png", cv::Mat(40, 50, CV_8UC1, cv::Scalar(20))));
+  ASSERT_TRUE(cv::imwrite(dir + "/c.png", cv::Mat(40, 50, CV_8UC1, cv::Scalar(30))));
+  { std::FILE* f = std::fopen((dir + "/order.txt").c_str(), "w"); std::fputs("# ring order\nc.png\n\n a.png \nb.png\n", f); std::fclose(f); }
+  Result<ImageSequence> s = ImageSequence::OpenWithList(dir, dir + "/order.txt");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  cv::Mat grey;
+  std::vector<int> values;
+  while (s->Next(&grey)) values.push_back(grey.at<unsigned char>(0, 0));
+  EXPECT_EQ(values, (std::vector<int>{30, 10, 20}));
+  EXPECT_EQ(s->frame_name(0), "c.png");
+  { std::FILE* f = std::fopen((dir + "/bad.txt").c_str(), "w"); std::fputs("a.png\nd.png\n", f); std::fclose(f); }
+  Result<ImageSequence> bad = ImageSequence::OpenWithList(dir, dir + "/bad.txt");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_THAT(bad.status().message(), ::testing::HasSubstr("bad.txt:2: no image"));
+}
+
 TEST(KltTracker, BadInputNamesTheFile) {
   const std::string empty = testing::TempDir("klt_empty");
   Result<ImageSequence> none = ImageSequence::Open(empty);

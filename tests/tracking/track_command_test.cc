@@ -1,6 +1,7 @@
 // `psfm track` end to end: a ray-cast sequence to a track file that
 // `psfm info` and `psfm reconstruct` read, its picture, and usage errors.
 #include <filesystem>
+#include <iostream>
 #include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
@@ -27,7 +28,8 @@ Output RunCli(const std::vector<std::string>& args) {
   return {code, out.str(), err.str()};
 }
 
-TEST(TrackCommand, TracksThatReconstructToSubpixelError) {
+// Images -> tracks -> reconstruction within 1 px and the true cameras within 5 %.
+TEST(TrackCommand, TracksReconstructToTheTrueCameras) {
   testing::RenderedSequenceOptions render;
   render.num_frames = 8;
   render.width = 320;
@@ -60,6 +62,27 @@ TEST(TrackCommand, TracksThatReconstructToSubpixelError) {
   const Result<io::Json> report = io::Json::Parse(*text);
   ASSERT_TRUE(report.ok());
   EXPECT_LT(report->at("final").at("normalized_cost_px").as_number(), 0.5);
+
+  // The true cameras as Middlebury writes them (K = I, [R | t] = P), listed
+  // in reverse: --ground-truth finds each frame's camera by its image name.
+  std::ostringstream par;
+  par.precision(17);
+  par << truth.cameras.size() << "\n";
+  for (std::size_t k = truth.cameras.size(); k-- > 0;) {
+    const Mat34& P = truth.cameras[k];
+    par << 100 + k << ".png 1 0 0 0 1 0 0 0 1";
+    for (int r = 0; r < 3; ++r) par << " " << P(r, 0) << " " << P(r, 1) << " " << P(r, 2);
+    par << " " << P(0, 3) << " " << P(1, 3) << " " << P(2, 3) << "\n";
+  }
+  ASSERT_TRUE(io::WriteStringToFile(dir + "/par.txt", par.str()).ok());
+  r = RunCli({"reconstruct", tracks, "--quiet", "--ground-truth", dir + "/par.txt", "--out", dir + "/gt"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  text = io::ReadFileToString(dir + "/gt/report.json");
+  const Result<io::Json> gt = io::Json::Parse(*text);
+  ASSERT_TRUE(gt.ok());
+  const double centre_error = gt->at("ground_truth").at("camera_centre_error_rel").as_number();
+  std::cout << "camera centre error after the 4 x 4 alignment: " << centre_error << "\n";
+  EXPECT_LT(centre_error, 0.05);
 }
 
 TEST(TrackCommand, UsageErrors) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
+#include <fstream>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -50,6 +51,34 @@ Result<ImageSequence> ImageSequence::Open(const std::string& path) {
   if (!s.video_->isOpened()) {
     return Status::IoError(path + ": neither a folder of images nor a video OpenCV can open");
   }
+  return s;
+}
+
+Result<ImageSequence> ImageSequence::OpenWithList(const std::string& folder, const std::string& list) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) return Status::IoError(folder + ": not a folder (a frame list needs one)");
+  std::ifstream in(list);
+  if (!in) return Status::IoError(list + ": cannot open the frame list");
+  ImageSequence s;
+  s.path_ = folder;
+  std::string line;
+  long long number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const std::size_t hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    const std::size_t first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos) continue;
+    const std::size_t last = line.find_last_not_of(" \t\r");
+    const std::string name = line.substr(first, last - first + 1);
+    const fs::path file = fs::path(folder) / name;
+    if (!fs::is_regular_file(file, ec)) {
+      return Status::InvalidInput(LocatedMessage(list, number, "no image " + file.string()));
+    }
+    s.files_.push_back(file.string());
+  }
+  if (s.files_.empty()) return Status::InvalidInput(list + ": the frame list names no image");
   return s;
 }
 

@@ -12,6 +12,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "psfm/core/status.h"
 #include "psfm/core/types.h"
@@ -23,6 +24,9 @@ namespace psfm::io {
 // camera at all.
 Result<Cameras> ParseCameras(std::string_view text, const std::string& source);
 Result<Cameras> ReadCameras(const std::string& path);
+// The image names of a file that gives them (Middlebury's), in the file's
+// order; empty for the plain format, whose cameras are numbered by frame.
+Result<std::vector<std::string>> ReadCameraNames(const std::string& path);
 
 // The comment (any number of lines) goes first, each line behind "# "; values
 // in their shortest round-trip form, so that reading the text back gives the

@@ -89,10 +89,6 @@ constexpr Float4 kSharpLane = {kOctaves[0].sharp, kOctaves[1].sharp, kOctaves[2]
 constexpr int kTableBits = 8;
 constexpr int kTableSize = 1 << kTableBits;  // lattice values repeat after this many cells
 constexpr int kTableMask = kTableSize - 1;
-// Keeps lattice coordinates positive for any point of the scene, so that a
-// truncating conversion is a floor: the scene spans less than 100 units, i.e.
-// fewer than 100 / 0.045 cells.
-constexpr float kLatticeShift = 4096;
 
 // ---- Geometry --------------------------------------------------------------
 
@@ -115,7 +111,7 @@ constexpr std::array<Rect, 2> kRects = {{
 }};
 constexpr std::array<Box, 3> kBoxes = {{
     {{-1, -1, -1}, {1, 1, 1}},
-    {{-3.3, -1, -2.8}, {-2.1, 0.5, -1.6}},  // behind, left: the first box hides part of it
+    {{-3.3, -1, -2.8}, {-2.1, 0.5, -1.6}},  // behind, left: hidden by the first as the camera orbits
     {{1.2, -1, 1.1}, {2.0, -0.2, 1.9}},     // in front, right
 }};
 // Surfaces: the rectangles, then 6 faces per box (2 * axis + 1 for the face
@@ -313,8 +309,8 @@ RenderedScene::RenderedScene(const RenderedSequenceOptions& options, std::uint64
     const double cosine = normal_sign * light[normal_axis];
     s.shade = static_cast<float>(0.55 + 0.45 * std::max(0.0, cosine));
     for (int k = 0; k < 4; ++k) {
-      s.offset_u[k] = kLatticeShift + static_cast<float>(texture_stream.Uniform()) * kTableSize;
-      s.offset_v[k] = kLatticeShift + static_cast<float>(texture_stream.Uniform()) * kTableSize;
+      s.offset_u[k] = static_cast<float>(texture_stream.Uniform()) * kTableSize;
+      s.offset_v[k] = static_cast<float>(texture_stream.Uniform()) * kTableSize;
     }
     return s;
   };
@@ -394,7 +390,12 @@ double RenderedScene::Grey(const View& view, const double dir[3], const Hit& hit
   const float u = static_cast<float>(view.centre[s.u_axis] + hit.t * dir[s.u_axis]);
   const float v = static_cast<float>(view.centre[s.v_axis] + hit.t * dir[s.v_axis]);
   const Float4 x = u * kInvCell + s.offset_u, y = v * kInvCell + s.offset_v;
-  const Int4 ix = __builtin_convertvector(x, Int4), iy = __builtin_convertvector(y, Int4);
+  // Floor: truncation, less one where it rounded a negative value up (a true
+  // comparison is -1). Small lattice coordinates keep float precision: a
+  // large shift to make them positive would quantize the coarse octave.
+  Int4 ix = __builtin_convertvector(x, Int4), iy = __builtin_convertvector(y, Int4);
+  ix += __builtin_convertvector(ix, Float4) > x;
+  iy += __builtin_convertvector(iy, Float4) > y;
   Float4 fx = x - __builtin_convertvector(ix, Float4);
   Float4 fy = y - __builtin_convertvector(iy, Float4);
   fx = fx * fx * (3 - 2 * fx);
@@ -463,16 +464,16 @@ void RenderedScene::Render(int frame, double noise_sigma, int supersampling,
 
 bool RenderedSequence::BackProject(int frame, double x, double y, Vec3* X) const {
   double dir[3];
-  const Hit hit = scene->Cast(frame, x, y, dir);
+  const Hit hit = scene_->Cast(frame, x, y, dir);
   if (hit.surface < 0) return false;
-  const View& v = scene->view(frame);
+  const View& v = scene_->view(frame);
   for (int a = 0; a < 3; ++a) (*X)[a] = v.centre[a] + hit.t * dir[a];
   return true;
 }
 
 int RenderedSequence::SurfaceAt(int frame, double x, double y) const {
   double dir[3];
-  return scene->Cast(frame, x, y, dir).surface;
+  return scene_->Cast(frame, x, y, dir).surface;
 }
 
 bool RenderedSequence::OnOneSurface(int frame, double x, double y, double radius) const {
@@ -525,7 +526,7 @@ RenderedSequence RenderSequence(const RenderedSequenceOptions& options, std::uin
                   SubSeed(seed, 1000 + static_cast<std::uint64_t>(frame)), &image);
     sequence.images.push_back(image);
   }
-  sequence.scene = std::move(scene);
+  sequence.scene_ = std::move(scene);
   return sequence;
 }
 

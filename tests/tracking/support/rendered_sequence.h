@@ -3,47 +3,57 @@
 // factorizations) can be tested for accuracy against ground truth without
 // shipping image data.
 //
-// Scene (world units, y up): a 2 x 2 x 2 box centred at the origin, a tall box
-// behind it on the left (partly hidden by the first in some views) and a small
-// box in front on the right, all standing on a ground plane y = -1, with a
-// back wall z = -8 behind them. The top edge of the wall is low enough that a
-// strip of background (constant grey, no surface) shows at the top of the
-// image. The boxes at different depths make the scene far from planar, so
-// fundamental-matrix estimation is not degenerate.
+// Scene (world units, y up): a 2 x 2 x 2 box centred at the origin, a taller
+// box behind it on the left (the central box hides more of it as the camera
+// orbits) and a small box in front on the right, all standing on a ground
+// plane y = -1, with a back wall z = -8 behind them. The wall's top edge
+// (y = 1.8) is low enough that a strip of background (constant grey 96, no
+// surface) shows at the top of the image. The boxes at different depths keep
+// the scene far from planar, so fundamental-matrix estimation is not
+// degenerate.
 //
 // Texture: every surface carries a procedural grey texture of its own surface
-// coordinates (u, v) (sums of value noise at several scales, one of them with
-// sharpened transitions so that it looks like tiles with soft edges), drawn
-// from the seed. It is evaluated continuously, so every point has the same
-// grey level in every frame (up to the noise), and is band-limited per
-// sample: a scale finer than about two pixels at the sample's depth and
-// obliquity is faded out to its mean instead of aliasing. The fading depends
-// on the view, but for the default orbit the depths change little from frame
-// to frame. A constant per-face Lambert factor makes the faces of a box differ
-// in brightness. Each pixel is the box-filtered mean of supersampling^2 rays,
-// plus gaussian noise, rounded and clamped to 8 bits.
+// coordinates (u, v): value noise at four scales (0.8, 0.25, 0.1 and 0.045
+// units; at the boxes' depth 1 unit is about 100 px), the 0.25 one with
+// steepened transitions so that it looks like tiles with soft edges, drawn
+// from the seed. It is a fixed, continuous (C1) function on each surface, so a
+// scene point has the same grey level in every frame up to the noise and the
+// pixel sampling (brightness constancy holds). It is band-limited for the
+// first camera: a scale finer than about 2 px there (the far wall and ground)
+// is faded out to its mean rather than left to alias. A constant Lambert
+// factor per face makes the faces of a box differ in brightness. A pixel is
+// the box-filtered mean of supersampling^2 rays on a regular grid, plus
+// gaussian noise, rounded and clamped to 8 bits.
 //
 // Cameras: K = [f 0 cx; 0 f cy; 0 0 1] with cx = (width - 1) / 2,
 // cy = (height - 1) / 2, i.e. psfm's pixel convention (docs/conventions.md):
 // x = column, y = row downward, the centre of the top-left pixel at (0, 0).
 // Frame f looks at the origin from `distance` at 20 degrees elevation and at
 // azimuth f * degrees_per_frame about the world y axis, starting on the +z
-// axis; increasing azimuth moves the camera towards +x. P_f = K [R_f | t_f],
+// axis; a growing azimuth moves the camera towards +x. P_f = K [R_f | t_f],
 // R_f a proper rotation, points in front at positive depth. With the defaults
-// (12 frames, 22 degrees of orbit in all) every object stays in view.
+// (12 frames, 22 degrees of orbit in all) all three boxes stay in view.
 //
 // What a test writer must know:
 // - Ground truth for a feature at (x, y) in frame a: BackProject(a, x, y, &X),
-//   project X with cameras[b]; it is visible in b only if BackProject in b at
-//   the projection gives X back (otherwise it is occluded there).
-// - Tracking windows that straddle an occlusion edge (box against wall or
-//   ground, box against box) or a box's convex edge see two surfaces moving
-//   differently; OnOneSurface() says whether a window sees one surface only.
-// - The outer border of the ground and the wall's top edge against the
-//   background are real 3D edges but not textured corners; the background
-//   strip itself has no texture (only noise).
+//   then project X with cameras[b]. It is visible in b only if BackProject in
+//   b at that projection gives X back; otherwise it is occluded there (the
+//   left box disappears behind the central one, the front box passes in front
+//   of it).
+// - A tracking window that straddles an occlusion edge (box against wall,
+//   ground or another box) sees two surfaces moving differently, and one on a
+//   box's convex edge sees two planes; OnOneSurface() says whether a window
+//   sees a single surface. At radius 7 about 80% of the goodFeaturesToTrack
+//   corners do.
+// - The background strip has no texture; the wall's top edge against it and
+//   the ground-wall junction are real 3D edges with no corners of their own.
+// - Surface indices (SurfaceAt): 0 ground, 1 back wall, then for box b
+//   (0 central, 1 left behind, 2 front right) 2 + 6 b + 2 axis + (1 if the
+//   face's normal is +axis), axis 0 = x, 1 = y, 2 = z; -1 background.
 // - Determinism: the same options and seed give the same images, bit for bit
-//   given the same libm (own generator and Box-Muller, no std distributions).
+//   given the same libm (own generator and Box-Muller, no std distributions);
+//   the textures do not depend on the noise or on the number of frames.
+// - Needs GCC or Clang (vector extensions) and OpenCV core.
 #pragma once
 
 #include <cstdint>
@@ -74,22 +84,27 @@ struct RenderedSequence {
 
   // The first surface point hit by the ray of `frame` through the (sub-pixel)
   // image position (x, y), in world coordinates; false for the background.
+  // Throws psfm::UsageError for a frame out of range.
   bool BackProject(int frame, double x, double y, Vec3* X) const;
 
-  // Which surface that ray hits first: an index into the scene's surfaces (a
-  // plane or one face of a box), or -1 for the background.
+  // Which surface that ray hits first (the numbering is in the header
+  // comment), or -1 for the background.
   int SurfaceAt(int frame, double x, double y) const;
 
-  // Whether every ray of `frame` within the square [x - radius, x + radius] x
-  // [y - radius, y + radius] (sampled every pixel, corners included) hits the
-  // same surface: the window sees no occlusion edge, box edge or background.
+  // Whether every ray of `frame` on a grid of step at most one pixel over the
+  // square [x - radius, x + radius] x [y - radius, y + radius] (its border
+  // included) hits the same surface: the window sees no occlusion edge, box
+  // edge or background.
   bool OnOneSurface(int frame, double x, double y, double radius) const;
 
-  std::shared_ptr<const RenderedScene> scene;  // shared: copies are cheap
+ private:
+  friend RenderedSequence RenderSequence(const RenderedSequenceOptions&, std::uint64_t);
+  std::shared_ptr<const RenderedScene> scene_;  // shared: copies are cheap
 };
 
-// Throws psfm::UsageError for options out of range (non-positive sizes, focal
-// length or supersampling, a distance that puts the camera inside the scene).
+// Throws psfm::UsageError for options out of range: no frames, non-positive
+// sizes, focal length or supersampling, negative noise, or a distance below 3
+// (the camera could then be inside a box).
 RenderedSequence RenderSequence(const RenderedSequenceOptions& options, std::uint64_t seed);
 
 }  // namespace psfm::testing

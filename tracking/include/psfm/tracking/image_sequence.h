@@ -25,6 +25,11 @@ class ImageSequence {
   // ppm, pgm, pbm, bmp, tif, tiff, webp; any case), sorted by name. Anything
   // else: opened as a video. IoError when neither gives a frame.
   static Result<ImageSequence> Open(const std::string& path);
+  // A folder's images in the order a list file gives: one file name per
+  // line (relative to the folder; '#' comments and blank lines skipped), for
+  // views whose names do not follow the camera path (Middlebury's templeRing).
+  // InvalidInput naming the list's line for a file that is not there.
+  static Result<ImageSequence> OpenWithList(const std::string& folder, const std::string& list);
 
   // Reads the next frame (grey) into *grey and, when given, the original (3
   // channels) into *colour; false at the end, or on error with status() set.
