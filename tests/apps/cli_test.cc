@@ -13,6 +13,7 @@
 #include "psfm/io/psfm_format.h"
 #include "psfm/io/text_input.h"
 #include "psfm/synthetic/scenes.h"
+#include "support/run_cli.h"
 #include "support/test_support.h"
 
 namespace psfm::cli {
@@ -20,16 +21,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-struct Output {
-  int code;
-  std::string out, err;
-};
-
-Output RunCli(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int code = Run(args, out, err);
-  return {code, out.str(), err.str()};
-}
+using Output = testing::CliOutput;
+using testing::RunCli;
 
 io::Json ReadJson(const std::string& path) {
   Result<std::string> text = io::ReadFileToString(path);

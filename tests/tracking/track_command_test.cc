@@ -9,6 +9,7 @@
 #include "cli.h"
 #include "psfm/io/json.h"
 #include "psfm/io/text_input.h"
+#include "support/run_cli.h"
 #include "support/test_support.h"
 #include "tracking/support/rendered_sequence.h"
 
@@ -17,16 +18,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-struct Output {
-  int code;
-  std::string out, err;
-};
-
-Output RunCli(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  const int code = Run(args, out, err);
-  return {code, out.str(), err.str()};
-}
+using Output = testing::CliOutput;
+using testing::RunCli;
 
 // Images -> tracks -> reconstruction within 1 px and the true cameras within 5 %.
 TEST(TrackCommand, TracksReconstructToTheTrueCameras) {
