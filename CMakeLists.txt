@@ -13,6 +13,13 @@ option(PSFM_BUILD_APPS "Build the psfm command line" ON)
 option(PSFM_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
 option(PSFM_BUILD_TRACKING "Build the OpenCV tracking front end (psfm track) when OpenCV is found" ON)
 option(PSFM_WERROR "Treat warnings in psfm's own code as errors" OFF)
+option(PSFM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(PSFM_SANITIZE)
+  # Every target, tests and benchmarks included; UB is fatal so that ctest sees it.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 set(PSFM_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Folder of the large real data sets (tests that need it skip when it is absent)")
 
