@@ -49,6 +49,8 @@ add_test(NAME package_consumer
     -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/package_consumer
     -DCMAKE_GENERATOR=${CMAKE_GENERATOR}
+    # A sanitized psfm needs the sanitizers' runtime in whatever links it.
+    "-DCONSUMER_LINKER_FLAGS=$<$<BOOL:${PSFM_SANITIZE}>:-fsanitize=address,undefined>"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(package_consumer PROPERTIES TIMEOUT 900)
 
