@@ -3,7 +3,6 @@
 // (PSFM_HAVE_TRACKING); otherwise the command says so.
 #include <chrono>
 #include <iomanip>
-#include <iostream>
 
 #include "args.h"
 #include "cli.h"
