@@ -992,7 +992,6 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       lm.parameter_tolerance = options.parameter_tolerance;
       lm.initial_trust_region_radius = initial_radius;
       lm.max_trust_region_radius = max_radius;
-      bool stopped = false;
       lm.callback = [&](int iteration, double cost) {
         IterationRecord r;
         r.iteration = iteration;
@@ -1000,8 +999,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
         if (options.record_normalized_cost) state.Errors(&r);
         r.time_s = Seconds(start);
         summary.history.push_back(r);
-        stopped = options.callback && options.callback(r) == CallbackReturn::kStop;
-        return !stopped;
+        return !(options.callback && options.callback(r) == CallbackReturn::kStop);
       };
       const ba_internal::SchurLmSummary lm_summary =
           ba_internal::SolveSchurLevenbergMarquardt(lm, &own_problem);

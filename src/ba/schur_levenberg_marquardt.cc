@@ -272,7 +272,6 @@ class SchurSystem {
   // Damping λ diag(JᵀJ) (clamped) on the free slots; the padded slots get an
   // identity so that they decouple and stay zero.
   void SetDamping(double lambda) {
-    lambda_ = lambda;
     U_damping_.resize(F_);
     for (FrameIndex f = 0; f < F_; ++f) {
       const int K = static_cast<int>(problem_.free_entries[f].size());
@@ -524,7 +523,6 @@ class SchurSystem {
   AlignedVector<Vec3> gp_;
   AlignedVector<Mat4> G_;
   AlignedVector<Mat4x3> B_;
-  double lambda_ = 0.0;
 
   Eigen::MatrixXd Z_;
   Mat16 coarse_ = Mat16::Zero();
