@@ -74,7 +74,7 @@ Accuracy Measure(const Tracks& tracks, const testing::RenderedSequence& truth) {
   return a;
 }
 
-TEST(KltTracker, FollowsTheTrueProjectionsToATenthOfAPixel) {
+TEST(KltTracker, StepsLandWithinATenthOfAPixelAndTracksDriftLittle) {
   testing::RenderedSequenceOptions render;
   render.num_frames = 10;
   const testing::RenderedSequence truth = testing::RenderSequence(render, 1);
