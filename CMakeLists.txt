@@ -14,6 +14,7 @@ option(PSFM_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
 option(PSFM_BUILD_TRACKING "Build the OpenCV tracking front end (psfm track) when OpenCV is found" ON)
 option(PSFM_WERROR "Treat warnings in psfm's own code as errors" OFF)
 option(PSFM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(PSFM_BUILD_FUZZERS "Build the readers' libFuzzer targets (clang; scripts/fuzz)" OFF)
 if(PSFM_SANITIZE)
   # Every target, tests and benchmarks included; UB is fatal so that ctest sees it.
   # -O1 (after the build type's -O3, so it wins): instrumented code compiles 3x
@@ -74,6 +75,9 @@ if(PSFM_BUILD_TESTS)
 endif()
 if(PSFM_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(PSFM_BUILD_TESTS OR PSFM_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 # ---- install and package ---------------------------------------------------

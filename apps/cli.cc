@@ -16,6 +16,7 @@
 #include "psfm/io/cameras_format.h"
 #include "psfm/io/colmap_writer.h"
 #include "psfm/io/json.h"
+#include "psfm/io/number_format.h"
 #include "psfm/io/ply_writer.h"
 #include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
@@ -96,6 +97,22 @@ std::optional<LoadedInput> Load(const std::string& path, const InputOptions& opt
   loaded.raw = std::move(raw).value();
   loaded.tracks = std::move(tracks).value();
   return loaded;
+}
+
+// outliers.txt: every observation --remove-outliers took out, by the labels
+// of the input, so that a script can look them up in its own track file.
+Status WriteRemovedObservations(const std::string& path, const Tracks& tracks,
+                                const std::vector<std::int64_t>& removed) {
+  std::string text =
+      "# observations psfm reconstruct --remove-outliers removed (report.json's outliers)\n"
+      "# FRAME_LABEL TRACK_LABEL X Y\n";
+  for (std::int64_t k : removed) {
+    const Observation& o = tracks.observation(k);
+    text += std::to_string(tracks.frame_info(o.frame).label) + " " +
+            std::to_string(tracks.track_label(o.track)) + " " + io::FormatDouble(o.x) + " " +
+            io::FormatDouble(o.y) + "\n";
+  }
+  return io::WriteStringToFile(path, text);
 }
 
 std::string Percent(double fraction) {
@@ -234,6 +251,14 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("loss", &loss, "L", "bundle adjustment robust loss: none (default), huber or cauchy");
   parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
                    "scale of the robust loss, pixels of reprojection error (default 1)");
+  parser.AddFlag("remove-outliers", &options.outliers.remove,
+                 "find gross outliers (wrong matches, jumping tracks) from a robust fit "
+                 "(--loss, cauchy when none), remove them and refine on the rest; report.json's "
+                 "outliers says what went");
+  parser.AddDouble("outlier-threshold", &options.outliers.threshold_px, "PX",
+                   "with --remove-outliers: reprojection error above which an observation is an "
+                   "outlier (default 0: 4 times the noise level estimated from the errors, at "
+                   "least 1 px)");
   std::string linear_solver = ToString(options.bundle_adjustment.linear_solver);
   parser.AddString("linear-solver", &linear_solver, "S",
                    "bundle adjustment linear solver: auto (default: by the problem's size and "
@@ -415,6 +440,14 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                             ": the result is that stage's best iterate, later stages did not run"});
   }
 
+  // The tracks the result was fitted to: without the outliers it removed.
+  Tracks fitted_tracks;
+  if (!reconstruction.removed_observations.empty()) {
+    std::vector<std::int64_t> removed = reconstruction.removed_observations;
+    fitted_tracks = RemoveObservations(loaded->tracks, &removed);
+  }
+  const Tracks& fitted = reconstruction.removed_observations.empty() ? loaded->tracks : fitted_tracks;
+
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec) {
@@ -443,7 +476,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
         t.push_back(c.t);
       }
       io::ColmapWriteSummary written;
-      if (Status s = io::WriteColmapModel(colmap_dir, loaded->tracks, K, R, t,
+      if (Status s = io::WriteColmapModel(colmap_dir, fitted, K, R, t,
                                           reconstruction.metric.points, &written);
           !s.ok()) {
         err << "psfm: " << s.message() << "\n";
@@ -470,7 +503,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitFailure;
   }
   std::vector<std::string> pictures;
-  if (Status s = WriteReconstructionPictures(out_dir, loaded->tracks, summary, reconstruction,
+  if (Status s = WriteReconstructionPictures(out_dir, fitted, summary, reconstruction,
                                              &pictures);
       !s.ok()) {
     err << "psfm: " << s.message() << "\n";
@@ -486,6 +519,15 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
       !s.ok()) {
     err << "psfm: " << s.message() << "\n";
     return kExitFailure;
+  }
+  const std::string outliers_path = (std::filesystem::path(out_dir) / "outliers.txt").string();
+  if (summary.has_outliers) {
+    if (Status s = WriteRemovedObservations(outliers_path, loaded->tracks,
+                                            reconstruction.removed_observations);
+        !s.ok()) {
+      err << "psfm: " << s.message() << "\n";
+      return kExitFailure;
+    }
   }
   io::PlyWriteSummary ply;
   io::PlyExtras ply_extras;
@@ -525,6 +567,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     out << ")";
     for (const std::string& picture : pictures) out << ", " << picture;
     if (!colmap_note.empty()) out << ", " << colmap_note;
+    if (summary.has_outliers) out << ", " << outliers_path;
     out << "\n";
     if (summary.has_metric) {
       // Its first line: the warnings are printed with the others above.

@@ -26,9 +26,11 @@ Result<Cameras> ParseMiddleburyCameras(std::string_view text, const std::string&
     if (fields.empty()) continue;
     const long long n = cursor.line_number();
     if (expected < 0) {
+      // An integer, also when written as a double ("47.0"); huge values are
+      // refused before the conversion, which would be undefined behaviour.
       double count = 0;
-      if (fields.size() != 1 || !ParseDouble(fields[0], &count) || count < 1 ||
-          count != std::floor(count)) {
+      if (fields.size() != 1 || !ParseDouble(fields[0], &count) || !(count >= 1) ||
+          count > 1e15 || count != std::floor(count)) {
         return Status::InvalidInput(LocatedMessage(source, n, "expected the number of cameras"));
       }
       expected = static_cast<long long>(count);

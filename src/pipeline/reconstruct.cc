@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <sstream>
 
@@ -41,6 +42,7 @@ bool ReconstructionOptions::Check(std::string* why) const {
   }
   std::string ba_why;
   if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
+  if (!outliers.Check(&ba_why)) return fail(ba_why);
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }
@@ -57,6 +59,10 @@ std::string ReconstructionSummary::BriefReport() const {
       << final_stats.mean_px << " px, max " << final_stats.max_px << " px over "
       << final_stats.count << " observations";
   if (has_resected_stats) out << " (resected cameras: mean " << resected_stats.mean_px << " px)";
+  if (has_outliers) {
+    out << "; " << outliers.observations_removed << " outlier observations removed";
+    if (outliers.tracks_removed > 0) out << " (" << outliers.tracks_removed << " tracks with them)";
+  }
   out << ", " << total_time_s << " s";
   return out.str();
 }
@@ -246,6 +252,103 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
   return stage;
 }
 
+// ReconstructionOptions::outliers: detection on the current fit, removal, and
+// bundle adjustment of what is left ("inlier_refinement"), until a detection
+// finds nothing. *inliers becomes the tracks the result is fitted to.
+void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks& tracks,
+                             Reconstruction* reconstruction, ReconstructionSummary* summary,
+                             Tracks* inliers) {
+  summary->has_outliers = true;
+  OutlierSummary& out = summary->outliers;
+  std::vector<std::int64_t>& removed = reconstruction->removed_observations;
+  *inliers = tracks;
+  std::vector<char> frame_warned(static_cast<std::size_t>(tracks.num_frames()), 0);
+  for (int round = 0; round < options.outliers.max_rounds; ++round) {
+    OutlierDetection detection =
+        DetectOutliers(options.outliers, *inliers, reconstruction->cameras, reconstruction->points);
+    if (RetriangulateDisputedTracks(*inliers, reconstruction->cameras, detection,
+                                    &reconstruction->points) > 0) {
+      const double threshold = detection.threshold_px;  // the noise level is the fit's
+      OutlierOptions fixed = options.outliers;
+      fixed.threshold_px = threshold;
+      const double sigma = detection.sigma_px;
+      detection = DetectOutliers(fixed, *inliers, reconstruction->cameras, reconstruction->points);
+      detection.sigma_px = sigma;
+    }
+    if (round == 0) {
+      out.sigma_px = detection.sigma_px;
+      out.threshold_px = detection.threshold_px;
+    }
+    for (FrameIndex f : detection.frames_kept) {
+      if (frame_warned[f]) continue;
+      frame_warned[f] = 1;
+      out.frames_kept.push_back(f);
+      summary->warnings.push_back(
+          {"outliers_kept", "frame " + std::to_string(f) + " would keep fewer than " +
+                                std::to_string(options.outliers.min_frame_observations) +
+                                " observations without its outliers: they stay"});
+    }
+    if (detection.observations.empty()) break;
+    ++out.rounds;
+    // Indices of *inliers are those of `tracks` minus the removed ones, in order.
+    std::vector<std::int64_t> original;
+    original.reserve(static_cast<std::size_t>(inliers->num_observations()));
+    {
+      std::size_t r = 0;
+      for (std::int64_t k = 0; k < tracks.num_observations(); ++k) {
+        if (r < removed.size() && removed[r] == k) {
+          ++r;
+        } else {
+          original.push_back(k);
+        }
+      }
+    }
+    const std::vector<double> errors =
+        ReprojectionErrors(*inliers, reconstruction->cameras, reconstruction->points);
+    for (std::int64_t k : detection.observations) {
+      const Observation& o = inliers->observation(k);
+      if (static_cast<int>(out.listed.size()) < options.outliers.max_listed) {
+        std::ostringstream item;
+        item << "frame " << o.frame << ", track " << o.track << " (label "
+             << tracks.track_label(o.track) << "): " << std::fixed << std::setprecision(1)
+             << errors[static_cast<std::size_t>(k)] << " px";
+        out.listed.push_back(item.str());
+      }
+      removed.push_back(original[static_cast<std::size_t>(k)]);
+    }
+    out.observations_removed += static_cast<std::int64_t>(detection.observations.size());
+    std::sort(removed.begin(), removed.end());
+    *inliers = RemoveObservations(tracks, &removed);
+
+    ReconstructionOptions refine = options;  // the user's loss: L2 unless chosen
+    StageSummary stage =
+        RunStage(refine, "bundle_adjustment", *inliers, reconstruction, &summary->warnings);
+    stage.name = "inlier_refinement";
+    std::ostringstream what;
+    what << detection.observations.size() << " outliers removed (error above " << std::fixed
+         << std::setprecision(2) << detection.threshold_px << " px)";
+    if (!stage.message.empty()) what << "; " << stage.message;
+    stage.message = what.str();
+    stage.stats = ReprojectionStats(*inliers, reconstruction->cameras, reconstruction->points);
+    const bool stop = stage.termination == Termination::kUserStopped ||
+                      stage.termination == Termination::kFailed;
+    summary->stages.push_back(std::move(stage));
+    if (stop) break;
+  }
+  out.observations_orphaned =
+      static_cast<std::int64_t>(removed.size()) - out.observations_removed;
+  std::vector<char> affected(static_cast<std::size_t>(tracks.num_tracks()), 0);
+  for (std::int64_t k : removed) affected[tracks.observation(k).track] = 1;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+    if (!affected[t]) continue;
+    ++out.tracks_affected;
+    if (inliers->track_length(t) == 0) {
+      ++out.tracks_removed;
+      reconstruction->points.col(t).setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
+  }
+}
+
 }  // namespace
 
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
@@ -296,6 +399,15 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   // The lowest normalized cost so far: where bundle adjustment starts. The
   // bilinear E is algebraic and can end above a start that already minimized
   // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
+  // Outliers are removed from a robust fit: Cauchy unless a loss was chosen.
+  ReconstructionOptions run = options;
+  if (options.outliers.remove && run.bundle_adjustment.loss == RobustLoss::kNone) {
+    run.bundle_adjustment.loss = RobustLoss::kCauchy;
+  }
+  if (options.outliers.remove) {
+    summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
+                     " loss, then inlier refinement)";
+  }
   Reconstruction best;
   double best_cost = std::numeric_limits<double>::infinity();
   std::string best_stage;
@@ -306,7 +418,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       *reconstruction = best;
       started_from = best_stage;
     }
-    StageSummary stage = RunStage(options, method, tracks, reconstruction, &summary.warnings);
+    StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings);
     stage.start = started_from;
     if (stage.termination == Termination::kFailed) {
       summary.stages.push_back(stage);
@@ -324,14 +436,27 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     if (stage.termination == Termination::kUserStopped) break;
   }
 
-  const bool stopped = summary.stages.back().termination == Termination::kUserStopped;
+  bool stopped = summary.stages.back().termination == Termination::kUserStopped;
+  // The tracks the result is fitted to: all of them, or the inliers.
+  Tracks inlier_tracks;
+  const Tracks* fitted = &tracks;
+  if (options.outliers.remove && !stopped) {
+    RemoveOutliersAndRefine(options, tracks, reconstruction, &summary, &inlier_tracks);
+    fitted = &inlier_tracks;
+    if (summary.stages.back().termination == Termination::kFailed) {
+      summary.message = summary.stages.back().message;
+      summary.total_time_s = Seconds(start);
+      return summary;
+    }
+    stopped = summary.stages.back().termination == Termination::kUserStopped;
+  }
   if (options.metric && !stopped) {
     if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");
     MetricUpgradeOptions m = options.metric_upgrade;
     m.num_threads = options.num_threads;
     m.callback = options.callback;
     MetricReconstruction metric;
-    summary.metric = UpgradeToMetric(m, tracks, reconstruction->cameras, reconstruction->points, &metric);
+    summary.metric = UpgradeToMetric(m, *fitted, reconstruction->cameras, reconstruction->points, &metric);
     summary.has_metric = true;
     summary.warnings.insert(summary.warnings.end(), summary.metric.warnings.begin(),
                             summary.metric.warnings.end());
@@ -353,13 +478,13 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       }
       reconstruction->metric = std::move(metric);
       reconstruction->is_metric = true;
-      stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+      stage.stats = ReprojectionStats(*fitted, reconstruction->cameras, reconstruction->points);
       summary.stages.push_back(stage);
     }
   }
 
   summary.final_stats = summary.stages.back().stats;
-  Result<ErrorStats> resected = ResectedReprojectionStats(tracks, reconstruction->points);
+  Result<ErrorStats> resected = ResectedReprojectionStats(*fitted, reconstruction->points);
   if (resected.ok()) {
     summary.resected_stats = *resected;
     summary.has_resected_stats = true;

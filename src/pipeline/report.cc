@@ -115,6 +115,24 @@ io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconst
   return json;
 }
 
+io::Json OutliersJson(const OutlierSummary& o) {
+  io::Json json = io::Json::MakeObject();
+  json["rounds"] = o.rounds;
+  json["sigma_px"] = o.sigma_px;
+  json["threshold_px"] = o.threshold_px;
+  json["observations_removed"] = o.observations_removed;
+  json["observations_orphaned"] = o.observations_orphaned;
+  json["tracks_affected"] = o.tracks_affected;
+  json["tracks_removed"] = o.tracks_removed;
+  io::Json frames = io::Json::MakeArray();
+  for (FrameIndex f : o.frames_kept) frames.push_back(f);
+  json["frames_kept"] = std::move(frames);
+  io::Json listed = io::Json::MakeArray();
+  for (const std::string& item : o.listed) listed.push_back(item);
+  json["listed"] = std::move(listed);
+  return json;
+}
+
 }  // namespace
 
 io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
@@ -156,6 +174,7 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
   if (summary.has_resected_stats) final_errors["resected"] = ErrorStatsJson(summary.resected_stats);
   report["final"] = std::move(final_errors);
   if (summary.has_metric) report["metric"] = MetricJson(summary.metric, reconstruction);
+  if (summary.has_outliers) report["outliers"] = OutliersJson(summary.outliers);
   report["success"] = summary.success;
   if (!summary.success) report["message"] = summary.message;
   io::Json warnings = io::Json::MakeArray();

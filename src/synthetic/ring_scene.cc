@@ -36,6 +36,8 @@ bool RingSceneOptions::Check(std::string* why) const {
       .Require(std::isfinite(noise_px) && noise_px >= 0, "noise_px must be >= 0")
       .Require(std::isfinite(outlier_fraction) && outlier_fraction >= 0 && outlier_fraction <= 1,
                "outlier_fraction must be in [0, 1]")
+      .Require(std::isfinite(jump_fraction) && jump_fraction >= 0 && jump_fraction <= 1,
+               "jump_fraction must be in [0, 1]")
       .Require(std::isfinite(outlier_px) && outlier_px >= 0, "outlier_px must be >= 0")
       .Require(image_size > 0, "image_size must be > 0")
       .Require(std::isfinite(focal_px) && focal_px > 0, "focal_px must be > 0")
@@ -144,8 +146,26 @@ SyntheticScene MakeRingScene(const RingSceneOptions& options, std::uint64_t seed
       obs.push_back({pixel.x(), pixel.y(), f, j});
     }
   }
-  std::sort(scene.outliers.begin(), scene.outliers.end());
   scene.tracks = Tracks(F, N, std::move(obs));
+  if (options.jump_fraction > 0) {
+    obs.assign(scene.tracks.observations().begin(), scene.tracks.observations().end());
+    const int period = std::max(1, static_cast<int>(std::lround(1.0 / options.jump_fraction)));
+    for (TrackIndex j = 0; j < N; j += period) {
+      const auto indices = scene.tracks.track_observations(j);
+      const Vec3 other = scene.points.col((j + N / 2) % N);
+      for (std::size_t i = indices.size() - indices.size() / 3; i < indices.size(); ++i) {
+        Observation& o = obs[static_cast<std::size_t>(indices[i])];
+        const Vec3 x = scene.cameras[o.frame] * other.homogeneous();
+        o.x = x(0) / x(2);
+        o.y = x(1) / x(2);
+        scene.outliers.emplace_back(o.frame, j);
+      }
+    }
+    scene.tracks = Tracks(F, N, std::move(obs));
+  }
+  std::sort(scene.outliers.begin(), scene.outliers.end());
+  scene.outliers.erase(std::unique(scene.outliers.begin(), scene.outliers.end()),
+                       scene.outliers.end());
   std::vector<FrameInfo> infos(F);
   for (FrameIndex f = 0; f < F; ++f) {
     infos[f].label = f;

@@ -212,6 +212,58 @@ TEST(Cli, InterruptStopsTheRunningStageAndWritesEverything) {
   }
 }
 
+// --remove-outliers: report.json's outliers and outliers.txt name what went,
+// by the input's labels, and the residuals picture counts only what stayed.
+TEST(Cli, RemoveOutliersReportsAndListsWhatItRemoved) {
+  const std::string dir = testing::TempDir("remove_outliers");
+  RingSceneOptions ring;
+  ring.num_frames = 20;
+  ring.num_tracks = 300;
+  ring.visible_fraction = 0.3;
+  ring.outlier_fraction = 0.1;
+  ring.outlier_px = 40;
+  const SyntheticScene scene = MakeRingScene(ring, 4);
+  const std::string input = dir + "/ring.psfm";
+  ASSERT_TRUE(io::WritePsfm(input, scene.tracks).ok());
+  const Output r = RunCli({"reconstruct", input, "--remove-outliers", "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("outlier observations removed"));
+  EXPECT_THAT(r.out, HasSubstr(dir + "/outliers.txt"));
+  const io::Json report = ReadJson(dir + "/report.json");
+  const io::Json& outliers = report.at("outliers");
+  const double removed = outliers.at("observations_removed").as_number() +
+                         outliers.at("observations_orphaned").as_number();
+  const double truth = static_cast<double>(scene.outliers.size());
+  EXPECT_GE(removed, truth);
+  EXPECT_LE(removed, truth + 0.01 * static_cast<double>(scene.tracks.num_observations()));
+  EXPECT_GT(outliers.at("threshold_px").as_number(), 0.0);
+  EXPECT_EQ(report.at("final").at("observations").as_number(),
+            static_cast<double>(scene.tracks.num_observations()) - removed);
+  EXPECT_EQ(report.at("stages")[report.at("stages").size() - 1].at("name").as_string(),
+            "inlier_refinement");
+  // One line per removed observation: FRAME_LABEL TRACK_LABEL X Y, all of them
+  // observations of the input.
+  const std::string listed = *io::ReadFileToString(dir + "/outliers.txt");
+  std::istringstream lines(listed);
+  std::string line;
+  int count = 0;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    long long frame = -1, track = -1;
+    double x = 0, y = 0;
+    ASSERT_TRUE(fields >> frame >> track >> x >> y) << line;
+    const Observation* o = scene.tracks.Find(static_cast<FrameIndex>(frame), static_cast<TrackIndex>(track));
+    ASSERT_NE(o, nullptr) << line;
+    EXPECT_EQ(o->x, x);
+    ++count;
+  }
+  EXPECT_EQ(count, removed);
+  EXPECT_THAT(*io::ReadFileToString(dir + "/residuals.svg"),
+              HasSubstr(std::to_string(static_cast<long long>(report.at("final").at("observations").as_number())) +
+                        " observations"));
+}
+
 // The end-to-end route a user takes: metric upgrade, evaluation against the
 // bundled Oxford cameras, and a COLMAP model that psfm's own reader opens.
 TEST(Cli, MetricGroundTruthAndColmapExport) {

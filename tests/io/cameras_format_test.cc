@@ -122,6 +122,11 @@ TEST(CamerasFormat, ReadsMiddleburyCalibration) {
   EXPECT_TRUE(io::ReadCameraNames(plain)->empty());
   ExpectError("3\na.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n", "par.txt", "says 3 cameras, the file has 1");
   ExpectError("1\na.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 x\n", "par.txt:2:", "value 21 is not a finite number");
+  // A count too large for an integer (found by fuzz/cameras_fuzzer.cc, which
+  // met the undefined conversion to long long).
+  const std::string camera = "a.png 1 0 0 0 1 0 0 0 1 1 0 0 0 1 0 0 0 1 0 0 0\n";
+  ExpectError("2e120\n" + camera, "par.txt:1:", "expected the number of cameras");
+  ExpectError("nan\n" + camera, "par.txt:1:", "expected the number of cameras");
 }
 
 TEST(CamerasFormat, MissingFileIsAnIoError) {

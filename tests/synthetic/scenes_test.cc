@@ -290,6 +290,33 @@ TEST(RingScene, OutliersAreExactlyTheRequestedFractionAndDistance) {
   EXPECT_EQ(clean.points, scene.points);
 }
 
+TEST(RingScene, JumpingTracksFollowTheOppositePointForTheLastThirdOfTheirFrames) {
+  RingSceneOptions options;
+  options.noise_px = 0.0;
+  options.jump_fraction = 0.1;
+  const SyntheticScene scene = MakeRingScene(options, 12);
+  const int N = options.num_tracks;
+  const std::set<std::pair<FrameIndex, TrackIndex>> outliers(scene.outliers.begin(),
+                                                             scene.outliers.end());
+  std::int64_t expected = 0;
+  for (TrackIndex j = 0; j < N; ++j) {
+    const auto indices = scene.tracks.track_observations(j);
+    const std::size_t jumped = j % 10 == 0 ? indices.size() / 3 : 0;
+    expected += static_cast<std::int64_t>(jumped);
+    for (std::size_t i = 0; i < indices.size(); ++i) {
+      const Observation& o = scene.tracks.observation(indices[i]);
+      const bool jumps = i >= indices.size() - jumped;
+      const TrackIndex followed = jumps ? (j + N / 2) % N : j;
+      EXPECT_LT((Project(scene.cameras[o.frame], Vec3(scene.points.col(followed))) - Vec2(o.x, o.y))
+                    .norm(),
+                1e-9);
+      EXPECT_EQ(outliers.count({o.frame, j}), jumps ? 1u : 0u);
+    }
+  }
+  EXPECT_GT(expected, 0);
+  EXPECT_EQ(static_cast<std::int64_t>(scene.outliers.size()), expected);
+}
+
 TEST(RingScene, IsReproducibleBySeed) {
   RingSceneOptions options;
   options.outlier_fraction = 0.01;

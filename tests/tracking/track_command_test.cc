@@ -78,6 +78,43 @@ TEST(TrackCommand, TracksReconstructToTheTrueCameras) {
   EXPECT_LT(centre_error, 0.05);
 }
 
+// Real tracks, the second test of --remove-outliers: KLT tracks of the
+// dinosaur have a long tail of drifted and mismatched observations. Removing
+// them must take a minority, and bring the cameras closer to Oxford's
+// (docs/outliers.md has the numbers: 31 % without, 17 % with).
+TEST(TrackCommand, RemovingOutliersFromRealTracksBringsTheCamerasCloser) {
+  PSFM_REQUIRE_SHARED_DATA("oxford_dinosaur_images/dino_cameras.txt");
+  const std::string images = testing::SharedDataPath("oxford_dinosaur_images");
+  const std::string dir = testing::TempDir("track_dinosaur_outliers");
+  const std::string tracks = dir + "/dino.tracks";
+  Output r = RunCli({"track", images, "--out", tracks, "--min-track-length", "3", "--drop-last",
+                     "0", "--quiet"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  auto run = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"reconstruct", tracks, "--quiet", "--ground-truth",
+                                     images + "/dino_cameras.txt", "--out", dir + "/" + out};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Output o = RunCli(args);
+    EXPECT_EQ(o.code, kExitOk) << o.err;
+    Result<std::string> text = io::ReadFileToString(dir + "/" + out + "/report.json");
+    EXPECT_TRUE(text.ok());
+    return *io::Json::Parse(*text);
+  };
+  const io::Json plain = run("plain", {});
+  const io::Json robust = run("robust", {"--remove-outliers"});
+  const double all = plain.at("final").at("observations").as_number();
+  const double removed = robust.at("outliers").at("observations_removed").as_number();
+  std::cout << removed << " of " << all << " observations removed; camera centres "
+            << plain.at("ground_truth").at("camera_centre_error_rel").as_number() << " -> "
+            << robust.at("ground_truth").at("camera_centre_error_rel").as_number() << "\n";
+  EXPECT_GT(removed, 0.01 * all);
+  EXPECT_LT(removed, 0.15 * all);
+  EXPECT_LE(robust.at("final").at("max_error_px").as_number(),
+            robust.at("outliers").at("threshold_px").as_number() * 1.5);
+  EXPECT_LT(robust.at("ground_truth").at("camera_centre_error_rel").as_number(),
+            0.8 * plain.at("ground_truth").at("camera_centre_error_rel").as_number());
+}
+
 TEST(TrackCommand, UsageErrors) {
   Output r = RunCli({"track", "somewhere"});
   EXPECT_EQ(r.code, kExitUsage);

@@ -11,6 +11,7 @@
 #include "psfm/core/iteration.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
+#include "psfm/eval/outliers.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/factorization/projective_factorization.h"
@@ -53,6 +54,13 @@ struct ReconstructionOptions {
   // overridden by the ones here.
   bool metric = false;
   MetricUpgradeOptions metric_upgrade;
+  // Gross outliers (eval/outliers.h): with outliers.remove, bundle adjustment
+  // runs with a robust loss (bundle_adjustment.loss, or Cauchy when that is
+  // none), then observations whose error exceeds the threshold are removed and
+  // an "inlier_refinement" stage (bundle adjustment with bundle_adjustment.loss)
+  // fits the rest, until a detection finds nothing (at most max_rounds). The
+  // metric upgrade and the final errors use the inliers.
+  OutlierOptions outliers;
   // Called with every iteration record of every stage.
   IterationCallback callback;
   // Called when a stage starts (name, method), e.g. for a progress display.
@@ -86,6 +94,10 @@ struct Reconstruction {
   // points (metric.points; 1) in a Euclidean frame (up to a similarity).
   bool is_metric = false;
   MetricReconstruction metric;
+  // ReconstructionOptions::outliers: indices into the input's observations()
+  // that were removed (ascending); RemoveObservations(tracks, &copy) gives the
+  // tracks the result was fitted to.
+  std::vector<std::int64_t> removed_observations;
 };
 
 struct ReconstructionSummary {
@@ -101,6 +113,9 @@ struct ReconstructionSummary {
   // ReconstructionOptions::metric: what the upgrade did (success or not).
   bool has_metric = false;
   MetricUpgradeSummary metric;
+  // ReconstructionOptions::outliers.remove: what was removed.
+  bool has_outliers = false;
+  OutlierSummary outliers;
   double total_time_s = 0.0;
   bool success = false;
   std::string message;  // why not, when !success

@@ -87,6 +87,11 @@ struct RingSceneOptions {
   // projection moved outlier_px in a random direction (no noise on them).
   double outlier_fraction = 0.0;
   double outlier_px = 50;
+  // Tracks that jump to another feature (a tracker's wrong link): every
+  // round(1 / jump_fraction)-th track, from track 0, follows for the last third
+  // of its frames (rounded down) the point num_tracks / 2 tracks away,
+  // noise-free. Those observations are outliers too.
+  double jump_fraction = 0.0;
   int image_size = 1000;
   double focal_px = 800;
   double ball_radius = 1;
