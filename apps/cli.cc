@@ -49,6 +49,9 @@ struct InputOptions {
   std::string format = "auto";
   bool drop_invalid = false;
   int min_track_length = 2;
+  // reconstruct: frames too weak to resect go (warning dropped_frames), so
+  // that they do not stop the rest; info only reports them.
+  bool drop_weak_frames = false;
 
   void Register(ArgParser* parser) {
     parser->AddString("format", &format, "F",
@@ -71,6 +74,7 @@ std::optional<LoadedInput> Load(const std::string& path, const InputOptions& opt
   }
   ValidationOptions validation;
   validation.min_track_length = options.min_track_length;
+  validation.drop_weak_frames = options.drop_weak_frames;
   if (options.drop_invalid) {
     validation.nonfinite = ValidationOptions::Policy::kDrop;
     validation.duplicates = ValidationOptions::Policy::kDrop;
@@ -225,6 +229,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                    "[INPUT] [--format F] [--method M] [--iterations N] [--threads N] [--out DIR] "
                    "[--report FILE] [--quiet|--verbose]");
   InputOptions input_options;
+  input_options.drop_weak_frames = true;
   input_options.Register(&parser);
   ReconstructionOptions options;
   std::string out_dir = "psfm-out", report_path;

@@ -173,6 +173,7 @@ Result<Tracks> ValidateTracks(const RawTracks& raw, const ValidationOptions& opt
           frame_kept[f] = 0;
           dropped_frame = true;
           ++summary.dropped_frames;
+          summary.dropped_frame_labels.push_back(raw.frames[f].label);
           notes.Add("dropped frames",
                     LocatedMessage(raw.source, 0,
                                    FrameName(raw, f) + " sees " + std::to_string(frame_points[f]) +

@@ -1,5 +1,8 @@
 #include "psfm/geometry/fundamental.h"
 
+#include <cmath>
+#include <limits>
+
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
@@ -41,6 +44,15 @@ Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::v
   F = svd3.matrixU() * d.asDiagonal() * svd3.matrixV().transpose();
   F = T2.transpose() * F * T1;
   return Mat3(F / F.norm());
+}
+
+double SampsonSquared(const Mat3& F, const Vec2& x1, const Vec2& x2) {
+  const Vec3 a = x1.homogeneous(), b = x2.homogeneous();
+  const Vec3 Fa = F * a, Ftb = F.transpose() * b;
+  const double e = b.dot(Fa);
+  const double d = Fa(0) * Fa(0) + Fa(1) * Fa(1) + Ftb(0) * Ftb(0) + Ftb(1) * Ftb(1);
+  if (!(d > 0.0)) return std::numeric_limits<double>::infinity();
+  return e * e / d;
 }
 
 Vec3 EpipoleInFirstView(const Mat3& F) {

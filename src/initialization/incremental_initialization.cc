@@ -9,6 +9,7 @@
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/geometry/fundamental.h"
+#include "psfm/geometry/homography.h"
 #include "psfm/geometry/normalization.h"
 
 namespace psfm {
@@ -22,23 +23,6 @@ constexpr int kFundamentalSample = 8;
 constexpr int kHomographySample = 4;
 constexpr int kHomographyIterations = 200;
 
-// Squared Sampson distance of x2ᵀ F x1 = 0, in the units of the points.
-double SampsonSquared(const Mat3& F, const Vec2& x1, const Vec2& x2) {
-  const Vec3 a = x1.homogeneous(), b = x2.homogeneous();
-  const Vec3 Fa = F * a, Ftb = F.transpose() * b;
-  const double e = b.dot(Fa);
-  const double d = Fa(0) * Fa(0) + Fa(1) * Fa(1) + Ftb(0) * Ftb(0) + Ftb(1) * Ftb(1);
-  if (!(d > 0.0)) return std::numeric_limits<double>::infinity();
-  return e * e / d;
-}
-
-// |x2 - π(H x1)|², infinite when H x1 is at infinity.
-double TransferSquared(const Mat3& H, const Vec2& x1, const Vec2& x2) {
-  const Vec3 y = H * x1.homogeneous();
-  if (y(2) == 0.0) return std::numeric_limits<double>::infinity();
-  const double d = (y.head<2>() / y(2) - x2).squaredNorm();
-  return std::isfinite(d) ? d : std::numeric_limits<double>::infinity();
-}
 
 struct PairEvaluation {
   FrameIndex a = -1, b = -1;
@@ -171,7 +155,7 @@ PairEvaluation EvaluatePair(const Tracks& tracks, FrameIndex a, FrameIndex b, in
       s1.push_back(y1[k]);
       s2.push_back(y2[k]);
     }
-    return ii::EstimateHomography2D(s1, s2, H);
+    return EstimateHomography2D(s1, s2, H);
   };
   auto transfer = [&](const Mat3& H, int j) { return TransferSquared(H, y1[j], y2[j]); };
   Mat3 H = Mat3::Identity();

@@ -100,9 +100,6 @@ bool TriangulateWithConditioning(const std::vector<const Mat34*>& cameras,
 // when the configuration does not determine H. H has unit Frobenius norm.
 Result<Mat4> EstimateHomography3D(const std::vector<Vec4>& from, const std::vector<Vec4>& to);
 
-// The 3x3 homography of the plane with x2 ~ H x1 (normalized DLT). At least 4
-// points; false when degenerate.
-bool EstimateHomography2D(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2, Mat3* H);
 
 using RefineCallback =
     std::function<void(Cameras* cameras, Points4* points, const std::vector<char>& registered)>;

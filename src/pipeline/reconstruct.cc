@@ -43,6 +43,7 @@ bool ReconstructionOptions::Check(std::string* why) const {
   std::string ba_why;
   if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
   if (!outliers.Check(&ba_why)) return fail(ba_why);
+  if (!degeneracies.Check(&ba_why)) return fail(ba_why);
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }
@@ -399,6 +400,11 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   // The lowest normalized cost so far: where bundle adjustment starts. The
   // bilinear E is algebraic and can end above a start that already minimized
   // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
+  if (options.detect_degeneracies && tracks.num_frames() >= 2) {
+    const DegeneracySummary degeneracies = DetectDegeneracies(tracks, options.degeneracies);
+    summary.warnings.insert(summary.warnings.end(), degeneracies.warnings.begin(),
+                            degeneracies.warnings.end());
+  }
   // Outliers are removed from a robust fit: Cauchy unless a loss was chosen.
   ReconstructionOptions run = options;
   if (options.outliers.remove && run.bundle_adjustment.loss == RobustLoss::kNone) {

@@ -50,6 +50,19 @@ std::vector<Warning> ValidationWarnings(const ValidationSummary& validation) {
     m << validation.weak_frames.size() << " frame(s) see too few tracks to resect a camera";
     out.push_back({"weak_frames", m.str()});
   }
+  if (!validation.dropped_frame_labels.empty()) {
+    std::ostringstream m;
+    m << "frame(s)";
+    for (std::size_t k = 0; k < validation.dropped_frame_labels.size() && k < 10; ++k) {
+      m << (k ? ", " : " ") << validation.dropped_frame_labels[k];
+    }
+    if (validation.dropped_frame_labels.size() > 10) {
+      m << " and " << validation.dropped_frame_labels.size() - 10 << " more";
+    }
+    m << " saw too few tracks to resect a camera: dropped, with no camera in the result; the "
+         "other frames were reconstructed";
+    out.push_back({"dropped_frames", m.str()});
+  }
   if (validation.dropped_observations > 0) {
     out.push_back({"dropped_input", validation.BriefReport()});
   }

@@ -264,6 +264,40 @@ TEST(Cli, RemoveOutliersReportsAndListsWhatItRemoved) {
                         " observations"));
 }
 
+// A frame that sees almost nothing does not stop the rest: reconstruct drops
+// it, names it in a warning, and writes no NaN anywhere.
+TEST(Cli, AFrameThatSeesAlmostNothingIsDroppedWithAWarning) {
+  const std::string dir = testing::TempDir("weak_frame");
+  const SyntheticScene scene = MakeMahamudScene({}, 6);
+  std::vector<Observation> observations;
+  for (const Observation& o : scene.tracks.observations()) {
+    if (o.frame == 4 && o.track >= 3) continue;  // frame 4 sees 3 tracks
+    observations.push_back(o);
+  }
+  const Tracks tracks(scene.tracks.num_frames(), scene.tracks.num_tracks(), observations);
+  const std::string input = dir + "/weak.psfm";
+  ASSERT_TRUE(io::WritePsfm(input, tracks).ok());
+  const Output r = RunCli({"reconstruct", input, "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  const io::Json report = ReadJson(dir + "/report.json");
+  bool warned = false;
+  for (const io::Json& w : report.at("warnings").as_array()) {
+    if (w.at("code").as_string() == "dropped_frames") {
+      warned = true;
+      EXPECT_THAT(w.at("message").as_string(), HasSubstr("frame(s) 4 saw too few tracks"));
+    }
+  }
+  EXPECT_TRUE(warned);
+  EXPECT_EQ(report.at("input").at("dropped_frames").as_number(), 1);
+  const Result<Cameras> cameras = io::ReadCameras(dir + "/cameras.txt");
+  ASSERT_TRUE(cameras.ok()) << cameras.status().ToString();  // refuses non-finite values
+  EXPECT_EQ(cameras->size(), static_cast<std::size_t>(scene.tracks.num_frames() - 1));
+  for (const char* file : {"report.json", "points.ply", "cameras.txt"}) {
+    const std::string text = *io::ReadFileToString(dir + "/" + file);
+    EXPECT_EQ(text.find("nan"), std::string::npos) << file;
+  }
+}
+
 // The end-to-end route a user takes: metric upgrade, evaluation against the
 // bundled Oxford cameras, and a COLMAP model that psfm's own reader opens.
 TEST(Cli, MetricGroundTruthAndColmapExport) {

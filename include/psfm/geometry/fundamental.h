@@ -15,6 +15,11 @@ namespace psfm {
 // they do not determine F (fewer, or a degenerate configuration).
 Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2);
 
+// Squared Sampson distance of x2ᵀ F x1 = 0 (the first-order geometric
+// distance, both images), in the units of the points; infinite when F maps
+// the points to nothing.
+double SampsonSquared(const Mat3& F, const Vec2& x1, const Vec2& x2);
+
 // Epipole in the first view (F e1 = 0) and in the second (Fᵀ e2 = 0), unit norm.
 Vec3 EpipoleInFirstView(const Mat3& F);
 Vec3 EpipoleInSecondView(const Mat3& F);

@@ -11,6 +11,7 @@
 #include "psfm/core/iteration.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
+#include "psfm/eval/degeneracies.h"
 #include "psfm/eval/outliers.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/ba/bundle_adjustment.h"
@@ -61,6 +62,10 @@ struct ReconstructionOptions {
   // fits the rest, until a detection finds nothing (at most max_rounds). The
   // metric upgrade and the final errors use the inliers.
   OutlierOptions outliers;
+  // Before any stage: degenerate input (planar scene, pure rotation, forward
+  // motion, repeated frames; eval/degeneracies.h) is named in warnings.
+  bool detect_degeneracies = true;
+  DegeneracyOptions degeneracies;
   // Called with every iteration record of every stage.
   IterationCallback callback;
   // Called when a stage starts (name, method), e.g. for a progress display.
