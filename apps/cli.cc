@@ -281,6 +281,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("initial-depths", &initial_depths, "D",
                    "starting depths of sturm-triggs and factorization: unit (default) or epipolar");
   parser.AddInt("threads", &options.num_threads, "N", "worker threads (default 1)");
+  bool nondeterministic = false;
+  parser.AddFlag("nondeterministic", &nondeterministic,
+                 "let the Ceres stages use --threads too: faster on large problems, but their "
+                 "results then differ in the last digits between runs and thread counts");
   parser.AddString("out", &out_dir, "DIR", "output folder (default ./psfm-out)");
   parser.AddString("report", &report_path, "FILE", "report path (default DIR/report.json)");
   bool metric = false;
@@ -377,6 +381,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitUsage;
   }
   options.metric = metric || !colmap_dir.empty();
+  options.deterministic = !nondeterministic;
   if (!options.Check(&error)) {
     err << "psfm reconstruct: " << error << "\n";
     return kExitUsage;

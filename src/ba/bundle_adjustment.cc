@@ -19,6 +19,7 @@
 #include "psfm/ba/reprojection_cost.h"
 #include "psfm/ba/smooth_two_view_manifold.h"
 #include "psfm/core/check.h"
+#include "psfm/core/parallel.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
 #include "schur_levenberg_marquardt.h"
@@ -1035,7 +1036,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
                 : ceres::JACOBI;
       }
       solver_options.linear_solver_ordering = ordering;
-      solver_options.num_threads = options.num_threads;
+      solver_options.num_threads = CeresThreads(options.num_threads, options.deterministic);
       solver_options.max_num_iterations = options.max_iterations;
       solver_options.function_tolerance = options.function_tolerance;
       solver_options.gradient_tolerance = options.gradient_tolerance;

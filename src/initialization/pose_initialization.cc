@@ -10,6 +10,7 @@
 #include <ceres/ceres.h>
 
 #include "psfm/core/check.h"
+#include "psfm/core/parallel.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 
@@ -290,7 +291,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
   solver.function_tolerance = options.function_tolerance;
   solver.gradient_tolerance = options.gradient_tolerance;
   solver.parameter_tolerance = options.parameter_tolerance;
-  solver.num_threads = options.num_threads;
+  solver.num_threads = CeresThreads(options.num_threads, options.deterministic);
   solver.logging_type = ceres::SILENT;
   summary.termination = Termination::kConverged;
   if (record(0, std::numeric_limits<double>::quiet_NaN()) == CallbackReturn::kStop) {

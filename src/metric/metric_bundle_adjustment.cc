@@ -50,14 +50,23 @@ struct IntrinsicsPrior {
   PriorSigmas s;
 };
 
+// One frame's parameter blocks. All frames' blocks sit in one vector: Ceres
+// orders the blocks of an elimination group by address, and blocks spread over
+// separate allocations would come in a different order (and give other
+// rounding in the Schur complement) from run to run.
+struct CameraBlocks {
+  std::array<double, 4> intr;  // a, sk, u, v
+  std::array<double, 3> rotation, translation;
+  double focal = 0;  // frame 0's is the shared one
+};
+
 struct State {
-  std::vector<double> focal;                 // 1 (shared) or F
-  std::vector<std::array<double, 4>> intr;   // a, sk, u, v
-  std::vector<std::array<double, 3>> rotation, translation;
+  std::vector<CameraBlocks> camera;
   std::vector<std::array<double, 3>> point;  // per track
   std::vector<char> adjusted;                // per track
   bool shared = false;
-  double f(int i) const { return shared ? focal[0] : focal[i]; }
+  double* focal(int i) { return shared ? &camera[0].focal : &camera[i].focal; }
+  double f(int i) const { return shared ? camera[0].focal : camera[i].focal; }
 };
 
 double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count) {
@@ -69,7 +78,7 @@ double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count)
     double r[2];
     const int i = o.frame;
     const double f = s.f(i);
-    res(&f, s.intr[i].data(), s.rotation[i].data(), s.translation[i].data(), s.point[o.track].data(), r);
+    res(&f, s.camera[i].intr.data(), s.camera[i].rotation.data(), s.camera[i].translation.data(), s.point[o.track].data(), r);
     sum += r[0] * r[0] + r[1] * r[1];
     ++n;
   }
@@ -124,23 +133,20 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   const int N = static_cast<int>(points->cols());
   State s;
   s.shared = shared;
-  s.intr.resize(F);
-  s.rotation.resize(F);
-  s.translation.resize(F);
+  s.camera.resize(F);
   std::vector<double> focals(F);
   for (int i = 0; i < F; ++i) {
     const MetricCamera& c = (*cameras)[i];
     focals[i] = c.K(0, 0);
-    s.intr[i] = {c.K(1, 1) / c.K(0, 0), c.K(0, 1) / c.K(0, 0), c.K(0, 2), c.K(1, 2)};
-    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(c.R.data()), s.rotation[i].data());
-    for (int k = 0; k < 3; ++k) s.translation[i][k] = c.t(k);
+    s.camera[i].intr = {c.K(1, 1) / c.K(0, 0), c.K(0, 1) / c.K(0, 0), c.K(0, 2), c.K(1, 2)};
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(c.R.data()), s.camera[i].rotation.data());
+    for (int k = 0; k < 3; ++k) s.camera[i].translation[k] = c.t(k);
   }
+  for (int i = 0; i < F; ++i) s.camera[i].focal = focals[i];
   if (shared) {
     std::vector<double> sorted = focals;
     std::nth_element(sorted.begin(), sorted.begin() + F / 2, sorted.end());
-    s.focal = {sorted[F / 2]};
-  } else {
-    s.focal = focals;
+    s.camera[0].focal = sorted[F / 2];
   }
   s.point.resize(N);
   s.adjusted.assign(N, 0);
@@ -157,35 +163,34 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 1, 4, 3, 3, 3>(
             new ReprojectionResidual(o.x, o.y)),
-        nullptr, shared ? &s.focal[0] : &s.focal[i], s.intr[i].data(), s.rotation[i].data(),
-        s.translation[i].data(), s.point[o.track].data());
+        nullptr, s.focal(i), s.camera[i].intr.data(), s.camera[i].rotation.data(),
+        s.camera[i].translation.data(), s.point[o.track].data());
     ++result.num_observations;
   }
   for (int i = 0; i < F; ++i) {
-    if (!problem.HasParameterBlock(s.intr[i].data())) continue;
+    if (!problem.HasParameterBlock(s.camera[i].intr.data())) continue;
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicsPrior, 5, 1, 4>(
                                  new IntrinsicsPrior(nominal[i], sigmas)),
-                             nullptr, shared ? &s.focal[0] : &s.focal[i], s.intr[i].data());
+                             nullptr, s.focal(i), s.camera[i].intr.data());
   }
-  if (!problem.HasParameterBlock(s.rotation[0].data())) {
+  if (!problem.HasParameterBlock(s.camera[0].rotation.data())) {
     result.message = "frame 0 sees no adjustable point";
     return result;
   }
-  problem.SetParameterBlockConstant(s.rotation[0].data());
-  problem.SetParameterBlockConstant(s.translation[0].data());
+  problem.SetParameterBlockConstant(s.camera[0].rotation.data());
+  problem.SetParameterBlockConstant(s.camera[0].translation.data());
   // Points first in the elimination order (Schur).
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int j = 0; j < N; ++j) {
     if (s.adjusted[j]) ordering->AddElementToGroup(s.point[j].data(), 0);
   }
   for (int i = 0; i < F; ++i) {
-    if (!problem.HasParameterBlock(s.intr[i].data())) continue;
-    ordering->AddElementToGroup(s.intr[i].data(), 1);
-    ordering->AddElementToGroup(s.rotation[i].data(), 1);
-    ordering->AddElementToGroup(s.translation[i].data(), 1);
-    if (!shared) ordering->AddElementToGroup(&s.focal[i], 1);
+    if (!problem.HasParameterBlock(s.camera[i].intr.data())) continue;
+    ordering->AddElementToGroup(s.camera[i].intr.data(), 1);
+    ordering->AddElementToGroup(s.camera[i].rotation.data(), 1);
+    ordering->AddElementToGroup(s.camera[i].translation.data(), 1);
+    if (!shared || i == 0) ordering->AddElementToGroup(s.focal(i), 1);
   }
-  if (shared) ordering->AddElementToGroup(&s.focal[0], 1);
 
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::DENSE_SCHUR;
@@ -233,10 +238,10 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   for (int i = 0; i < F; ++i) {
     MetricCamera& c = (*cameras)[i];
     const double f = s.f(i);
-    const auto& in = s.intr[i];
+    const auto& in = s.camera[i].intr;
     c.K << f, f * in[1], in[2], 0, f * in[0], in[3], 0, 0, 1;
-    ceres::AngleAxisToRotationMatrix(s.rotation[i].data(), ceres::ColumnMajorAdapter3x3(c.R.data()));
-    c.t = Vec3(s.translation[i][0], s.translation[i][1], s.translation[i][2]);
+    ceres::AngleAxisToRotationMatrix(s.camera[i].rotation.data(), ceres::ColumnMajorAdapter3x3(c.R.data()));
+    c.t = Vec3(s.camera[i].translation[0], s.camera[i].translation[1], s.camera[i].translation[2]);
   }
   for (int j = 0; j < N; ++j) {
     if (s.adjusted[j]) (*points).col(j) = Vec3(s.point[j][0], s.point[j][1], s.point[j][2]);

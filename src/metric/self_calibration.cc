@@ -12,6 +12,7 @@
 
 #include "metric_internal.h"
 #include "psfm/core/check.h"
+#include "psfm/core/parallel.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
@@ -380,7 +381,7 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
     Candidate c = BuildCandidate(tracks, canonical, nominal, T, canonical_points, A);
     if (!c.ok) return c;
     c.ba = metric_internal::MetricBundleAdjust(tracks, nominal, sigmas, shared, options.max_iterations,
-                                               options.num_threads, options.callback, &c.cameras,
+                                               CeresThreads(options.num_threads, options.deterministic), options.callback, &c.cameras,
                                                &c.points);
     summary.user_stopped = summary.user_stopped || c.ba.stopped;
     if (!c.ba.ok) {

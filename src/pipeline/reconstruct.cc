@@ -151,6 +151,7 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     p.seed = options.seed * 1000003ULL + 1;
     if (options.max_iterations >= 0) p.max_iterations = options.max_iterations;
     p.num_threads = options.num_threads;
+    p.deterministic = options.deterministic;
     p.callback = options.callback;
     const PoseInitializationSummary s =
         RunPoseInitialization(p, tracks, &reconstruction->cameras, &reconstruction->points);
@@ -188,6 +189,7 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
     if (options.max_iterations >= 0) b.max_iterations = options.max_iterations;
     b.num_threads = options.num_threads;
+    b.deterministic = options.deterministic;
     b.callback = options.callback;
     const BundleAdjustmentSummary s =
         RunBundleAdjustment(b, tracks, &reconstruction->cameras, &reconstruction->points);
@@ -460,6 +462,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");
     MetricUpgradeOptions m = options.metric_upgrade;
     m.num_threads = options.num_threads;
+    m.deterministic = options.deterministic;
     m.callback = options.callback;
     MetricReconstruction metric;
     summary.metric = UpgradeToMetric(m, *fitted, reconstruction->cameras, reconstruction->points, &metric);

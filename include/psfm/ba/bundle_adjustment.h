@@ -123,6 +123,9 @@ struct BundleAdjustmentOptions {
   // docs/bundle_adjustment.md).
   IterativePreconditioner iterative_preconditioner = IterativePreconditioner::kGaugeCoarse;
   int num_threads = 1;
+  // false: Ceres also gets num_threads (faster on large problems, results
+  // no longer identical across thread counts; CeresThreads in core/parallel.h).
+  bool deterministic = true;
 
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale_px = 1.0;  // a above, pixels of reprojection error

@@ -13,6 +13,16 @@
 
 namespace psfm {
 
+// Threads for a Ceres solve. Ceres sums costs and assembles its reduced
+// systems in the order its threads finish, so with more than one thread its
+// results differ in the last digits from run to run and between thread counts.
+// psfm's own parallel steps do not (see ThreadPool). `deterministic` keeps
+// Ceres on one thread, so that a result depends on the input and the options
+// alone (issue 9; docs/determinism.md).
+inline int CeresThreads(int num_threads, bool deterministic) {
+  return deterministic ? 1 : num_threads;
+}
+
 class ThreadPool {
  public:
   // num_threads <= 1 runs everything on the calling thread.

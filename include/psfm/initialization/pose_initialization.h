@@ -42,6 +42,9 @@ struct PoseInitializationOptions {
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   int num_threads = 1;
+  // false: Ceres also gets num_threads (faster on large problems, results
+  // no longer identical across thread counts; CeresThreads in core/parallel.h).
+  bool deterministic = true;
   // Restarts: the schedule runs from the given cameras and then, up to
   // max_starts in all, from random ones (DrawRandomCameras(tracks, seed + k));
   // the result with the lowest final normalized cost is kept. The pOSE

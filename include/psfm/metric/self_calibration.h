@@ -53,6 +53,9 @@ struct MetricUpgradeOptions {
   std::vector<std::array<int, 2>> image_sizes;
   int max_iterations = 100;  // metric bundle adjustment (per model run)
   int num_threads = 1;
+  // false: Ceres also gets num_threads (faster on large problems, results
+  // no longer identical across thread counts; CeresThreads in core/parallel.h).
+  bool deterministic = true;
   // Called with every record of the metric bundle adjustment (record 0 first);
   // kStop ends it with its current iterate, skips kAuto's second model, and
   // sets MetricUpgradeSummary::user_stopped.

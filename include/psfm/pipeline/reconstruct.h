@@ -35,6 +35,10 @@ struct ReconstructionOptions {
   // Iteration cap of the iterative stages; -1 = each stage's own default.
   int max_iterations = -1;
   int num_threads = 1;
+  // Identical results for any num_threads: the Ceres stages (bundle
+  // adjustment, pOSE, metric bundle adjustment) run on one thread. false
+  // gives them num_threads too (docs/determinism.md).
+  bool deterministic = true;
   // The start of the bilinear method and of bundle adjustment: "incremental"
   // (pair by parallax, then resection and triangulation), "blockwise"
   // (Mahamud §5.3) or "two-view" (Bartoli §5: 8-point F, canonic cameras,
