@@ -271,11 +271,12 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
         DetectOutliers(options.outliers, *inliers, reconstruction->cameras, reconstruction->points);
     if (RetriangulateDisputedTracks(*inliers, reconstruction->cameras, detection,
                                     &reconstruction->points) > 0) {
-      const double threshold = detection.threshold_px;  // the noise level is the fit's
-      OutlierOptions fixed = options.outliers;
-      fixed.threshold_px = threshold;
+      // Again at the same threshold: it measures the fit's noise, which the
+      // repaired points would only make look lower.
+      OutlierOptions same = options.outliers;
+      same.threshold_px = detection.threshold_px;
       const double sigma = detection.sigma_px;
-      detection = DetectOutliers(fixed, *inliers, reconstruction->cameras, reconstruction->points);
+      detection = DetectOutliers(same, *inliers, reconstruction->cameras, reconstruction->points);
       detection.sigma_px = sigma;
     }
     if (round == 0) {
@@ -323,9 +324,10 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
     std::sort(removed.begin(), removed.end());
     *inliers = RemoveObservations(tracks, &removed);
 
-    ReconstructionOptions refine = options;  // the user's loss: L2 unless chosen
+    // With the user's loss (least squares unless one was chosen), not the
+    // robust one the outliers were found with.
     StageSummary stage =
-        RunStage(refine, "bundle_adjustment", *inliers, reconstruction, &summary->warnings);
+        RunStage(options, "bundle_adjustment", *inliers, reconstruction, &summary->warnings);
     stage.name = "inlier_refinement";
     std::ostringstream what;
     what << detection.observations.size() << " outliers removed (error above " << std::fixed
@@ -399,9 +401,6 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   if (summary.route.empty()) {
     for (const std::string& s : stages) summary.route += (summary.route.empty() ? "" : ", ") + s;
   }
-  // The lowest normalized cost so far: where bundle adjustment starts. The
-  // bilinear E is algebraic and can end above a start that already minimized
-  // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
   if (options.detect_degeneracies && tracks.num_frames() >= 2) {
     const DegeneracySummary degeneracies = DetectDegeneracies(tracks, options.degeneracies);
     summary.warnings.insert(summary.warnings.end(), degeneracies.warnings.begin(),
@@ -416,6 +415,9 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
                      " loss, then inlier refinement)";
   }
+  // The lowest normalized cost so far: where bundle adjustment starts. The
+  // bilinear E is algebraic and can end above a start that already minimized
+  // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
   Reconstruction best;
   double best_cost = std::numeric_limits<double>::infinity();
   std::string best_stage;
