@@ -354,6 +354,87 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
   }
 }
 
+// A camera needs 6 points: frames that see fewer cannot be reconstructed.
+constexpr int kMinFrameObservations = 6;
+
+// The tracks without the given frames (ascending), frames renumbered in order,
+// tracks as they were; *kept gets the old index of each new frame and
+// *original the old index of each kept observation.
+Tracks WithoutFrames(const Tracks& tracks, const std::vector<FrameIndex>& dropped,
+                     std::vector<FrameIndex>* kept, std::vector<std::int64_t>* original) {
+  std::vector<FrameIndex> renumbered(static_cast<std::size_t>(tracks.num_frames()), -1);
+  kept->clear();
+  std::vector<FrameInfo> infos;
+  for (FrameIndex f = 0, d = 0; f < tracks.num_frames(); ++f) {
+    if (d < static_cast<FrameIndex>(dropped.size()) && dropped[d] == f) {
+      ++d;
+      continue;
+    }
+    renumbered[f] = static_cast<FrameIndex>(kept->size());
+    kept->push_back(f);
+    infos.push_back(tracks.frame_info(f));
+  }
+  std::vector<Observation> observations;
+  original->clear();
+  for (std::int64_t k = 0; k < tracks.num_observations(); ++k) {
+    Observation o = tracks.observation(k);
+    if (renumbered[o.frame] < 0) continue;
+    o.frame = renumbered[o.frame];
+    observations.push_back(o);
+    original->push_back(k);
+  }
+  Tracks out(static_cast<int>(kept->size()), tracks.num_tracks(), std::move(observations));
+  out.set_frame_infos(std::move(infos));
+  out.set_track_labels(tracks.track_labels());
+  return out;
+}
+
+// Frames too weak to resect: the rest is reconstructed on its own, and those
+// frames get NaN cameras, with a warning that names them.
+ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& options,
+                                                   const Tracks& tracks,
+                                                   const std::vector<FrameIndex>& weak,
+                                                   Reconstruction* reconstruction) {
+  std::vector<FrameIndex> kept;
+  std::vector<std::int64_t> original;
+  const Tracks rest = WithoutFrames(tracks, weak, &kept, &original);
+  Reconstruction part;
+  ReconstructionSummary summary = Reconstruct(options, rest, &part);
+  std::ostringstream names;
+  for (std::size_t k = 0; k < weak.size() && k < 10; ++k) {
+    names << (k ? ", " : "") << tracks.frame_info(weak[k]).label << " (" << tracks.frame_size(weak[k])
+          << " observations)";
+  }
+  if (weak.size() > 10) names << " and " << weak.size() - 10 << " more";
+  summary.warnings.insert(
+      summary.warnings.begin(),
+      {"frames_without_camera",
+       "frame(s) " + names.str() + " see fewer than " + std::to_string(kMinFrameObservations) +
+           " tracks, too few to resect a camera: the other frames were reconstructed without "
+           "them, and their cameras are NaN"});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  *reconstruction = Reconstruction();
+  reconstruction->cameras.assign(static_cast<std::size_t>(tracks.num_frames()), Mat34::Constant(nan));
+  for (std::size_t i = 0; i < kept.size() && i < part.cameras.size(); ++i) {
+    reconstruction->cameras[static_cast<std::size_t>(kept[i])] = part.cameras[i];
+  }
+  reconstruction->points = std::move(part.points);
+  reconstruction->is_metric = part.is_metric;
+  reconstruction->metric = std::move(part.metric);
+  if (!reconstruction->metric.cameras.empty()) {
+    MetricCamera missing;
+    missing.K = missing.R = Mat3::Constant(nan);
+    missing.t = Vec3::Constant(nan);
+    std::vector<MetricCamera> all(static_cast<std::size_t>(tracks.num_frames()), missing);
+    for (std::size_t i = 0; i < kept.size(); ++i) all[static_cast<std::size_t>(kept[i])] = reconstruction->metric.cameras[i];
+    reconstruction->metric.cameras = std::move(all);
+  }
+  for (std::int64_t k : part.removed_observations) {
+    reconstruction->removed_observations.push_back(original[static_cast<std::size_t>(k)]);
+  }
+  return summary;
+}
+
 }  // namespace
 
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
@@ -361,6 +442,15 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(reconstruction != nullptr);
+  {
+    std::vector<FrameIndex> weak;
+    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+      if (tracks.frame_size(f) < kMinFrameObservations) weak.push_back(f);
+    }
+    if (!weak.empty() && static_cast<int>(weak.size()) < tracks.num_frames()) {
+      return ReconstructWithoutWeakFrames(options, tracks, weak, reconstruction);
+    }
+  }
   const auto start = std::chrono::steady_clock::now();
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();

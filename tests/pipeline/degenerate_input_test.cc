@@ -52,7 +52,8 @@ TEST(DegenerateInput, EachDegeneracyIsNamedAndTheResultStaysFinite) {
 }
 
 // A frame that sees almost nothing: validation with drop_weak_frames (what
-// psfm reconstruct uses) takes it out, names it, and the rest is reconstructed.
+// psfm reconstruct uses) takes it out, names it, and the rest is reconstructed;
+// Reconstruct given the frame leaves it out itself.
 TEST(DegenerateInput, AFrameThatSeesAlmostNothingIsDroppedAndTheRestReconstructed) {
   const Tracks full = MakeDegenerateScene(DegenerateKind::kGeneral, 2).tracks;
   RawTracks raw;
@@ -73,13 +74,25 @@ TEST(DegenerateInput, AFrameThatSeesAlmostNothingIsDroppedAndTheRestReconstructe
   Reconstruction result;
   const ReconstructionSummary s = Reconstruct(ReconstructionOptions(), *tracks, &result);
   ExpectFiniteFit(s, result);
-  // Without dropping, the initialization refuses and says which frame.
+  // Given to Reconstruct as it is, the frame gets a NaN camera, the others the
+  // same result as without it, and a warning names it.
   ValidationSummary kept;
   const Result<Tracks> all = ValidateTracks(raw, ValidationOptions(), &kept);
   ASSERT_TRUE(all.ok());
-  const ReconstructionSummary refused = Reconstruct(ReconstructionOptions(), *all, &result);
-  EXPECT_FALSE(refused.success);
-  EXPECT_THAT(refused.message, ::testing::HasSubstr("frame 5"));
+  Reconstruction with_weak;
+  const ReconstructionSummary s2 = Reconstruct(ReconstructionOptions(), *all, &with_weak);
+  ASSERT_TRUE(s2.success) << s2.message;
+  ASSERT_EQ(with_weak.cameras.size(), 8u);
+  EXPECT_FALSE(with_weak.cameras[5].allFinite());
+  for (int f = 0; f < 8; ++f) {
+    if (f == 5) continue;
+    EXPECT_TRUE((with_weak.cameras[f].array() == result.cameras[f < 5 ? f : f - 1].array()).all())
+        << "frame " << f;
+  }
+  EXPECT_TRUE((with_weak.points.array() == result.points.array()).all());
+  ASSERT_FALSE(s2.warnings.empty());
+  EXPECT_EQ(s2.warnings[0].code, "frames_without_camera");
+  EXPECT_THAT(s2.warnings[0].message, ::testing::HasSubstr("frame(s) 5 (4 observations)"));
 }
 
 TEST(DegenerateInput, TooFewFramesOrPointsFailWithAMessage) {

@@ -97,7 +97,9 @@ struct StageSummary {
 };
 
 struct Reconstruction {
-  Cameras cameras;  // one per frame, pixels
+  // One per frame, pixels; NaN for a frame that sees fewer than 6 tracks:
+  // the others are reconstructed without it (warning frames_without_camera).
+  Cameras cameras;
   Points4 points;   // one column per track; NaN columns for tracks without a point
   // After a successful metric upgrade: cameras are metric.cameras[i].P() and
   // points (metric.points; 1) in a Euclidean frame (up to a similarity).
