@@ -14,6 +14,8 @@ option(PSFM_BUILD_BENCHMARKS "Build the benchmarks in bench/" ON)
 option(PSFM_BUILD_TRACKING "Build the OpenCV tracking front end (psfm track) when OpenCV is found" ON)
 option(PSFM_WERROR "Treat warnings in psfm's own code as errors" OFF)
 option(PSFM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+set(PSFM_BUILD_PYTHON AUTO CACHE STRING
+    "Build the Python module psfm._psfm: ON, OFF, or AUTO (when pybind11 is found; never sanitized)")
 option(PSFM_BUILD_FUZZERS "Build the readers' libFuzzer targets (clang; scripts/fuzz)" OFF)
 if(PSFM_SANITIZE)
   # Every target, tests and benchmarks included; UB is fatal so that ctest sees it.
@@ -79,8 +81,14 @@ endif()
 if(PSFM_BUILD_TESTS OR PSFM_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+# An ASan-instrumented module cannot be loaded by an uninstrumented Python.
+if(NOT PSFM_BUILD_PYTHON STREQUAL "OFF" AND NOT PSFM_SANITIZE)
+  add_subdirectory(python)
+endif()
 
 # ---- install and package ---------------------------------------------------
+# A Python wheel (scikit-build-core sets SKBUILD) holds the module only.
+if(NOT SKBUILD)
 include(CMakePackageConfigHelpers)
 install(TARGETS psfm EXPORT psfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -98,3 +106,4 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/psfmConfigVersion.c
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/psfmConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/psfmConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/psfm)
+endif()

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "psfm/core/check.h"
 #include "psfm/io/number_format.h"
 #include "psfm/io/text_input.h"
 
@@ -82,6 +83,31 @@ Result<RawTracks> ParseMatrix(std::string_view text, const std::string& source) 
     return Status::InvalidInput(LocatedMessage(
         source, cursor.line_number(),
         "unexpected content after the " + std::to_string(2 * F) + " rows the header declares"));
+  }
+  return raw;
+}
+
+Result<RawTracks> RawTracksFromMeasurementMatrix(const MatX& W, const std::string& source) {
+  PSFM_CHECK_MSG(W.rows() > 0 && W.rows() % 2 == 0 && W.cols() > 0,
+                 "a measurement matrix has 2F rows (F >= 1) and N >= 1 columns, not "
+                     << W.rows() << " x " << W.cols());
+  RawTracks raw;
+  raw.source = source;
+  raw.format = "matrix";
+  const std::int64_t F = W.rows() / 2, N = W.cols();
+  raw.frames.resize(static_cast<std::size_t>(F));
+  for (std::int64_t f = 0; f < F; ++f) raw.frames[f].label = f;
+  for (std::int64_t f = 0; f < F; ++f) {
+    for (std::int64_t j = 0; j < N; ++j) {
+      const double x = W(2 * f, j), y = W(2 * f + 1, j);
+      const bool nx = std::isnan(x), ny = std::isnan(y);
+      if (nx && ny) continue;
+      if (nx != ny) {
+        return Status::InvalidInput(source + ": frame " + std::to_string(f) + ", track " +
+                                    std::to_string(j) + ": x and y must be missing (nan) together");
+      }
+      raw.observations.push_back({x, y, j, static_cast<std::int32_t>(f), 0});
+    }
   }
   return raw;
 }

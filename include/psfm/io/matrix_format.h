@@ -19,6 +19,13 @@ namespace psfm::io {
 Result<RawTracks> ParseMatrix(std::string_view text, const std::string& source);
 Result<RawTracks> ReadMatrix(const std::string& path);
 
+// The same, from a matrix in memory (2F x N; the Python package's input):
+// what ParseMatrix gives for a file holding these values, except that
+// observations have no line. InvalidInput, citing `source` and the frame and
+// track, when x and y are not missing together; UsageError on an odd number of
+// rows or an empty matrix.
+Result<RawTracks> RawTracksFromMeasurementMatrix(const MatX& W, const std::string& source);
+
 // Shortest round-trip decimal form of every value: reading it back gives the
 // same doubles.
 std::string FormatMatrix(const Tracks& tracks);
