@@ -1,5 +1,5 @@
 // Time per iteration and peak memory against problem size, on synthetic scene
-// (c), the ring: 1000 tracks visible per frame, tracks seen in about 20 frames
+// (c), the ring: W tracks visible per frame, tracks seen in about 20 frames
 // (num_tracks = observations / 20), 0.5 px noise. From the true cameras and
 // points perturbed (1e-4 of each camera row's norm on its entries, 2 % of the
 // ball's radius on points), a
@@ -15,7 +15,12 @@
 // per observation: Jacobian time per iteration, linear solver time per CG step. bench/scale.sh runs the sizes
 // from 10^5 to 10^7 observations.
 //
-//   bench_scale --observations N [--iterations K] [--stage ba|bilinear]
+//   bench_scale --observations N [--iterations K] [--stage ba|bilinear] [--per-frame W]
+//
+// --per-frame W (default 1000): tracks visible per frame. Frames = N / W, so
+// at a fixed W more observations mean more frames around the same ring, and
+// each track (20 frames long) spans a smaller angle: 7.2° at 1000 frames,
+// 0.72° at 10 000. A larger W keeps the frames, and so the geometry, as they are.
 #include <sys/resource.h>
 
 #include <chrono>
@@ -49,10 +54,12 @@ int main(int argc, char** argv) {
   long long observations = 1000000;
   int iterations = 3;
   std::string stage = "ba";
+  int per_frame = 1000;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--observations")) observations = std::atoll(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--iterations")) iterations = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--stage")) stage = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--per-frame")) per_frame = std::atoi(argv[i + 1]);
     else {
       std::fprintf(stderr, "unknown option %s\n", argv[i]);
       return 2;
@@ -62,7 +69,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--stage must be ba or bilinear\n");
     return 2;
   }
-  const int per_frame = 1000;
+
   psfm::RingSceneOptions ring;
   ring.num_frames = static_cast<int>(observations / per_frame);
   ring.num_tracks = static_cast<int>(observations / 20);
