@@ -71,7 +71,7 @@ def test_the_same_result_as_the_command_line_to_the_last_digit(tmp_path, extra):
                            result.cameras / np.linalg.norm(result.cameras, axis=(1, 2), keepdims=True))
 
 
-def test_an_array_goes_through_the_same_validation_as_a_file(tmp_path):
+def test_an_array_goes_through_the_same_validation_as_a_file():
     tracks = psfm.read_tracks(str(SAMPLE))
     W = tracks.measurement_matrix()
     from_array = psfm.reconstruct(W)

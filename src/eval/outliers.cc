@@ -69,6 +69,7 @@ OutlierDetection DetectOutliers(const OutlierOptions& options, const Tracks& tra
       continue;
     }
     detection.observations.insert(detection.observations.end(), flagged.begin(), flagged.end());
+    for (std::int64_t k : flagged) detection.errors_px.push_back(errors[static_cast<std::size_t>(k)]);
   }
   return detection;
 }

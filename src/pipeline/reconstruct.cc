@@ -307,15 +307,14 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
         }
       }
     }
-    const std::vector<double> errors =
-        ReprojectionErrors(*inliers, reconstruction->cameras, reconstruction->points);
-    for (std::int64_t k : detection.observations) {
+    for (std::size_t i = 0; i < detection.observations.size(); ++i) {
+      const std::int64_t k = detection.observations[i];
       const Observation& o = inliers->observation(k);
       if (static_cast<int>(out.listed.size()) < options.outliers.max_listed) {
         std::ostringstream item;
         item << "frame " << o.frame << ", track " << o.track << " (label "
              << tracks.track_label(o.track) << "): " << std::fixed << std::setprecision(1)
-             << errors[static_cast<std::size_t>(k)] << " px";
+             << detection.errors_px[i] << " px";
         out.listed.push_back(item.str());
       }
       removed.push_back(original[static_cast<std::size_t>(k)]);

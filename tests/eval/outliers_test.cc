@@ -53,6 +53,9 @@ TEST(DetectOutliers, FixedThresholdFindsWhatIsFartherAndSkipsTracksWithoutPoint)
   const OutlierDetection d = DetectOutliers(options, tracks, f.cameras, f.points);
   EXPECT_EQ(d.threshold_px, 2.0);
   EXPECT_EQ(d.observations, (std::vector<std::int64_t>{3, 25}));
+  ASSERT_EQ(d.errors_px.size(), 2u);
+  EXPECT_NEAR(d.errors_px[0], 5.0, 1e-9);
+  EXPECT_NEAR(d.errors_px[1], 2.5, 1e-9);
   EXPECT_TRUE(d.frames_kept.empty());
 }
 

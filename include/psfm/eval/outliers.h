@@ -46,6 +46,7 @@ struct OutlierDetection {
   // whose projection is not finite; ascending. Tracks without a point (NaN
   // column) are not judged.
   std::vector<std::int64_t> observations;
+  std::vector<double> errors_px;  // of `observations`, in the same order (+inf: not finite)
   // Frames whose outliers were kept: removing them would have left fewer than
   // min_frame_observations.
   std::vector<FrameIndex> frames_kept;
