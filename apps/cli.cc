@@ -295,6 +295,12 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("focal-length", &focal_length, "M",
                    "focal length model of --metric: auto (default: shared unless the data "
                    "say otherwise), shared or per-frame");
+  std::string metric_loss = ToString(options.metric_upgrade.loss);
+  parser.AddString("metric-loss", &metric_loss, "L",
+                   "robust loss of --metric's bundle adjustment: huber (default), cauchy or none");
+  parser.AddDouble("metric-loss-scale", &options.metric_upgrade.loss_scale_px, "PX",
+                   "its scale in pixels (default 0: 3 times the projective result's robust noise "
+                   "estimate)");
   std::string image_size;
   parser.AddString("image-size", &image_size, "WxH",
                    "image size in pixels for --metric's principal-point prior, when the input "
@@ -358,6 +364,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                                     &options.bundle_adjustment.iterative_preconditioner)) {
     err << "psfm reconstruct: --preconditioner must be gauge_coarse, jacobi or schur_jacobi, not '"
         << preconditioner << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseRobustLoss(metric_loss, &options.metric_upgrade.loss)) {
+    err << "psfm reconstruct: --metric-loss must be none, huber or cauchy, not '" << metric_loss
+        << "'\n";
     return kExitUsage;
   }
   if (!ParseFocalLengthModel(focal_length, &options.metric_upgrade.focal_length)) {
@@ -469,7 +480,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
       MakeInputReport(loaded->tracks, loaded->validation, input_path, loaded->raw.format);
   std::optional<io::Json> ground_truth_json;
   if (truth && summary.success) {
-    ground_truth_json = EvaluateGroundTruth(*truth, reconstruction, &summary.warnings);
+    ground_truth_json = EvaluateGroundTruth(*truth, reconstruction, loaded->tracks, &summary.warnings);
   }
   std::string colmap_note;
   if (!colmap_dir.empty() && summary.success) {

@@ -58,7 +58,7 @@ Result<GroundTruthInput> LoadGroundTruth(const std::string& cameras_path,
 }
 
 io::Json EvaluateGroundTruth(const GroundTruthInput& truth, const Reconstruction& reconstruction,
-                             std::vector<Warning>* warnings) {
+                             const Tracks& tracks, std::vector<Warning>* warnings) {
   io::Json json = io::Json::MakeObject();
   json["cameras_file"] = truth.cameras_path;
   if (truth.points) json["points_file"] = truth.points_path;
@@ -67,7 +67,7 @@ io::Json EvaluateGroundTruth(const GroundTruthInput& truth, const Reconstruction
   if (reconstruction.is_metric) {
     std::vector<Vec3> centres;
     for (const MetricCamera& c : reconstruction.metric.cameras) centres.push_back(c.Centre());
-    e = EvaluateSimilarity(centres, reconstruction.metric.points, truth.cameras, points);
+    e = EvaluateSimilarity(centres, reconstruction.metric.points, truth.cameras, points, &tracks);
   } else {
     e = EvaluateProjective(reconstruction.cameras, reconstruction.points, truth.cameras, points);
   }

@@ -35,8 +35,9 @@ Result<GroundTruthInput> LoadGroundTruth(const std::string& cameras_path,
 
 // The `ground_truth` object: a similarity alignment for a metric result, a
 // projective one otherwise. When the evaluation fails, a "ground_truth_failed"
-// warning and an object with the files and `error`.
+// warning and an object with the files and `error`. tracks: the
+// reconstruction's, which give the truth's handedness when it has no points.
 io::Json EvaluateGroundTruth(const GroundTruthInput& truth, const Reconstruction& reconstruction,
-                             std::vector<Warning>* warnings);
+                             const Tracks& tracks, std::vector<Warning>* warnings);
 
 }  // namespace psfm::cli

@@ -1,8 +1,10 @@
 // The metric upgrade (metric/self_calibration.h) on the Oxford sets with
 // ground truth and on the synthetic self-calibration scenes: centre and point
 // errors after a similarity alignment, how well the priors hold, time.
-//   bench_metric_upgrade [--focal auto|shared|per-frame] [--skew S] [--aspect A] [--pp P] [--sets a,b]
-// Prints one line per set; docs/metric_upgrade.md quotes them.
+//   bench_metric_upgrade [--focal auto|shared|per-frame] [--skew S] [--aspect A] [--pp P]
+//                        [--focal-sigma L] [--loss huber,none,...] [--loss-scale PX] [--sets a,b]
+// Prints one line per set and loss (the losses from one projective result);
+// docs/metric_upgrade.md quotes them.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -29,14 +31,9 @@ namespace {
 // Errors as eval/ground_truth.h measures them (the similarity fitted to the
 // centres for the centres, to the points for the points; a left-handed truth
 // by a reflection), and the projective result's, the floor.
-void Report(const std::string& name, const Tracks& tracks, const Cameras& truth_cameras,
-            const Points3* truth_points, const MetricUpgradeOptions& options) {
-  Reconstruction projective;
-  const ReconstructionSummary rs = Reconstruct({}, tracks, &projective);
-  if (!rs.IsSolutionUsable()) {
-    std::printf("%s: projective reconstruction failed: %s\n", name.c_str(), rs.message.c_str());
-    return;
-  }
+void ReportOne(const std::string& name, const Tracks& tracks, const Cameras& truth_cameras,
+               const Points3* truth_points, const MetricUpgradeOptions& options,
+               const Reconstruction& projective) {
   MetricReconstruction metric;
   const MetricUpgradeSummary s =
       UpgradeToMetric(options, tracks, projective.cameras, projective.points, &metric);
@@ -47,7 +44,7 @@ void Report(const std::string& name, const Tracks& tracks, const Cameras& truth_
   std::vector<Vec3> centres;
   for (const MetricCamera& c : metric.cameras) centres.push_back(c.Centre());
   const Result<GroundTruthEvaluation> e =
-      EvaluateSimilarity(centres, metric.points, truth_cameras, truth_points);
+      EvaluateSimilarity(centres, metric.points, truth_cameras, truth_points, &tracks);
   if (!e.ok()) {
     std::printf("%s: %s\n", name.c_str(), e.status().ToString().c_str());
     return;
@@ -64,13 +61,30 @@ void Report(const std::string& name, const Tracks& tracks, const Cameras& truth_
       s.max_aspect_deviation, s.max_principal_point_offset_px, s.initial_normalized_cost_px,
       s.final_normalized_cost_px, s.critical_motion_score, s.centre_planarity, s.iterations,
       s.time_s, codes.c_str());
+  if (std::getenv("PSFM_METRIC_VERBOSE")) std::printf("  %s\n  %s\n", s.BriefReport().c_str(), s.focal_length_choice.c_str());
+}
+
+void Report(const std::string& name, const Tracks& tracks, const Cameras& truth_cameras,
+            const Points3* truth_points, const MetricUpgradeOptions& options,
+            const std::vector<RobustLoss>& losses) {
+  Reconstruction projective;
+  const ReconstructionSummary rs = Reconstruct({}, tracks, &projective);
+  if (!rs.IsSolutionUsable()) {
+    std::printf("%s: projective reconstruction failed: %s\n", name.c_str(), rs.message.c_str());
+    return;
+  }
+  for (RobustLoss loss : losses) {
+    MetricUpgradeOptions o = options;
+    o.loss = loss;
+    ReportOne(losses.size() > 1 ? name + " [" + ToString(loss) + "]" : name, tracks, truth_cameras,
+              truth_points, o, projective);
+  }
   const Result<GroundTruthEvaluation> floor =
       EvaluateProjective(projective.cameras, projective.points, truth_cameras, truth_points);
   if (floor.ok()) {
     std::printf("  projective result, projective alignment: centre %.3f %% point %.3f %%\n",
                 100 * floor->camera_centre_error_rel, 100 * floor->point_error_rel);
   }
-  if (std::getenv("PSFM_METRIC_VERBOSE")) std::printf("  %s\n  %s\n", s.BriefReport().c_str(), s.focal_length_choice.c_str());
 }
 
 std::string Slurp(const std::string& path) {
@@ -86,6 +100,7 @@ int main(int argc, char** argv) {
   MetricUpgradeOptions options;
   bool use_sizes = true;
   std::string sets = "synthetic,synthetic_varying,turntable,house,merton1,dinosaur_trimmed";
+  std::vector<RobustLoss> losses = {options.loss};
   std::string data = std::string(PSFM_SOURCE_DIR) + "/../shared/data/";
   for (int k = 1; k + 1 < argc; k += 2) {
     const std::string flag = argv[k], value = argv[k + 1];
@@ -93,7 +108,21 @@ int main(int argc, char** argv) {
     else if (flag == "--skew") options.skew_sigma = std::stod(value);
     else if (flag == "--aspect") options.aspect_sigma = std::stod(value);
     else if (flag == "--pp") options.principal_point_sigma = std::stod(value);
+    else if (flag == "--focal-sigma") options.focal_length_log_sigma = std::stod(value);
     else if (flag == "--sets") sets = value;
+    else if (flag == "--loss-scale") options.loss_scale_px = std::stod(value);
+    else if (flag == "--loss") {
+      losses.clear();
+      std::stringstream list(value);
+      for (std::string name; std::getline(list, name, ',');) {
+        RobustLoss loss;
+        if (!ParseRobustLoss(name, &loss)) {
+          std::fprintf(stderr, "--loss: none, huber or cauchy, not %s\n", name.c_str());
+          return 2;
+        }
+        losses.push_back(loss);
+      }
+    }
     else if (flag == "--iterations") options.max_iterations = std::stoi(value);
     else if (flag == "--sizes") use_sizes = value != "no";
     else if (flag == "--data") data = value + "/";
@@ -112,7 +141,7 @@ int main(int argc, char** argv) {
       o.num_frames = 12;
     }
     const SyntheticScene scene = MakeSelfCalibrationScene(o, n == "synthetic" ? 3 : n == "turntable" ? 7 : 5);
-    Report(n, scene.tracks, scene.cameras, &scene.points, options);
+    Report(n, scene.tracks, scene.cameras, &scene.points, options, losses);
   }
   struct Set { const char* name; const char* tracks; const char* cameras; const char* points; int w, h; };
   const Set real[] = {
@@ -142,7 +171,7 @@ int main(int argc, char** argv) {
     const Cameras truth_cameras = *cams;
     MetricUpgradeOptions o = options;
     if (use_sizes) o.image_sizes.assign(tracks->num_frames(), {set.w, set.h});
-    Report(set.name, *tracks, truth_cameras, set.points ? &truth : nullptr, o);
+    Report(set.name, *tracks, truth_cameras, set.points ? &truth : nullptr, o, losses);
   }
   return 0;
 }

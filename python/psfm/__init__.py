@@ -104,7 +104,8 @@ def reconstruct(
     options: a ReconstructionOptions to start from; the keywords override it.
     **kwargs: any other ReconstructionOptions field (initialization, seed, loss,
         loss_scale, linear_solver, preconditioner, ortho_chart, focal_length,
-        remove_outliers, outlier_threshold, deterministic, initial_depths).
+        metric_loss, metric_loss_scale, remove_outliers, outlier_threshold,
+        deterministic, initial_depths).
 
     The solve runs without the GIL; Ctrl-C stops it (KeyboardInterrupt).
     Raises InvalidInputError for bad tracks, ValueError for bad options, and

@@ -135,6 +135,8 @@ class ReconstructionOptions:
     linear_solver: str
     preconditioner: str
     focal_length: str
+    metric_loss: str
+    metric_loss_scale: float
     initial_depths: str
     def __init__(self) -> None: ...
     def check(self) -> None: ...

@@ -401,6 +401,10 @@ PYBIND11_MODULE(_psfm, m) {
       .def_property(
           "loss_scale", [](const ReconstructionOptions& o) { return o.bundle_adjustment.loss_scale_px; },
           [](ReconstructionOptions& o, double v) { o.bundle_adjustment.loss_scale_px = v; })
+      .def_property(
+          "metric_loss_scale",
+          [](const ReconstructionOptions& o) { return o.metric_upgrade.loss_scale_px; },
+          [](ReconstructionOptions& o, double v) { o.metric_upgrade.loss_scale_px = v; })
       .def("check", [](const ReconstructionOptions& o) {
         std::string why;
         if (!o.Check(&why)) throw py::value_error(why);
@@ -437,6 +441,10 @@ PYBIND11_MODULE(_psfm, m) {
       [](const ReconstructionOptions& o) { return o.metric_upgrade.focal_length; },
       [](ReconstructionOptions& o, FocalLengthModel f) { o.metric_upgrade.focal_length = f; },
       &ParseFocalLengthModel, "auto, shared, per-frame", "focal length model of the metric upgrade");
+  EnumProperty<RobustLoss>(
+      options, "metric_loss", [](const ReconstructionOptions& o) { return o.metric_upgrade.loss; },
+      [](ReconstructionOptions& o, RobustLoss l) { o.metric_upgrade.loss = l; }, &ParseRobustLoss,
+      "none, huber, cauchy", "robust loss of the metric bundle adjustment");
   EnumProperty<InitialDepths>(
       options, "initial_depths", [](const ReconstructionOptions& o) { return o.initial_depths; },
       [](ReconstructionOptions& o, InitialDepths d) { o.initial_depths = d; }, &ParseInitialDepths,

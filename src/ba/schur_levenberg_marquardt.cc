@@ -38,14 +38,7 @@ double Seconds(std::chrono::steady_clock::time_point since) {
 struct Loss {
   RobustLoss kind;
   double a;
-  double Rho(double s) const {
-    switch (kind) {
-      case RobustLoss::kNone: return s;
-      case RobustLoss::kHuber: return s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a;
-      case RobustLoss::kCauchy: return a * a * std::log1p(s / (a * a));
-    }
-    return s;
-  }
+  double Rho(double s) const { return RobustLossRho(kind, a, s); }
   double Derivative(double s) const {
     switch (kind) {
       case RobustLoss::kNone: return 1.0;

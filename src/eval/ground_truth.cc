@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 #include <Eigen/Dense>
 
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/projective_alignment.h"
+#include "psfm/geometry/triangulation.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm {
@@ -292,10 +294,23 @@ bool TruthFrameIsMirrored(const Cameras& truth_cameras, const Points3& truth_poi
   return behind > in_front;
 }
 
+bool TruthFrameIsMirrored(const Cameras& truth_cameras, const Tracks& tracks) {
+  const Points4 triangulated = TriangulateTracks(tracks, truth_cameras);
+  Points3 points(3, triangulated.cols());
+  for (Eigen::Index j = 0; j < triangulated.cols(); ++j) {
+    const Vec4 X = triangulated.col(j);
+    // NaN (not triangulated, or at infinity) columns are skipped.
+    points.col(j) = X(3) != 0 ? Vec3(X.head<3>() / X(3))
+                              : Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  return TruthFrameIsMirrored(truth_cameras, points);
+}
+
 Result<GroundTruthEvaluation> EvaluateSimilarity(const std::vector<Vec3>& camera_centres,
                                                  const Points3& points,
                                                  const Cameras& truth_cameras,
-                                                 const Points3* truth_points) {
+                                                 const Points3* truth_points,
+                                                 const Tracks* tracks) {
   if (Status s =
           CheckCounts(camera_centres.size(), truth_cameras.size(), points.cols(), truth_points);
       !s.ok()) {
@@ -313,7 +328,12 @@ Result<GroundTruthEvaluation> EvaluateSimilarity(const std::vector<Vec3>& camera
 
   // A truth given in a left-handed frame (Oxford's house is one) is reached by
   // a reflection, not a rotation: that shows in its points' depths.
-  const bool mirrored = truth_points != nullptr && TruthFrameIsMirrored(truth_cameras, *truth_points);
+  bool mirrored = false;
+  if (truth_points) {
+    mirrored = TruthFrameIsMirrored(truth_cameras, *truth_points);
+  } else if (tracks && tracks->num_frames() == static_cast<int>(truth_cameras.size())) {
+    mirrored = TruthFrameIsMirrored(truth_cameras, *tracks);
+  }
   Result<SimilarityFit> fit = FitSimilarity(camera_centres, *truth_centres, mirrored, "camera centres");
   if (!fit.ok()) return fit.status();
   const Mat3 R = fit->R;

@@ -38,17 +38,8 @@ OutlierDetection DetectOutliers(const OutlierOptions& options, const Tracks& tra
   if (options.threshold_px > 0.0) {
     detection.threshold_px = options.threshold_px;
   } else {
-    // Non-finite errors sort last; they are outliers whatever the threshold.
-    std::vector<double> finite;
-    finite.reserve(errors.size());
-    for (double e : errors) {
-      if (std::isfinite(e)) finite.push_back(e);
-    }
-    if (!finite.empty()) {
-      auto middle = finite.begin() + static_cast<std::ptrdiff_t>(finite.size() / 2);
-      std::nth_element(finite.begin(), middle, finite.end());
-      detection.sigma_px = *middle / std::sqrt(2.0 * std::log(2.0));
-    }
+    // Non-finite errors are outliers whatever the threshold.
+    detection.sigma_px = RobustNoiseSigma(errors);
     detection.threshold_px =
         std::max(options.min_threshold_px, options.sigma_multiple * detection.sigma_px);
   }

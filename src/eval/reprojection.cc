@@ -1,5 +1,6 @@
 #include "psfm/eval/reprojection.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "psfm/core/check.h"
@@ -28,6 +29,18 @@ std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& came
     errors.push_back(std::isfinite(e) ? e : std::numeric_limits<double>::infinity());
   }
   return errors;
+}
+
+double RobustNoiseSigma(const std::vector<double>& errors) {
+  std::vector<double> finite;
+  finite.reserve(errors.size());
+  for (double e : errors) {
+    if (std::isfinite(e)) finite.push_back(e);
+  }
+  if (finite.empty()) return 0.0;
+  auto middle = finite.begin() + static_cast<std::ptrdiff_t>(finite.size() / 2);
+  std::nth_element(finite.begin(), middle, finite.end());
+  return *middle / std::sqrt(2.0 * std::log(2.0));
 }
 
 ErrorStats ComputeStats(const std::vector<double>& errors) {

@@ -1,6 +1,6 @@
 // Metric bundle adjustment: K (focal length shared or per frame; aspect, skew
 // and principal point per frame, each with its prior), R (angle-axis), t and
-// the points, reprojection residuals in pixels.
+// the points, reprojection residuals in pixels through a robust loss.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -8,6 +8,7 @@
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
+#include <ceres/sphere_manifold.h>
 
 #include "metric_internal.h"
 
@@ -69,21 +70,57 @@ struct State {
   double f(int i) const { return shared ? camera[0].focal : camera[i].focal; }
 };
 
-double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count) {
+Vec2 Residual(const State& s, const Observation& o) {
+  ReprojectionResidual res(o.x, o.y);
+  double r[2];
+  const int i = o.frame;
+  const double f = s.f(i);
+  res(&f, s.camera[i].intr.data(), s.camera[i].rotation.data(), s.camera[i].translation.data(),
+      s.point[o.track].data(), r);
+  return Vec2(r[0], r[1]);
+}
+
+// Σ ρ(‖r‖²) over the adjusted observations (Σ ‖r‖² without a loss).
+double DataCost(const Tracks& tracks, const State& s, const ceres::LossFunction* loss,
+                std::int64_t* count) {
   double sum = 0;
   std::int64_t n = 0;
   for (const Observation& o : tracks.observations()) {
     if (!s.adjusted[o.track]) continue;
-    ReprojectionResidual res(o.x, o.y);
-    double r[2];
-    const int i = o.frame;
-    const double f = s.f(i);
-    res(&f, s.camera[i].intr.data(), s.camera[i].rotation.data(), s.camera[i].translation.data(), s.point[o.track].data(), r);
-    sum += r[0] * r[0] + r[1] * r[1];
+    double rho[3] = {Residual(s, o).squaredNorm(), 1, 0};
+    if (loss) loss->Evaluate(rho[0], rho);
+    sum += rho[0];
     ++n;
   }
   if (count) *count = n;
   return sum;
+}
+
+double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count) {
+  return DataCost(tracks, s, nullptr, count);
+}
+
+// The rigid motion (R0, t0) of frame 0 applied to the world: frame 0 then
+// sits at the origin with R = I, and the distance to another centre is the
+// norm of that camera's t, which a sphere manifold holds (the scale gauge).
+// inverse: undo it.
+void MoveToFrame0(const Mat3& R0, const Vec3& t0, bool inverse, State* s) {
+  const Mat3 A = inverse ? Mat3(R0.transpose()) : R0;
+  const Vec3 b = inverse ? Vec3(-R0.transpose() * t0) : t0;
+  // X' = A X + b; camera x ~ R X + t = R Aᵀ (X' − b) + t.
+  for (CameraBlocks& c : s->camera) {
+    Mat3 R;
+    ceres::AngleAxisToRotationMatrix(c.rotation.data(), ceres::ColumnMajorAdapter3x3(R.data()));
+    const Vec3 t(c.translation[0], c.translation[1], c.translation[2]);
+    const Mat3 R_new = R * A.transpose();
+    const Vec3 t_new = t - R_new * b;
+    ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(R_new.data()), c.rotation.data());
+    for (int k = 0; k < 3; ++k) c.translation[k] = t_new(k);
+  }
+  for (auto& p : s->point) {
+    const Vec3 X = A * Vec3(p[0], p[1], p[2]) + b;
+    for (int k = 0; k < 3; ++k) p[k] = X(k);
+  }
 }
 
 class RecordCallback : public ceres::IterationCallback {
@@ -124,9 +161,10 @@ class RecordCallback : public ceres::IterationCallback {
 }  // namespace
 
 MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<FrameNominal>& nominal,
-                                      const PriorSigmas& sigmas, bool shared, int max_iterations,
-                                      int num_threads, const IterationCallback& callback,
+                                      const MetricBundleSettings& settings,
+                                      const IterationCallback& callback,
                                       std::vector<MetricCamera>* cameras, Points3* points) {
+  const bool shared = settings.shared;
   const auto start = std::chrono::steady_clock::now();
   MetricBundleResult result;
   const int F = static_cast<int>(cameras->size());
@@ -155,7 +193,24 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     s.adjusted[j] = points->col(j).allFinite() && tracks.track_length(j) >= 2;
   }
 
+  const Mat3 R0 = (*cameras)[0].R;
+  const Vec3 t0 = (*cameras)[0].t;
+  MoveToFrame0(R0, t0, false, &s);
+  // The scale gauge on the centre farthest from frame 0's.
+  int far = -1;
+  double far_distance = 0;
+  for (int i = 1; i < F; ++i) {
+    const double d = Vec3(s.camera[i].translation[0], s.camera[i].translation[1], s.camera[i].translation[2]).norm();
+    if (d > far_distance) far = i, far_distance = d;
+  }
+
+  std::unique_ptr<ceres::LossFunction> loss;
+  if (settings.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(settings.loss_scale_px);
+  if (settings.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(settings.loss_scale_px);
+  ceres::SphereManifold<3> sphere;
   ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
   for (const Observation& o : tracks.observations()) {
     if (!s.adjusted[o.track]) continue;
@@ -163,14 +218,14 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     problem.AddResidualBlock(
         new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 1, 4, 3, 3, 3>(
             new ReprojectionResidual(o.x, o.y)),
-        nullptr, s.focal(i), s.camera[i].intr.data(), s.camera[i].rotation.data(),
+        loss.get(), s.focal(i), s.camera[i].intr.data(), s.camera[i].rotation.data(),
         s.camera[i].translation.data(), s.point[o.track].data());
     ++result.num_observations;
   }
   for (int i = 0; i < F; ++i) {
     if (!problem.HasParameterBlock(s.camera[i].intr.data())) continue;
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<IntrinsicsPrior, 5, 1, 4>(
-                                 new IntrinsicsPrior(nominal[i], sigmas)),
+                                 new IntrinsicsPrior(nominal[i], settings.sigmas)),
                              nullptr, s.focal(i), s.camera[i].intr.data());
   }
   if (!problem.HasParameterBlock(s.camera[0].rotation.data())) {
@@ -179,6 +234,10 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   }
   problem.SetParameterBlockConstant(s.camera[0].rotation.data());
   problem.SetParameterBlockConstant(s.camera[0].translation.data());
+  // Without a baseline there is no scale to hold (and the data then fix none).
+  if (far > 0 && far_distance > 1e-12 && problem.HasParameterBlock(s.camera[far].translation.data())) {
+    problem.SetManifold(s.camera[far].translation.data(), &sphere);
+  }
   // Points first in the elimination order (Schur).
   auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   for (int j = 0; j < N; ++j) {
@@ -200,8 +259,8 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
                                                                               : ceres::ITERATIVE_SCHUR;
   }
   options.linear_solver_ordering = ordering;
-  options.max_num_iterations = max_iterations;
-  options.num_threads = num_threads;
+  options.max_num_iterations = settings.max_iterations;
+  options.num_threads = settings.num_threads;
   options.function_tolerance = 1e-10;
   options.gradient_tolerance = 1e-12;
   options.parameter_tolerance = 1e-10;
@@ -234,7 +293,8 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     result.message = "metric bundle adjustment failed: " + summary.message;
     return result;
   }
-  result.final_data_cost = 0.5 * DataSumSquares(tracks, s, nullptr);
+  result.final_data_cost = 0.5 * DataCost(tracks, s, loss.get(), nullptr);
+  MoveToFrame0(R0, t0, true, &s);
   for (int i = 0; i < F; ++i) {
     MetricCamera& c = (*cameras)[i];
     const double f = s.f(i);

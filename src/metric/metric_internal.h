@@ -59,8 +59,8 @@ void DecomposeCamera(const Mat34& P, MetricCamera* camera);
 struct MetricBundleResult {
   bool ok = false;
   std::string message;
-  double initial_cost = 0, final_cost = 0;  // Ceres' ½ Σ r², priors included
-  double final_data_cost = 0;               // ½ Σ r² of the reprojection residuals
+  double initial_cost = 0, final_cost = 0;  // Ceres' ½ Σ ρ, priors included
+  double final_data_cost = 0;               // ½ Σ ρ(‖r‖²) of the reprojection residuals
   std::int64_t num_observations = 0;        // adjusted
   int num_parameters = 0;
   std::vector<IterationRecord> history;
@@ -68,13 +68,21 @@ struct MetricBundleResult {
   bool stopped = false;  // the callback asked to stop
 };
 
+struct MetricBundleSettings {
+  PriorSigmas sigmas;
+  bool shared = false;  // one focal length for every frame (started at the median)
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale_px = 1.0;
+  int max_iterations = 100;
+  int num_threads = 1;
+};
+
 // Adjusts cameras (K, R, t) and points (finite columns seen in >= 2 frames)
-// with the priors of `sigmas` around `nominal`; a single focal length for all
-// frames when `shared` (started at the median). The pose of frame 0 is held.
+// with the priors of `settings.sigmas` around `nominal`. The gauge: the pose
+// of frame 0 is held, and the distance to the centre farthest from it.
 MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<FrameNominal>& nominal,
-                                      const PriorSigmas& sigmas, bool shared, int max_iterations,
-                                      int num_threads, const IterationCallback& callback,
-                                      std::vector<MetricCamera>* cameras,
-                                      Points3* points);
+                                      const MetricBundleSettings& settings,
+                                      const IterationCallback& callback,
+                                      std::vector<MetricCamera>* cameras, Points3* points);
 
 }  // namespace psfm::metric_internal

@@ -62,6 +62,16 @@ bool MetricUpgradeOptions::Check(std::string* why) const {
   if (!positive(aspect_sigma)) return fail("aspect_sigma must be finite and > 0");
   if (!positive(principal_point_sigma)) return fail("principal_point_sigma must be finite and > 0");
   if (!positive(focal_length_log_sigma)) return fail("focal_length_log_sigma must be finite and > 0");
+  switch (loss) {
+    case RobustLoss::kNone:
+    case RobustLoss::kHuber:
+    case RobustLoss::kCauchy: break;
+    default: return fail("unknown loss");
+  }
+  if (!(std::isfinite(loss_scale_px) && loss_scale_px >= 0)) {
+    return fail("loss_scale_px must be finite and >= 0 (0: from the data)");
+  }
+  if (!positive(loss_sigma_multiple)) return fail("loss_sigma_multiple must be finite and > 0");
   if (linear_reweighting_iterations < 0) return fail("linear_reweighting_iterations must be >= 0");
   if (!positive(max_skew_warning) || !positive(max_aspect_warning) ||
       !positive(max_principal_point_warning)) {
@@ -107,7 +117,9 @@ std::string MetricUpgradeSummary::BriefReport() const {
       out << " px)";
     }
     out << ", normalized cost " << initial_normalized_cost_px << " -> " << final_normalized_cost_px
-        << " px after " << iterations << " iterations; max |skew| " << max_skew
+        << " px after " << iterations << " iterations";
+    if (loss != RobustLoss::kNone) out << " (" << ToString(loss) << " loss at " << loss_scale_px << " px)";
+    out << "; max |skew| " << max_skew
         << ", max |aspect - 1| " << max_aspect_deviation << ", max principal point offset "
         << max_principal_point_offset_px << " px; critical motion score " << critical_motion_score;
   }
@@ -151,6 +163,19 @@ struct Candidate {
   double positive_depth_fraction = 0;
   metric_internal::MetricBundleResult ba;
 };
+
+// sqrt(Σ ρ(e²) / 2n) over the finite errors: the normalized cost under the
+// loss (ρ(s) = s without one), which gross errors do not dominate.
+double NormalizedLossCost(const std::vector<double>& errors, RobustLoss loss, double a) {
+  double sum = 0;
+  std::int64_t n = 0;
+  for (double e : errors) {
+    if (!std::isfinite(e)) continue;
+    sum += RobustLossRho(loss, a, e * e);
+    ++n;
+  }
+  return n > 0 ? std::sqrt(sum / (2.0 * n)) : 0.0;
+}
 
 double PositiveDepthFraction(const Tracks& tracks, const std::vector<MetricCamera>& cameras,
                              const Points3& points) {
@@ -377,12 +402,26 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   if (!metric_internal::RefineQuadric(canonical, nominal, sigmas, false, &A_per_frame, nullptr, &why)) {
     A_per_frame = A_linear;  // keep the linear estimate; the bundle adjustment may still work
   }
+  metric_internal::MetricBundleSettings settings;
+  settings.sigmas = sigmas;
+  settings.loss = options.loss;
+  settings.loss_scale_px = options.loss_scale_px;
+  if (options.loss != RobustLoss::kNone && settings.loss_scale_px == 0) {
+    // The projective optimum's noise: the metric frame moves it little (at
+    // most max_cost_growth), and gross errors are not yet pulled into it.
+    const double sigma = RobustNoiseSigma(ReprojectionErrors(tracks, cameras, points));
+    settings.loss_scale_px = std::max(0.01, options.loss_sigma_multiple * sigma);
+  }
+  summary.loss = options.loss;
+  summary.loss_scale_px = options.loss == RobustLoss::kNone ? 0.0 : settings.loss_scale_px;
+  settings.max_iterations = options.max_iterations;
+  settings.num_threads = CeresThreads(options.num_threads, options.deterministic);
   auto run = [&](const Factor& A, bool shared) {
     Candidate c = BuildCandidate(tracks, canonical, nominal, T, canonical_points, A);
     if (!c.ok) return c;
-    c.ba = metric_internal::MetricBundleAdjust(tracks, nominal, sigmas, shared, options.max_iterations,
-                                               CeresThreads(options.num_threads, options.deterministic), options.callback, &c.cameras,
-                                               &c.points);
+    settings.shared = shared;
+    c.ba = metric_internal::MetricBundleAdjust(tracks, nominal, settings, options.callback,
+                                               &c.cameras, &c.points);
     summary.user_stopped = summary.user_stopped || c.ba.stopped;
     if (!c.ba.ok) {
       c.ok = false;
@@ -494,16 +533,21 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   {
     Cameras adjusted;
     for (const MetricCamera& c : result->cameras) adjusted.push_back(c.P());
-    summary.initial_normalized_cost_px = ReprojectionStats(tracks, cameras, points).normalized_cost_px;
-    summary.final_normalized_cost_px =
-        ReprojectionStats(tracks, adjusted, HomogeneousPoints(result->points)).normalized_cost_px;
-    const double before = summary.initial_normalized_cost_px;
-    const double after = summary.final_normalized_cost_px;
+    const std::vector<double> errors_before = ReprojectionErrors(tracks, cameras, points);
+    const std::vector<double> errors_after =
+        ReprojectionErrors(tracks, adjusted, HomogeneousPoints(result->points));
+    summary.initial_normalized_cost_px = ComputeStats(errors_before).normalized_cost_px;
+    summary.final_normalized_cost_px = ComputeStats(errors_after).normalized_cost_px;
+    // Under the loss: the robust fit lets gross errors grow, which is not the
+    // priors' price.
+    const double before = NormalizedLossCost(errors_before, summary.loss, summary.loss_scale_px);
+    const double after = NormalizedLossCost(errors_after, summary.loss, summary.loss_scale_px);
     std::ostringstream why;
     if (positive < options.min_points_in_front) {
       why << "only " << 100 * positive << " % of the observations are in front of their camera";
     } else if (!(after <= options.max_cost_growth * before)) {
-      why << "the priors raise the normalized cost from " << before << " to " << after << " px";
+      why << "the priors raise the normalized cost" << (summary.loss == RobustLoss::kNone ? "" : " under the loss")
+          << " from " << before << " to " << after << " px";
     }
     if (!why.str().empty()) {
       why << " after the metric upgrade: the data and the priors do not fix a metric frame "

@@ -44,6 +44,7 @@ bool ReconstructionOptions::Check(std::string* why) const {
   if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
   if (!outliers.Check(&ba_why)) return fail(ba_why);
   if (!degeneracies.Check(&ba_why)) return fail(ba_why);
+  if (!metric_upgrade.Check(&ba_why)) return fail(ba_why);
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }

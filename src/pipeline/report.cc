@@ -96,6 +96,8 @@ io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconst
   if (!m.message.empty()) json["message"] = m.message;
   json["shared_focal_length"] = m.shared_focal_length;
   json["focal_length_choice"] = m.focal_length_choice;
+  json["loss"] = ToString(m.loss);
+  json["loss_scale_px"] = m.loss_scale_px;
   json["critical_motion_score"] = m.critical_motion_score;
   json["linear_null_ratio"] = m.linear_null_ratio;
   json["max_skew"] = m.max_skew;

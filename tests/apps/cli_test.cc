@@ -337,6 +337,38 @@ TEST(Cli, MetricGroundTruthAndColmapExport) {
   EXPECT_LT(projective.at("camera_centre_error_rel").as_number(), 0.005);
 }
 
+// Issue 7's goals on the house, as a user gets them: centres within 5 % and
+// points within 3 % of the scene's size after the similarity alignment. The
+// house's truth is left-handed; without its points the tracks triangulated
+// with the true cameras tell, so the centre error is the same either way.
+TEST(Cli, HouseMetricUpgradeMeetsTheGoals) {
+  PSFM_REQUIRE_SHARED_DATA("oxford_house/house.measurements.txt");
+  PSFM_REQUIRE_SHARED_DATA("oxford_house/raw/3D/house.p3d");
+  const std::string dir = testing::TempDir("house_metric");
+  const std::string input = testing::SharedDataPath("oxford_house/house.measurements.txt");
+  const std::string cameras = testing::SharedDataPath("oxford_house/house_cameras.txt");
+  const Output r = RunCli({"reconstruct", input, "--metric", "--image-size", "768x576",
+                           "--ground-truth", cameras, "--ground-truth-points",
+                           testing::SharedDataPath("oxford_house/raw/3D/house.p3d"), "--out",
+                           dir + "/with", "--quiet"});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  const io::Json report = ReadJson(dir + "/with/report.json");
+  EXPECT_EQ(report.at("metric").at("loss").as_string(), "huber");
+  EXPECT_GT(report.at("metric").at("loss_scale_px").as_number(), 0.3);
+  const io::Json& truth = report.at("ground_truth");
+  EXPECT_TRUE(truth.at("truth_mirrored").as_bool());
+  EXPECT_LE(truth.at("camera_centre_error_rel").as_number(), 0.05);  // measured 0.0463
+  EXPECT_LE(truth.at("point_error_rel").as_number(), 0.03);          // measured 0.0256
+
+  const Output q = RunCli({"reconstruct", input, "--metric", "--image-size", "768x576",
+                           "--ground-truth", cameras, "--out", dir + "/without", "--quiet"});
+  ASSERT_EQ(q.code, kExitOk) << q.err;
+  const io::Json without = ReadJson(dir + "/without/report.json");
+  const io::Json& alone = without.at("ground_truth");
+  EXPECT_TRUE(alone.at("truth_mirrored").as_bool());
+  EXPECT_EQ(alone.at("camera_centre_error_rel").as_number(), truth.at("camera_centre_error_rel").as_number());
+}
+
 TEST(Cli, GroundTruthFilesAreCheckedBeforeAnythingRuns) {
   const std::string dir = testing::TempDir("out");
   ASSERT_TRUE(io::WriteStringToFile(dir + "/two.txt", "1 0 0 0\n0 1 0 0\n0 0 1 0\n"
@@ -437,6 +469,8 @@ TEST(Cli, UsageErrorsExitTwo) {
   EXPECT_EQ(RunCli({"reconstruct", "--method", "magic"}).code, kExitUsage);
   EXPECT_EQ(RunCli({"reconstruct", "--threads", "two"}).code, kExitUsage);
   EXPECT_EQ(RunCli({"reconstruct", "--quiet", "--verbose"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--metric", "--metric-loss", "l1"}).code, kExitUsage);
+  EXPECT_EQ(RunCli({"reconstruct", "--metric", "--metric-loss-scale", "-1"}).code, kExitUsage);
   EXPECT_EQ(RunCli({"info"}).code, kExitUsage);
   EXPECT_EQ(RunCli({"info", "x", "--format", "nope"}).code, kExitUsage);
   const Output help = RunCli({"reconstruct", "--help"});

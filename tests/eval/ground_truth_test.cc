@@ -333,6 +333,55 @@ TEST(EvaluateSimilarity, MeasuresAMovedPoint) {
   EXPECT_NEAR(e->point_error_rel, e->point_error_mean / Spread(truth.points), 1e-12);
 }
 
+// Every point seen by every camera of the scene.
+Tracks ProjectAll(const Scene& scene) {
+  std::vector<Observation> observations;
+  for (int i = 0; i < static_cast<int>(scene.cameras.size()); ++i) {
+    for (int j = 0; j < scene.points.cols(); ++j) {
+      const Vec3 x = scene.cameras[i] * Homogeneous(Vec3(scene.points.col(j)));
+      observations.push_back({x(0) / x(2), x(1) / x(2), i, j});
+    }
+  }
+  return Tracks(static_cast<int>(scene.cameras.size()), static_cast<int>(scene.points.cols()),
+                observations);
+}
+
+// The scene in a left-handed frame: X' = D X, P' = P diag(D, 1), so that
+// P' X' = P X and the images are the same.
+Scene Mirrored(const Scene& scene) {
+  const Eigen::Vector3d d(1, 1, -1);
+  Scene m = scene;
+  for (Mat34& P : m.cameras) P.leftCols<3>() = P.leftCols<3>() * d.asDiagonal();
+  for (Vec3& c : m.centres) c = d.asDiagonal() * c;
+  m.points = d.asDiagonal() * scene.points;
+  return m;
+}
+
+// A truth without points still has a handedness: the tracks, triangulated
+// with the true cameras, show it.
+TEST(EvaluateSimilarity, ReadsAMirroredTruthFromTheTracksWithoutPoints) {
+  const Scene truth = MakeScene(6, 40);
+  const Tracks tracks = ProjectAll(truth);
+  const Scene mirrored = Mirrored(truth);
+  EXPECT_FALSE(TruthFrameIsMirrored(truth.cameras, tracks));
+  EXPECT_TRUE(TruthFrameIsMirrored(mirrored.cameras, tracks));
+  EXPECT_TRUE(TruthFrameIsMirrored(mirrored.cameras, mirrored.points));
+
+  // The right-handed reconstruction (the truth itself, moved) against the
+  // mirrored truth: exact with the tracks; a rotation cannot reach it.
+  const MovedMetric m = MoveBySimilarity(truth, 0.5, RandomRotation(), Vec3(1, 2, 3));
+  const Result<GroundTruthEvaluation> with_tracks =
+      EvaluateSimilarity(m.centres, m.points, mirrored.cameras, nullptr, &tracks);
+  ASSERT_TRUE(with_tracks.ok()) << with_tracks.status().ToString();
+  EXPECT_TRUE(with_tracks->truth_mirrored);
+  EXPECT_LT(with_tracks->camera_centre_error_rel, 1e-10);
+  const Result<GroundTruthEvaluation> without =
+      EvaluateSimilarity(m.centres, m.points, mirrored.cameras);
+  ASSERT_TRUE(without.ok()) << without.status().ToString();
+  EXPECT_FALSE(without->truth_mirrored);
+  EXPECT_GT(without->camera_centre_error_rel, 0.01);
+}
+
 TEST(EvaluateSimilarity, RefusesBadInput) {
   const Scene truth = MakeScene(4, 10);
   const MovedMetric m = MoveBySimilarity(truth, 1.0, Mat3::Identity(), Vec3::Zero());

@@ -229,6 +229,55 @@ TEST(UpgradeToMetric, TurntableIsFlaggedNearCritical) {
   EXPECT_LT(s.critical_motion_score, 0.1);
 }
 
+// Gross errors (4 % of the observations moved by 25 px) barely move a robust
+// projective fit, but in least squares they pull the metric bundle adjustment
+// along directions the data hardly constrain; the default Huber loss, scaled
+// from the projective fit's noise, keeps the frame of the clean data.
+TEST(UpgradeToMetric, TheDefaultLossKeepsGrossErrorsFromPullingTheFrame) {
+  const SyntheticScene scene = MakeSelfCalibrationScene(GeneralScene(), 3);
+  std::vector<Observation> observations(scene.tracks.observations().begin(),
+                                        scene.tracks.observations().end());
+  std::uniform_real_distribution<double> angle(0, 2 * M_PI);
+  for (std::size_t k = 0; k < observations.size(); k += 25) {
+    const double a = angle(testing::Rng());
+    observations[k].x += 25 * std::cos(a);
+    observations[k].y += 25 * std::sin(a);
+  }
+  Tracks corrupted(scene.tracks.num_frames(), scene.tracks.num_tracks(), observations);
+  std::vector<FrameInfo> frames;
+  for (int i = 0; i < corrupted.num_frames(); ++i) frames.push_back(scene.tracks.frame_info(i));
+  corrupted.set_frame_infos(frames);
+  ReconstructionOptions robust;
+  robust.bundle_adjustment.loss = RobustLoss::kHuber;
+  robust.bundle_adjustment.loss_scale_px = 2.0;
+  Reconstruction projective;
+  ASSERT_TRUE(Reconstruct(robust, corrupted, &projective).IsSolutionUsable());
+
+  auto upgrade = [&](const MetricUpgradeOptions& options, MetricUpgradeSummary* s) {
+    MetricReconstruction metric;
+    *s = UpgradeToMetric(options, corrupted, projective.cameras, projective.points, &metric);
+    EXPECT_TRUE(s->success) << s->message;
+    return s->success ? ErrorsAgainst(metric, scene.cameras, &scene.points) : Errors();
+  };
+  MetricUpgradeSummary robust_summary, plain_summary;
+  const Errors with_loss = upgrade({}, &robust_summary);
+  MetricUpgradeOptions least_squares;
+  least_squares.loss = RobustLoss::kNone;
+  const Errors without = upgrade(least_squares, &plain_summary);
+  Print("gross errors, huber", robust_summary, with_loss.centre, with_loss.point);
+  Print("gross errors, least squares", plain_summary, without.centre, without.point);
+  EXPECT_EQ(robust_summary.loss, RobustLoss::kHuber);
+  // 3 σ̂ of 1 px noise.
+  EXPECT_NEAR(robust_summary.loss_scale_px, 3.0, 0.3);
+  EXPECT_EQ(plain_summary.loss_scale_px, 0.0);
+  // Measured 0.36 % / 0.98 % against 1.13 % / 1.04 % in least squares (the
+  // clean scene: 0.28 % / 0.42 %; the points keep some of the projective
+  // fit's bias, which the metric frame cannot undo).
+  EXPECT_LE(with_loss.centre, 0.01);
+  EXPECT_LE(with_loss.point, 0.015);
+  EXPECT_GT(without.centre, 2 * with_loss.centre);
+}
+
 // The callback sees every record of the metric bundle adjustment and can stop
 // it (Ctrl-C in psfm reconstruct): the current iterate is the result, kAuto's
 // second model does not run.
@@ -390,12 +439,12 @@ TEST_P(RealSets, StaysWithinItsBounds) {
 INSTANTIATE_TEST_SUITE_P(
     Oxford, RealSets,
     ::testing::Values(
-        // The goals are house <= 5 % centre and <= 3 % point error,
-        // Merton I <= 3 % and <= 4.5 %. House measures 5.0006 % centre error:
-        // the goal is NOT met (docs/metric_upgrade.md); its bound here is a
-        // regression bound just above the measurement, not the goal.
+        // The goals: house <= 5 % centre and <= 3 % point error,
+        // Merton I <= 3 % and <= 4.5 %. Measured 4.63 % / 2.56 % and 2.25 % /
+        // 2.57 % (least squares in the metric bundle adjustment: 5.0006 % /
+        // 2.59 % for the house, docs/metric_upgrade.md).
         RealSet{"house", "oxford_house/house.measurements.txt", "oxford_house/house_cameras.txt",
-                "oxford_house/raw/3D/house.p3d", 768, 576, 0.0505, 0.03, true},
+                "oxford_house/raw/3D/house.p3d", 768, 576, 0.05, 0.03, true},
         RealSet{"merton1", "oxford_merton1/merton_1.measurements.txt",
                 "oxford_merton1/merton1_cameras.txt", "oxford_merton1/raw/3D/p3d", 1024, 768, 0.03,
                 0.045, true}),

@@ -114,6 +114,8 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 // "none", "huber", "cauchy".
 const char* ToString(RobustLoss loss);
 bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
+// ρ(s) of `loss` with scale a (px), s = ‖r‖² in px².
+double RobustLossRho(RobustLoss loss, double a, double s);
 
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;

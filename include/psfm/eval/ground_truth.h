@@ -90,14 +90,22 @@ Result<GroundTruthEvaluation> EvaluateProjective(const Cameras& cameras, const P
 // to them, the points after the one fitted to the points. InvalidInput
 // as above; Failed when the centres (either side) are collinear or coincide,
 // which leaves the similarity undetermined.
+// A truth in a left-handed frame is reached by a reflection: that is read from
+// truth_points, or without them from `tracks` (the reconstruction's, one frame
+// per true camera) triangulated with the true cameras; with neither, a
+// rotation is assumed.
 Result<GroundTruthEvaluation> EvaluateSimilarity(const std::vector<Vec3>& camera_centres,
                                                  const Points3& points,
                                                  const Cameras& truth_cameras,
-                                                 const Points3* truth_points = nullptr);
+                                                 const Points3* truth_points = nullptr,
+                                                 const Tracks* tracks = nullptr);
 
 // Whether most true points lie behind the true cameras, each taken with the
 // sign that makes its left 3x3 determinant positive: a left-handed truth.
 bool TruthFrameIsMirrored(const Cameras& truth_cameras, const Points3& truth_points);
+// The same with the points triangulated (linearly) from the tracks with the
+// true cameras, for a truth that comes without points.
+bool TruthFrameIsMirrored(const Cameras& truth_cameras, const Tracks& tracks);
 
 // The POINTS file of `--ground-truth-points` (the Oxford p3d files): one
 // "X Y Z" content line per track of the input, in its order; '#' lines and

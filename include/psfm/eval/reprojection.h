@@ -37,6 +37,11 @@ Vec2 ReprojectionResidual(const Observation& observation, const Mat34& M, const 
 std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
                                        const Points4& points);
 
+// The noise per image coordinate, robustly: the median of the finite errors
+// (as ReprojectionErrors gives them) / sqrt(2 ln 2), the median of the norm of
+// a 2D gaussian of σ per coordinate. 0 when no error is finite.
+double RobustNoiseSigma(const std::vector<double>& errors);
+
 // Statistics of errors as ReprojectionErrors gives them (non-finite = invalid).
 ErrorStats ComputeStats(const std::vector<double>& errors);
 

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/ba/bundle_adjustment.h"
 #include "psfm/core/iteration.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
@@ -35,8 +36,9 @@ namespace psfm {
 // kAuto: both models are adjusted, and the shared focal length is kept unless
 // the per-frame model lowers the cost by more than BIC's penalty for its F − 1
 // extra parameters: 2 ΔC / σ̂² > (F − 1) log(2p), with ΔC the drop in the
-// bundle adjustment's total cost (½ Σ r², px²), σ̂² the per-coordinate residual
-// variance of the per-frame model and p the number of observations.
+// bundle adjustment's total cost (½ Σ ρ(‖r‖²) plus the priors, px²), σ̂² the
+// per-coordinate residual variance of the per-frame model (Σ ρ over its
+// degrees of freedom) and p the number of observations.
 enum class FocalLengthModel { kAuto, kShared, kPerFrame };
 // "auto", "shared", "per-frame".
 const char* ToString(FocalLengthModel model);
@@ -67,6 +69,18 @@ struct MetricUpgradeOptions {
   double aspect_sigma = 0.02;            // of K22 / K11 − 1
   double principal_point_sigma = 0.03;   // of the offset from the centre, in units of w + h
   double focal_length_log_sigma = 1.5;   // of log(f / (w + h)): a very weak prior
+  // The loss on the metric bundle adjustment's reprojection residuals
+  // (ba/bundle_adjustment.h's definitions). Huber by default: along a
+  // near-critical family the data barely hold the metric frame, and a few
+  // gross errors pull it along as hard as the priors do (the Oxford house:
+  // 5.0 % centre error in least squares, 4.6 % with Huber;
+  // docs/metric_upgrade.md). Inliers cost what they cost in least squares.
+  RobustLoss loss = RobustLoss::kHuber;
+  // Its scale a in pixels; 0: loss_sigma_multiple · σ̂, σ̂ the robust noise of
+  // the projective input's errors (RobustNoiseSigma, eval/reprojection.h),
+  // and at least 0.01 px.
+  double loss_scale_px = 0.0;
+  double loss_sigma_multiple = 3.0;
   // Linear step: iterations of Pollefeys' reweighting (ν = ω*_33).
   int linear_reweighting_iterations = 3;
 
@@ -89,7 +103,8 @@ struct MetricUpgradeOptions {
   // The upgrade fails (success = false, the projective result is kept) when
   // fewer than this fraction of the observations end in front of their
   // camera, or when the metric bundle adjustment ends above max_cost_growth
-  // times the projective normalized cost.
+  // times the projective normalized cost, both under the loss
+  // (sqrt(Σ ρ(e²) / 2n)).
   double min_points_in_front = 0.9;
   double max_cost_growth = 1.25;
 
@@ -125,6 +140,9 @@ struct MetricUpgradeSummary {
   // "cheirality" (points behind cameras after the upgrade).
   std::vector<Warning> warnings;
   bool shared_focal_length = false;
+  // The loss of the metric bundle adjustment and its scale (px) as used.
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale_px = 0;
   std::string focal_length_choice;  // why shared or per frame (kAuto's test)
 
   // How well the assumptions hold, after the metric bundle adjustment, per
