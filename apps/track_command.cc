@@ -31,6 +31,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   ArgParser parser("track", "INPUT --out TRACKS [options]  (INPUT: a folder of images or a video)");
   tracking::TrackerOptions options;
   std::string output, format = "psfm", guide = ToString(options.guide), draw, frame_list;
+  std::string refine = ToString(options.refine);
   int draw_frame = -1;
   bool quiet = false, verbose = false;
   parser.AddString("out", &output, "TRACKS", "the track file to write");
@@ -52,6 +53,13 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
                    "RANSAC on the fundamental matrix: distance to the epipolar line (default 1)");
   parser.AddString("guide", &guide, "G",
                    "motion prediction for wide baselines: sift (default, SIFT matches) or none");
+  parser.AddString("refine", &refine, "R",
+                   "affine (align every observation to its track's first patch, against "
+                   "drift) or none (default: frame-to-frame Lucas–Kanade only)");
+  parser.AddDouble("refine-max-shift", &options.refine_max_shift_px, "PX",
+                   "--refine affine: largest move from Lucas–Kanade's step taken (default 1)");
+  parser.AddDouble("refine-min-correlation", &options.refine_min_correlation, "C",
+                   "--refine affine: least correlation with the first patch taken (default 0.9)");
   parser.AddString("frames", &frame_list, "LIST",
                    "the folder's images in this order (one file name a line) instead of by name");
   parser.AddString("draw", &draw, "PNG", "also draw the kept tracks on a frame into this picture");
@@ -82,6 +90,10 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   }
   if (!tracking::ParseMotionGuide(guide, &options.guide)) {
     err << "psfm track: --guide must be sift or none, not '" << guide << "'\n";
+    return kExitUsage;
+  }
+  if (!tracking::ParseRefinement(refine, &options.refine)) {
+    err << "psfm track: --refine must be affine or none, not '" << refine << "'\n";
     return kExitUsage;
   }
   if (!options.Check(&error)) {

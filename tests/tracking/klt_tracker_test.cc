@@ -98,7 +98,8 @@ TEST(KltTracker, StepsLandWithinATenthOfAPixelAndTracksDriftLittle) {
             << Median(a.first_step) << " px\n";
   // One step of LK lands within a few hundredths of a pixel; along a track
   // the steps' errors add up (measured: median 0.06 px one frame on, 0.2 px
-  // over the 10 frames, 95 % within 1.3 px).
+  // over the 10 frames, 95 % within 1.3 px; AffineRefinementRemovesTheDrift
+  // below measures the refinement).
   EXPECT_GE(a.tracks_checked, 300);
   EXPECT_LT(Median(a.first_step), 0.1);
   EXPECT_LT(a.Percentile(0.5), 0.3);
@@ -107,6 +108,43 @@ TEST(KltTracker, StepsLandWithinATenthOfAPixelAndTracksDriftLittle) {
   // The summary adds up: every observation kept is a detection or a step.
   EXPECT_EQ(summary.observations_kept, tracks->num_observations());
   EXPECT_EQ(summary.tracks_kept, tracks->num_tracks());
+}
+
+// The affine refinement (--refine affine) against frame-to-frame LK alone, on the
+// same sequence: aligning every step to the track's first patch removes most
+// of the drift (measured: median 0.045 against 0.21 px over the track, 95 %
+// within 0.29 against 1.3 px).
+TEST(KltTracker, AffineRefinementRemovesTheDrift) {
+  testing::RenderedSequenceOptions render;
+  render.num_frames = 10;
+  const testing::RenderedSequence truth = testing::RenderSequence(render, 1);
+  const std::string dir = WriteFrames(truth, "klt_refine");
+  Accuracy accuracy[2];
+  for (int refine = 0; refine < 2; ++refine) {
+    Result<ImageSequence> sequence = ImageSequence::Open(dir);
+    ASSERT_TRUE(sequence.ok()) << sequence.status().ToString();
+    TrackerOptions options;
+    options.min_track_length = 3;
+    options.drop_last = 0;
+    options.refine = refine ? Refinement::kAffine : Refinement::kNone;
+    TrackerSummary summary;
+    const Result<Tracks> tracks = TrackSequence(&*sequence, options, &summary);
+    ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
+    accuracy[refine] = Measure(*tracks, truth);
+    std::cout << ToString(options.refine) << ": " << summary.steps_refined << " steps refined, "
+              << summary.steps_reanchored << " re-anchored; median "
+              << accuracy[refine].Percentile(0.5) << " px, 95 % " << accuracy[refine].Percentile(0.95)
+              << " px\n";
+    if (refine) {
+      EXPECT_GT(summary.steps_refined, summary.steps_reanchored);
+    } else {
+      EXPECT_EQ(summary.steps_refined + summary.steps_reanchored, 0);
+    }
+  }
+  EXPECT_GE(accuracy[1].tracks_checked, accuracy[0].tracks_checked * 9 / 10);
+  EXPECT_LT(accuracy[1].Percentile(0.5), 0.5 * accuracy[0].Percentile(0.5));
+  EXPECT_LT(accuracy[1].Percentile(0.95), 0.5 * accuracy[0].Percentile(0.95));
+  EXPECT_LT(accuracy[1].Percentile(0.95), 0.6);
 }
 
 // 6° a frame moves the near box by tens of pixels: the SIFT guide keeps more

@@ -11,6 +11,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "psfm/core/check.h"
+#include "psfm/tracking/patch_alignment.h"
 
 namespace psfm::tracking {
 namespace {
@@ -111,6 +112,24 @@ bool ParseMotionGuide(const std::string& name, MotionGuide* guide) {
   return false;
 }
 
+const char* ToString(Refinement refinement) {
+  switch (refinement) {
+    case Refinement::kNone: return "none";
+    case Refinement::kAffine: return "affine";
+  }
+  return "unknown";
+}
+
+bool ParseRefinement(const std::string& name, Refinement* refinement) {
+  for (Refinement r : {Refinement::kNone, Refinement::kAffine}) {
+    if (name == ToString(r)) {
+      *refinement = r;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool TrackerOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = "TrackerOptions: " + m;
@@ -136,6 +155,13 @@ bool TrackerOptions::Check(std::string* why) const {
   if (!(max_unaligned_rotation_deg > 0 && max_unaligned_rotation_deg <= 180)) {
     return fail("max_unaligned_rotation_deg must be in (0, 180]");
   }
+  if (refine != Refinement::kNone && refine != Refinement::kAffine) return fail("unknown refinement");
+  if (!(refine_max_shift_px > 0 && std::isfinite(refine_max_shift_px))) {
+    return fail("refine_max_shift_px must be > 0");
+  }
+  if (!(refine_min_correlation > -1 && refine_min_correlation <= 1)) {
+    return fail("refine_min_correlation must be in (-1, 1]");
+  }
   if (min_track_length < 1) return fail("min_track_length must be >= 1");
   if (drop_last < 0) return fail("drop_last must be >= 0");
   return true;
@@ -148,6 +174,10 @@ std::string TrackerSummary::Report() const {
   if (steps_guided > 0) o << " (" << steps_guided << " predicted by SIFT matches)";
   if (frames_aligned > 0) o << ", " << frames_aligned << " frames tracked against a rotated or zoomed copy";
   if (tracks_seeded > 0) o << ", " << tracks_seeded << " tracks started from SIFT matches";
+  if (steps_refined + steps_reanchored > 0) {
+    o << "\n  refined: " << steps_refined << " steps aligned to their track's first patch, "
+      << steps_reanchored << " kept as Lucas–Kanade found them (the track took a new patch)";
+  }
   o << "\n  lost: " << lost_by_lk << " by Lucas–Kanade or at the border, " << lost_forward_backward
     << " by the forward–backward check, " << lost_ransac << " by RANSAC on the fundamental matrix\n"
     << "  filter: " << observations_dropped_at_end << " observations dropped at track ends, "
@@ -174,6 +204,34 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
 
   std::vector<std::vector<TrackPoint>> tracks;
   std::vector<LiveFeature> live;
+  // Per track, the patch its observations are aligned to (empty when the
+  // track is not live, or its patch did not fit in the image).
+  const bool refine = options.refine == Refinement::kAffine;
+  const int radius = options.window_px / 2;
+  std::vector<PatchTemplate> patches;
+  cv::Mat image, gx, gy, previous_image;
+  auto take_patch = [&](const cv::Mat& from, std::size_t track, const cv::Point2f& at) {
+    if (patches.size() <= track) patches.resize(track + 1);
+    if (!SampleTemplate(from, at, radius, &patches[track])) patches[track] = PatchTemplate();
+  };
+  // Where `track`'s patch aligns near `at` in this frame: that, else `at`
+  // itself with a new patch taken there.
+  auto refined = [&](std::size_t track, const cv::Point2f& at) {
+    PatchTemplate& patch = patches[track];
+    if (!patch.values.empty()) {
+      const PatchAlignment a = AlignPatch(image, gx, gy, patch, at);
+      if (a.converged && a.correlation >= options.refine_min_correlation &&
+          cv::norm(a.at - at) <= options.refine_max_shift_px &&
+          Inside(a.at, image.size(), options.border_px)) {
+        std::copy(a.a, a.a + 4, patch.a);
+        ++s.steps_refined;
+        return a.at;
+      }
+    }
+    take_patch(image, track, at);
+    ++s.steps_reanchored;
+    return at;
+  };
   std::vector<FrameInfo> frames;
   cv::Mat grey;
   std::vector<cv::Mat> previous_pyramid, pyramid, aligned_pyramid;
@@ -193,6 +251,7 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
     cv::goodFeaturesToTrack(image, corners, wanted, options.quality_level, options.min_distance_px,
                             mask, options.block_size);
     for (const cv::Point2f& c : corners) {
+      if (refine) take_patch(image, tracks.size(), c);
       live.push_back({tracks.size(), c});
       tracks.push_back({{frame, c.x, c.y}});
     }
@@ -203,6 +262,12 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   while (sequence->Next(&grey)) {
     frames.push_back(FrameInfo{frame, sequence->frame_name(frame), grey.cols, grey.rows});
     cv::buildOpticalFlowPyramid(grey, pyramid, window, options.pyramid_levels);
+    if (refine) {
+      std::swap(previous_image, image);
+      grey.convertTo(image, CV_32F);
+      cv::Scharr(image, gx, CV_32F, 1, 0, 1.0 / 32);
+      cv::Scharr(image, gy, CV_32F, 0, 1, 1.0 / 32);
+    }
     if (sift) {
       descriptors.keypoints.clear();
       sift->detectAndCompute(grey, cv::noArray(), descriptors.keypoints, descriptors.descriptors);
@@ -296,10 +361,18 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
           continue;
         }
         const LiveFeature& f = live[i];
-        tracks[f.track].push_back({frame, p1[i].x, p1[i].y});
-        next.push_back({f.track, p1[i]});
+        const cv::Point2f at = refine ? refined(f.track, p1[i]) : p1[i];
+        tracks[f.track].push_back({frame, at.x, at.y});
+        next.push_back({f.track, at});
         ++s.steps_tracked;
         if (guided[i]) ++s.steps_guided;
+      }
+      if (refine) {
+        std::vector<char> alive(tracks.size(), 0);
+        for (const LiveFeature& f : next) alive[f.track] = 1;
+        for (const LiveFeature& f : live) {
+          if (!alive[f.track] && f.track < patches.size()) patches[f.track] = PatchTemplate();
+        }
       }
       live = std::move(next);
       // Seeds: where the matches show a point no live feature follows, a
@@ -320,8 +393,15 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
           }
         }
         if (near) continue;
-        live.push_back({tracks.size(), q});
-        tracks.push_back({{frame - 1, from[i].x, from[i].y}, {frame, q.x, q.y}});
+        // The match's keypoint is coarser than LK: aligned to the patch of
+        // the previous frame where it starts.
+        cv::Point2f at = q;
+        if (refine) {
+          take_patch(previous_image, tracks.size(), from[i]);
+          at = refined(tracks.size(), q);
+        }
+        live.push_back({tracks.size(), at});
+        tracks.push_back({{frame - 1, from[i].x, from[i].y}, {frame, at.x, at.y}});
         ++s.tracks_seeded;
       }
     }

@@ -42,6 +42,17 @@ enum class MotionGuide { kNone, kSift };
 const char* ToString(MotionGuide guide);
 bool ParseMotionGuide(const std::string& name, MotionGuide* guide);
 
+// kAffine: every LK step is refined by aligning the track's first patch to
+// the frame (affine warp, gain and bias; tracking/patch_alignment.h), so that
+// step errors do not add up along the track. A refinement that moves the
+// step by more than refine_max_shift_px or correlates below
+// refine_min_correlation is not taken: the step stays LK's, and the track
+// starts over from a patch of this frame.
+enum class Refinement { kNone, kAffine };
+// "none", "affine".
+const char* ToString(Refinement refinement);
+bool ParseRefinement(const std::string& name, Refinement* refinement);
+
 struct TrackerOptions {
   int max_features = 1000;        // kept alive per frame (the paper kept about 1000)
   double quality_level = 0.01;    // Shi–Tomasi: corners above this fraction of the frame's best
@@ -59,6 +70,11 @@ struct TrackerOptions {
   // Beyond this in-plane rotation (or a zoom beyond 0.8–1.25) between two
   // frames, fitted to the matches, LK runs on the frame warped back.
   double max_unaligned_rotation_deg = 20.0;
+  // Not the default yet: on Middlebury's templeRing the reconstruction from
+  // refined tracks landed farther from the true cameras (docs/tracking.md).
+  Refinement refine = Refinement::kNone;
+  double refine_max_shift_px = 1.0;
+  double refine_min_correlation = 0.9;
   int min_track_length = 10;      // §5.4: drop shorter tracks (after drop_last)
   int drop_last = 5;              // §5.4: drop the last observations of every lost track
 
@@ -82,6 +98,8 @@ struct TrackerSummary {
   std::int64_t lost_ransac = 0;
   std::int64_t descriptor_matches = 0;  // SIFT matches kept by RANSAC, over all frame pairs
   std::int64_t tracks_seeded = 0;  // started from a SIFT match where no live feature was
+  std::int64_t steps_refined = 0;  // steps moved by the affine alignment to the first patch
+  std::int64_t steps_reanchored = 0;  // refinement refused: LK's step kept, a new patch taken
   int frames_aligned = 0;  // tracked against the frame warped back (a large rotation or zoom)
   // Filtering.
   std::int64_t observations_dropped_at_end = 0;
