@@ -238,17 +238,17 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   Descriptors previous_descriptors, descriptors;
 
   // New features in `image` away from the live ones.
-  auto detect = [&](const cv::Mat& image, int frame) {
+  auto detect = [&](const cv::Mat& grey_frame, int frame) {
     const int wanted = options.max_features - static_cast<int>(live.size());
     if (wanted <= 0) return;
-    cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(0));
+    cv::Mat mask(grey_frame.size(), CV_8UC1, cv::Scalar(0));
     const int b = options.border_px;
-    mask(cv::Rect(b, b, std::max(0, image.cols - 2 * b), std::max(0, image.rows - 2 * b))).setTo(255);
+    mask(cv::Rect(b, b, std::max(0, grey_frame.cols - 2 * b), std::max(0, grey_frame.rows - 2 * b))).setTo(255);
     for (const LiveFeature& f : live) {
       cv::circle(mask, f.at, static_cast<int>(std::ceil(options.min_distance_px)), cv::Scalar(0), -1);
     }
     std::vector<cv::Point2f> corners;
-    cv::goodFeaturesToTrack(image, corners, wanted, options.quality_level, options.min_distance_px,
+    cv::goodFeaturesToTrack(grey_frame, corners, wanted, options.quality_level, options.min_distance_px,
                             mask, options.block_size);
     for (const cv::Point2f& c : corners) {
       if (refine) take_patch(image, tracks.size(), c);

@@ -4,6 +4,8 @@
 
 #include <Eigen/Dense>
 
+#include "psfm/core/check.h"
+
 namespace psfm::tracking {
 namespace {
 
@@ -22,6 +24,7 @@ bool Sample(const cv::Mat& image, float x, float y, float* value) {
 }  // namespace
 
 bool SampleTemplate(const cv::Mat& image, const cv::Point2f& at, int radius, PatchTemplate* patch) {
+  PSFM_CHECK_MSG(image.type() == CV_32FC1, "SampleTemplate needs a CV_32F image");
   patch->radius = radius;
   patch->values.clear();
   patch->values.reserve(static_cast<std::size_t>((2 * radius + 1) * (2 * radius + 1)));
@@ -39,6 +42,9 @@ bool SampleTemplate(const cv::Mat& image, const cv::Point2f& at, int radius, Pat
 PatchAlignment AlignPatch(const cv::Mat& image, const cv::Mat& gx, const cv::Mat& gy,
                           const PatchTemplate& patch, const cv::Point2f& start, int max_iterations) {
   PatchAlignment result;
+  PSFM_CHECK_MSG(image.type() == CV_32FC1 && gx.type() == CV_32FC1 && gy.type() == CV_32FC1 &&
+                     gx.size() == image.size() && gy.size() == image.size(),
+                 "AlignPatch needs CV_32F images of one size");
   // p = (a11, a12, a21, a22, tx, ty, gain, bias): the template pixel at offset
   // (u, v) is modelled by gain · I(t + A (u, v)) + bias.
   Eigen::Matrix<double, 8, 1> p;

@@ -70,8 +70,9 @@ struct TrackerOptions {
   // Beyond this in-plane rotation (or a zoom beyond 0.8–1.25) between two
   // frames, fitted to the matches, LK runs on the frame warped back.
   double max_unaligned_rotation_deg = 20.0;
-  // Not the default yet: on Middlebury's templeRing the reconstruction from
-  // refined tracks landed farther from the true cameras (docs/tracking.md).
+  // Not the default yet: the refined tracks are more accurate by every direct
+  // measure, yet the dinosaur and templeRing reconstruct farther from their
+  // true cameras from them (docs/tracking.md).
   Refinement refine = Refinement::kNone;
   double refine_max_shift_px = 1.0;
   double refine_min_correlation = 0.9;
