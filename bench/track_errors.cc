@@ -14,6 +14,7 @@
 // centres compared with the truth after the 4 × 4 alignment.
 //
 //   bench_track_errors --tracks FILE --cameras FILE [--remove-outliers yes|no] [--seeds N]
+// (--seeds 0: the error statistics and the real tracks' result only.)
 //
 // CAMERAS: one 3 × 4 matrix per frame, in the tracks' frame order. With
 // --remove-outliers yes (the default) the observations psfm reconstruct
@@ -38,9 +39,19 @@ using namespace psfm;
 
 namespace {
 
-// Mean error along tracks at least 8 long, by position (first, middle, last):
-// the shape drift gives.
+// The errors' median and 90th percentile over all observations, and along
+// tracks at least 8 long by position (first, middle, last): the shape drift
+// gives.
 void PrintByPosition(const Tracks& tracks, const std::vector<double>& error) {
+  std::vector<double> finite;
+  for (double e : error) {
+    if (std::isfinite(e)) finite.push_back(e);
+  }
+  std::sort(finite.begin(), finite.end());
+  if (!finite.empty()) {
+    std::printf("residuals against the true cameras, %zu observations: median %.3f, 90 %% %.3f px\n",
+                finite.size(), finite[finite.size() / 2], finite[finite.size() * 9 / 10]);
+  }
   std::vector<double> first, middle, last;
   for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
     const auto obs = tracks.track_observations(t);

@@ -81,15 +81,13 @@ Vec2 Residual(const State& s, const Observation& o) {
 }
 
 // Σ ρ(‖r‖²) over the adjusted observations (Σ ‖r‖² without a loss).
-double DataCost(const Tracks& tracks, const State& s, const ceres::LossFunction* loss,
+double DataCost(const Tracks& tracks, const State& s, RobustLoss loss, double a,
                 std::int64_t* count) {
   double sum = 0;
   std::int64_t n = 0;
   for (const Observation& o : tracks.observations()) {
     if (!s.adjusted[o.track]) continue;
-    double rho[3] = {Residual(s, o).squaredNorm(), 1, 0};
-    if (loss) loss->Evaluate(rho[0], rho);
-    sum += rho[0];
+    sum += RobustLossRho(loss, a, Residual(s, o).squaredNorm());
     ++n;
   }
   if (count) *count = n;
@@ -97,7 +95,7 @@ double DataCost(const Tracks& tracks, const State& s, const ceres::LossFunction*
 }
 
 double DataSumSquares(const Tracks& tracks, const State& s, std::int64_t* count) {
-  return DataCost(tracks, s, nullptr, count);
+  return DataCost(tracks, s, RobustLoss::kNone, 1.0, count);
 }
 
 // The rigid motion (R0, t0) of frame 0 applied to the world: frame 0 then
@@ -293,7 +291,7 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     result.message = "metric bundle adjustment failed: " + summary.message;
     return result;
   }
-  result.final_data_cost = 0.5 * DataCost(tracks, s, loss.get(), nullptr);
+  result.final_data_cost = 0.5 * DataCost(tracks, s, settings.loss, settings.loss_scale_px, nullptr);
   MoveToFrame0(R0, t0, true, &s);
   for (int i = 0; i < F; ++i) {
     MetricCamera& c = (*cameras)[i];

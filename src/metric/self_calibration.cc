@@ -406,10 +406,13 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   settings.sigmas = sigmas;
   settings.loss = options.loss;
   settings.loss_scale_px = options.loss_scale_px;
+  // The projective input's errors: its noise sets the loss scale, and the
+  // cost-growth check below compares the metric result with them.
+  const std::vector<double> errors_before = ReprojectionErrors(tracks, cameras, points);
   if (options.loss != RobustLoss::kNone && settings.loss_scale_px == 0) {
     // The projective optimum's noise: the metric frame moves it little (at
     // most max_cost_growth), and gross errors are not yet pulled into it.
-    const double sigma = RobustNoiseSigma(ReprojectionErrors(tracks, cameras, points));
+    const double sigma = RobustNoiseSigma(errors_before);
     settings.loss_scale_px = std::max(0.01, options.loss_sigma_multiple * sigma);
   }
   summary.loss = options.loss;
@@ -533,7 +536,6 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   {
     Cameras adjusted;
     for (const MetricCamera& c : result->cameras) adjusted.push_back(c.P());
-    const std::vector<double> errors_before = ReprojectionErrors(tracks, cameras, points);
     const std::vector<double> errors_after =
         ReprojectionErrors(tracks, adjusted, HomogeneousPoints(result->points));
     summary.initial_normalized_cost_px = ComputeStats(errors_before).normalized_cost_px;

@@ -368,10 +368,14 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
         if (guided[i]) ++s.steps_guided;
       }
       if (refine) {
-        std::vector<char> alive(tracks.size(), 0);
-        for (const LiveFeature& f : next) alive[f.track] = 1;
+        // The patches of the features lost here go: `next` keeps `live`'s order.
+        std::size_t n = 0;
         for (const LiveFeature& f : live) {
-          if (!alive[f.track] && f.track < patches.size()) patches[f.track] = PatchTemplate();
+          if (n < next.size() && next[n].track == f.track) {
+            ++n;
+          } else if (f.track < patches.size()) {
+            patches[f.track] = PatchTemplate();
+          }
         }
       }
       live = std::move(next);

@@ -1,8 +1,9 @@
 // Aligning a feature's first appearance to a later frame: an affine warp and
 // a gain and bias, by Gauss–Newton (Lucas and Kanade's affine model, Shi and
 // Tomasi's "monitoring" of features). Frame-to-frame Lucas–Kanade adds each
-// step's error to the next (drift: on the dinosaur, tracks 12 frames long end
-// 1.4 px off the points Oxford's cameras triangulate, their middles 0.45 px);
+// step's error to the next (drift: on the dinosaur, tracks of 8 frames or more
+// end about 1 px off the points Oxford's cameras triangulate, their middles
+// 0.35 px; bench_track_errors);
 // aligning every observation to the patch the track started with leaves each
 // observation its own error only. The affine part follows the patch's change
 // of shape as the surface turns, which a translation cannot (the reason
