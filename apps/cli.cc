@@ -287,6 +287,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                  "results then differ in the last digits between runs and thread counts");
   parser.AddString("out", &out_dir, "DIR", "output folder (default ./psfm-out)");
   parser.AddString("report", &report_path, "FILE", "report path (default DIR/report.json)");
+  std::string motion = ToString(options.motion);
+  parser.AddString("motion", &motion, "M",
+                   "how the cameras move: general (default) or turntable (one axis, fixed "
+                   "intrinsics: one camera matrix and one angle per frame; report.json's turntable)");
   bool metric = false;
   parser.AddFlag("metric", &metric,
                  "upgrade the result to metric by self-calibration (zero skew, square pixels, "
@@ -369,6 +373,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   if (!ParseRobustLoss(metric_loss, &options.metric_upgrade.loss)) {
     err << "psfm reconstruct: --metric-loss must be none, huber or cauchy, not '" << metric_loss
         << "'\n";
+    return kExitUsage;
+  }
+  if (!ParseMotionModel(motion, &options.motion)) {
+    err << "psfm reconstruct: --motion must be general or turntable, not '" << motion << "'\n";
     return kExitUsage;
   }
   if (!ParseFocalLengthModel(focal_length, &options.metric_upgrade.focal_length)) {
@@ -536,6 +544,9 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                                   reconstruction.is_metric
                                       ? "psfm metric cameras K [R | t], one 3x4 matrix per frame, "
                                         "pixels (K, R, t in report.json's metric.frames)"
+                                      : reconstruction.is_turntable
+                                      ? "psfm turntable cameras A G(angle), one 3x4 matrix per "
+                                        "frame, pixels (A and the angles in report.json's turntable)"
                                       : "psfm projective cameras, one 3x4 matrix per frame, pixels");
       !s.ok()) {
     err << "psfm: " << s.message() << "\n";
@@ -590,6 +601,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     if (!colmap_note.empty()) out << ", " << colmap_note;
     if (summary.has_outliers) out << ", " << outliers_path;
     out << "\n";
+    if (summary.has_turntable) out << "  " << summary.turntable.BriefReport() << "\n";
     if (summary.has_metric) {
       // Its first line: the warnings are printed with the others above.
       const std::string brief = summary.metric.BriefReport();

@@ -45,7 +45,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   parser.AddDouble("quality", &options.quality_level, "Q",
                    "corner quality relative to the frame's best (default 0.01)");
   parser.AddDouble("min-distance", &options.min_distance_px, "PX", "between features (default 8)");
-  parser.AddInt("window", &options.window_px, "PX", "Lucas-Kanade window, odd (default 21)");
+  parser.AddInt("window", &options.window_px, "PX", "Lucas-Kanade window, odd (default 11)");
   parser.AddInt("levels", &options.pyramid_levels, "L", "pyramid levels (default 3)");
   parser.AddDouble("fb-threshold", &options.forward_backward_px, "PX",
                    "forward-backward check: largest distance back from the start (default 0.5)");

@@ -45,6 +45,8 @@ bool ReconstructionOptions::Check(std::string* why) const {
   if (!outliers.Check(&ba_why)) return fail(ba_why);
   if (!degeneracies.Check(&ba_why)) return fail(ba_why);
   if (!metric_upgrade.Check(&ba_why)) return fail(ba_why);
+  if (motion != MotionModel::kGeneral && motion != MotionModel::kTurntable) return fail("unknown motion");
+  if (!turntable.Check(&ba_why)) return fail(ba_why);
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }
@@ -421,6 +423,24 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
   reconstruction->points = std::move(part.points);
   reconstruction->is_metric = part.is_metric;
   reconstruction->metric = std::move(part.metric);
+  reconstruction->is_turntable = part.is_turntable;
+  reconstruction->turntable = part.turntable;
+  if (!part.turntable.angles_rad.empty()) {
+    // Angles by the input's frames; the reference frame is one of the kept ones.
+    std::vector<double> all(static_cast<std::size_t>(tracks.num_frames()), nan);
+    for (std::size_t i = 0; i < kept.size() && i < part.turntable.angles_rad.size(); ++i) {
+      all[static_cast<std::size_t>(kept[i])] = part.turntable.angles_rad[i];
+    }
+    reconstruction->turntable.angles_rad = std::move(all);
+    reconstruction->turntable.reference_frame = kept[static_cast<std::size_t>(part.turntable.reference_frame)];
+  }
+  if (!summary.turntable.angles_deg.empty()) {
+    std::vector<double> all(static_cast<std::size_t>(tracks.num_frames()), nan);
+    for (std::size_t i = 0; i < kept.size() && i < summary.turntable.angles_deg.size(); ++i) {
+      all[static_cast<std::size_t>(kept[i])] = summary.turntable.angles_deg[i];
+    }
+    summary.turntable.angles_deg = std::move(all);
+  }
   if (!reconstruction->metric.cameras.empty()) {
     MetricCamera missing;
     missing.K = missing.R = Mat3::Constant(nan);
@@ -549,6 +569,35 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       return summary;
     }
     stopped = summary.stages.back().termination == Termination::kUserStopped;
+  }
+  if (options.motion == MotionModel::kTurntable && !stopped) {
+    if (options.on_stage_start) options.on_stage_start("turntable", "circular_motion");
+    TurntableOptions t = options.turntable;
+    t.num_threads = options.num_threads;
+    t.deterministic = options.deterministic;
+    t.callback = options.callback;
+    summary.turntable = RefineTurntable(t, *fitted, &reconstruction->cameras, &reconstruction->points,
+                                        &reconstruction->turntable);
+    summary.has_turntable = true;
+    summary.warnings.insert(summary.warnings.end(), summary.turntable.warnings.begin(),
+                            summary.turntable.warnings.end());
+    if (summary.turntable.success) {
+      reconstruction->is_turntable = true;
+      StageSummary stage;
+      stage.name = "turntable";
+      stage.method = "circular_motion";
+      stage.iterations = summary.turntable.iterations;
+      stage.termination = summary.turntable.termination;
+      stage.message = summary.turntable.message;
+      stage.time_s = summary.turntable.time_s;
+      stage.history = summary.turntable.history;
+      stage.stats = ReprojectionStats(*fitted, reconstruction->cameras, reconstruction->points);
+      summary.stages.push_back(stage);
+      stopped = stage.termination == Termination::kUserStopped;
+    } else {
+      summary.warnings.push_back({"turntable_failed", "the projective result is kept: " +
+                                                          summary.turntable.message});
+    }
   }
   if (options.metric && !stopped) {
     if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");

@@ -130,6 +130,28 @@ io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconst
   return json;
 }
 
+io::Json TurntableJson(const TurntableSummary& t, const Reconstruction* reconstruction) {
+  io::Json json = io::Json::MakeObject();
+  json["success"] = t.success;
+  json["message"] = t.message;
+  json["axis_residual"] = t.fit.axis_residual;
+  json["plane_residual"] = t.fit.plane_residual;
+  json["ellipse_residual"] = t.fit.ellipse_residual;
+  json["input_normalized_cost_px"] = t.input_stats.normalized_cost_px;
+  json["initial_normalized_cost_px"] = t.initial_stats.normalized_cost_px;
+  json["final_normalized_cost_px"] = t.final_stats.normalized_cost_px;
+  json["iterations"] = t.iterations;
+  json["time_s"] = t.time_s;
+  io::Json angles = io::Json::MakeArray();
+  for (double a : t.angles_deg) angles.push_back(a);
+  json["angles_deg"] = std::move(angles);
+  if (reconstruction != nullptr && reconstruction->is_turntable) {
+    json["A"] = RowMajorJson(reconstruction->turntable.A);
+    json["reference_frame"] = reconstruction->turntable.reference_frame;
+  }
+  return json;
+}
+
 io::Json OutliersJson(const OutlierSummary& o) {
   io::Json json = io::Json::MakeObject();
   json["rounds"] = o.rounds;
@@ -190,6 +212,7 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
   report["final"] = std::move(final_errors);
   if (summary.has_metric) report["metric"] = MetricJson(summary.metric, reconstruction);
   if (summary.has_outliers) report["outliers"] = OutliersJson(summary.outliers);
+  if (summary.has_turntable) report["turntable"] = TurntableJson(summary.turntable, reconstruction);
   report["success"] = summary.success;
   if (!summary.success) report["message"] = summary.message;
   io::Json warnings = io::Json::MakeArray();

@@ -78,14 +78,19 @@ TEST(TrackCommand, TracksReconstructToTheTrueCameras) {
   EXPECT_LT(centre_error, 0.05);
 }
 
-// Real tracks, the second test of --remove-outliers: KLT tracks of the
-// dinosaur have a long tail of drifted and mismatched observations. Removing
-// them must take a minority, and bring the cameras closer to Oxford's
-// (docs/outliers.md has the numbers: 31 % without, 17 % with).
-TEST(TrackCommand, RemovingOutliersFromRealTracksBringsTheCamerasCloser) {
+// The dinosaur end to end (issue 8's measurement): images -> `psfm track` ->
+// `psfm reconstruct`, against Oxford's cameras after the 4 x 4 alignment.
+//  - --remove-outliers takes a minority of the KLT tracks' observations (their
+//    drifted and mismatched tail) and bounds the rest. The free projective
+//    model's centres are not compared: they sit where the tracks' persistent
+//    errors put the weakly held cameras, 5 % or 12 % from one tracker setting
+//    to the next (docs/turntable.md).
+//  - --motion turntable holds them: within 5 % of Oxford's, with and without
+//    the outlier removal, its angles 10 degrees apart as the turntable turned.
+TEST(TrackCommand, DinosaurTracksReconstructOnATurntable) {
   PSFM_REQUIRE_SHARED_DATA("oxford_dinosaur_images/dino_cameras.txt");
   const std::string images = testing::SharedDataPath("oxford_dinosaur_images");
-  const std::string dir = testing::TempDir("track_dinosaur_outliers");
+  const std::string dir = testing::TempDir("track_dinosaur");
   const std::string tracks = dir + "/dino.tracks";
   Output r = RunCli({"track", images, "--out", tracks, "--min-track-length", "3", "--drop-last",
                      "0", "--quiet"});
@@ -100,19 +105,36 @@ TEST(TrackCommand, RemovingOutliersFromRealTracksBringsTheCamerasCloser) {
     EXPECT_TRUE(text.ok());
     return *io::Json::Parse(*text);
   };
+  auto centres = [](const io::Json& report) {
+    return report.at("ground_truth").at("camera_centre_error_rel").as_number();
+  };
   const io::Json plain = run("plain", {});
   const io::Json robust = run("robust", {"--remove-outliers"});
+  const io::Json turntable = run("turntable", {"--motion", "turntable"});
+  const io::Json both = run("both", {"--motion", "turntable", "--remove-outliers"});
   const double all = plain.at("final").at("observations").as_number();
   const double removed = robust.at("outliers").at("observations_removed").as_number();
-  std::cout << removed << " of " << all << " observations removed; camera centres "
-            << plain.at("ground_truth").at("camera_centre_error_rel").as_number() << " -> "
-            << robust.at("ground_truth").at("camera_centre_error_rel").as_number() << "\n";
+  std::cout << plain.at("input").at("tracks").as_number() << " tracks; " << removed << " of "
+            << all << " observations removed; camera centres: free " << centres(plain) << ", "
+            << centres(robust) << " without outliers; turntable " << centres(turntable) << ", "
+            << centres(both) << " without outliers\n";
+  EXPECT_GE(plain.at("input").at("tracks").as_number(), 500);
+  EXPECT_LE(plain.at("final").at("mean_error_px").as_number(), 1.0);
   EXPECT_GT(removed, 0.01 * all);
   EXPECT_LT(removed, 0.15 * all);
   EXPECT_LE(robust.at("final").at("max_error_px").as_number(),
             robust.at("outliers").at("threshold_px").as_number() * 1.5);
-  EXPECT_LT(robust.at("ground_truth").at("camera_centre_error_rel").as_number(),
-            0.8 * plain.at("ground_truth").at("camera_centre_error_rel").as_number());
+  for (const io::Json* report : {&turntable, &both}) {
+    ASSERT_TRUE(report->contains("turntable"));
+    EXPECT_TRUE(report->at("turntable").at("success").as_bool());
+    EXPECT_LT(centres(*report), 0.05);
+    EXPECT_LE(report->at("final").at("mean_error_px").as_number(), 1.0);
+    const io::Json& angles = report->at("turntable").at("angles_deg");
+    ASSERT_EQ(angles.size(), 36u);
+    for (std::size_t f = 1; f < angles.size(); ++f) {
+      EXPECT_NEAR(angles[f].as_number() - angles[f - 1].as_number(), 10.0, 0.5) << "frame " << f;
+    }
+  }
 }
 
 TEST(TrackCommand, UsageErrors) {
@@ -127,6 +149,9 @@ TEST(TrackCommand, UsageErrors) {
   r = RunCli({"track", "somewhere", "--out", "t.txt", "--window", "4"});
   EXPECT_EQ(r.code, kExitUsage);
   EXPECT_THAT(r.err, HasSubstr("window_px"));
+  r = RunCli({"reconstruct", "t.txt", "--motion", "circle"});
+  EXPECT_EQ(r.code, kExitUsage);
+  EXPECT_THAT(r.err, HasSubstr("--motion must be general or turntable"));
   r = RunCli({"track", testing::TempDir("track_absent") + "/none", "--out", "t.txt"});
   EXPECT_EQ(r.code, kExitFailure);
   EXPECT_THAT(r.err, HasSubstr("no such file or folder"));

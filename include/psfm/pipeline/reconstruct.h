@@ -17,6 +17,7 @@
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/metric/self_calibration.h"
+#include "psfm/motion/turntable.h"
 
 namespace psfm {
 
@@ -59,6 +60,16 @@ struct ReconstructionOptions {
   // overridden by the ones here.
   bool metric = false;
   MetricUpgradeOptions metric_upgrade;
+  // The cameras' motion. kTurntable: after the projective stages (and the
+  // outlier removal), a stage "turntable" fits circular motion to the result
+  // and adjusts it (motion/turntable.h): one A for the sequence and one angle
+  // per frame. For an object on a turntable, or a camera swung about an axis,
+  // with fixed intrinsics; the free projective model is weakly held there
+  // (docs/turntable.md). When the fit is refused the projective result is
+  // kept, with a "turntable_failed" warning. Its num_threads, deterministic
+  // and callback are overridden by the ones here.
+  MotionModel motion = MotionModel::kGeneral;
+  TurntableOptions turntable;
   // Gross outliers (eval/outliers.h): with outliers.remove, bundle adjustment
   // runs with a robust loss (bundle_adjustment.loss, or Cauchy when that is
   // none), then observations whose error exceeds the threshold are removed and
@@ -105,6 +116,10 @@ struct Reconstruction {
   // points (metric.points; 1) in a Euclidean frame (up to a similarity).
   bool is_metric = false;
   MetricReconstruction metric;
+  // After a successful turntable stage: cameras are turntable.cameras() and
+  // points are in its frame (NaN angles for frames without a camera).
+  bool is_turntable = false;
+  TurntableModel turntable;
   // ReconstructionOptions::outliers: indices into the input's observations()
   // that were removed (ascending); RemoveObservations(tracks, &copy) gives the
   // tracks the result was fitted to.
@@ -124,6 +139,9 @@ struct ReconstructionSummary {
   // ReconstructionOptions::metric: what the upgrade did (success or not).
   bool has_metric = false;
   MetricUpgradeSummary metric;
+  // ReconstructionOptions::motion kTurntable: what the stage did (success or not).
+  bool has_turntable = false;
+  TurntableSummary turntable;
   // ReconstructionOptions::outliers.remove: what was removed.
   bool has_outliers = false;
   OutlierSummary outliers;

@@ -58,7 +58,13 @@ struct TrackerOptions {
   double quality_level = 0.01;    // Shi–Tomasi: corners above this fraction of the frame's best
   double min_distance_px = 8.0;   // between features (detection and re-detection)
   int block_size = 5;             // Shi–Tomasi's window
-  int window_px = 21;             // Lucas–Kanade's window (odd)
+  // Lucas–Kanade's window (odd). Small: a translation-only window on a
+  // turning surface errs by a bias that grows with its size and repeats at
+  // every step (drift that looks like a change of the cameras' motion). On the
+  // dinosaur, against Oxford's cameras: 0.13 px/frame of vertical drift at
+  // 11 px against 0.20 at 21 and 0.30 at 31, and the part of it common to all
+  // tracks 8 times smaller than at 21 (docs/tracking.md, "Window size").
+  int window_px = 11;
   int pyramid_levels = 3;         // LK pyramid levels above the image
   double forward_backward_px = 0.5;
   double ransac_threshold_px = 1.0;  // distance to the epipolar line
