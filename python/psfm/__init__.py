@@ -105,7 +105,7 @@ def reconstruct(
     **kwargs: any other ReconstructionOptions field (initialization, seed, loss,
         loss_scale, linear_solver, preconditioner, ortho_chart, focal_length,
         metric_loss, metric_loss_scale, remove_outliers, outlier_threshold,
-        deterministic, initial_depths).
+        deterministic, initial_depths, motion).
 
     The solve runs without the GIL; Ctrl-C stops it (KeyboardInterrupt).
     Raises InvalidInputError for bad tracks, ValueError for bad options, and

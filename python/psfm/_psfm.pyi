@@ -138,6 +138,7 @@ class ReconstructionOptions:
     metric_loss: str
     metric_loss_scale: float
     initial_depths: str
+    motion: str
     def __init__(self) -> None: ...
     def check(self) -> None: ...
 

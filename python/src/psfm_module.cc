@@ -445,6 +445,10 @@ PYBIND11_MODULE(_psfm, m) {
       options, "metric_loss", [](const ReconstructionOptions& o) { return o.metric_upgrade.loss; },
       [](ReconstructionOptions& o, RobustLoss l) { o.metric_upgrade.loss = l; }, &ParseRobustLoss,
       "none, huber, cauchy", "robust loss of the metric bundle adjustment");
+  EnumProperty<MotionModel>(
+      options, "motion", [](const ReconstructionOptions& o) { return o.motion; },
+      [](ReconstructionOptions& o, MotionModel m) { o.motion = m; }, &ParseMotionModel,
+      "general, turntable", "how the cameras move (turntable: one axis, fixed intrinsics)");
   EnumProperty<InitialDepths>(
       options, "initial_depths", [](const ReconstructionOptions& o) { return o.initial_depths; },
       [](ReconstructionOptions& o, InitialDepths d) { o.initial_depths = d; }, &ParseInitialDepths,

@@ -53,7 +53,8 @@ def test_reconstruct_from_an_array_returns_numpy_and_the_report():
 
 @pytest.mark.skipif(not CLI, reason="PSFM_CLI (the psfm command line) not given")
 @pytest.mark.parametrize("extra", [[], ["--metric"], ["--remove-outliers", "--gauge", "free"],
-                                   ["--metric", "--metric-loss", "cauchy", "--metric-loss-scale", "0.8"]])
+                                   ["--metric", "--metric-loss", "cauchy", "--metric-loss-scale", "0.8"],
+                                   ["--motion", "turntable"]])
 def test_the_same_result_as_the_command_line_to_the_last_digit(tmp_path, extra):
     out = tmp_path / "out"
     subprocess.run([CLI, "reconstruct", str(SAMPLE), "--quiet", "--out", str(out), *extra], check=True)
@@ -64,6 +65,11 @@ def test_the_same_result_as_the_command_line_to_the_last_digit(tmp_path, extra):
     if "--metric-loss" in extra:
         kwargs.update(metric_loss="cauchy", metric_loss_scale=0.8)
         assert cli_report["metric"]["loss"] == "cauchy" and cli_report["metric"]["loss_scale_px"] == 0.8
+    if "--motion" in extra:
+        kwargs.update(motion="turntable")
+        # Merton I's three views are no turntable: refused, the projective result kept.
+        assert cli_report["turntable"]["success"] is False
+        assert "turntable_failed" in [w["code"] for w in cli_report["warnings"]]
     result = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)), **kwargs)
     assert without_times(result.report) == without_times(cli_report)
     cli_cameras = psfm.read_cameras(str(out / "cameras.txt"))

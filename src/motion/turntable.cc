@@ -207,9 +207,10 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
     P.push_back(c / n);
   }
   const std::size_t n = P.size();
-  if (n < 3) {
-    return Status::InvalidInput("a turntable needs at least 3 cameras; the reconstruction has " +
-                                std::to_string(n));
+  // Five cameras: the fewest whose action off the axis fixes an ellipse.
+  if (n < 5) {
+    return Status::InvalidInput("a turntable needs at least 5 cameras (to fit the ellipse of their "
+                                "angles); the reconstruction has " + std::to_string(n));
   }
   // 1. The axis S and the scales λ_i, by alternation from the pencils' own λ.
   std::vector<double> lambda(n, 1.0);

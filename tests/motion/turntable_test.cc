@@ -137,13 +137,13 @@ TEST(FitTurntable, RefusesOtherMotions) {
 TEST(FitTurntable, BadInput) {
   const SyntheticScene scene = Turntable(6, 0.0, 900, 4.0, 2);
   const Points4 points = Homogeneous(scene.points);
-  Cameras two(scene.cameras.begin(), scene.cameras.begin() + 2);
-  for (std::size_t f = 2; f < scene.cameras.size(); ++f) {
-    two.push_back(Mat34::Constant(std::nan("")));
-  }
-  const Result<TurntableFit> fit = FitTurntable({}, scene.tracks, two, points);
+  Cameras four(scene.cameras.begin(), scene.cameras.begin() + 4);
+  four.push_back(Mat34::Constant(std::nan("")));
+  four.push_back(Mat34::Zero());
+  const Result<TurntableFit> fit = FitTurntable({}, scene.tracks, four, points);
   ASSERT_FALSE(fit.ok());
-  EXPECT_THAT(fit.status().message(), HasSubstr("at least 3 cameras"));
+  EXPECT_THAT(fit.status().message(), HasSubstr("at least 5 cameras"));
+  EXPECT_THAT(fit.status().message(), HasSubstr("has 4"));
 
   TurntableOptions bad;
   std::string why;

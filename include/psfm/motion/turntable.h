@@ -118,7 +118,7 @@ struct TurntableSummary {
 // fit runs in coordinates conditioned by the tracks' observations (one
 // Hartley transform for all frames: the model has one A) and by the points
 // (ProjectiveConditioning3D); both only condition it. Frames whose camera is
-// not finite are skipped (angle NaN). Fails with a message for fewer than 3
+// not finite are skipped (angle NaN). Fails with a message for fewer than 5
 // cameras, or cameras that do not turn about one axis (the residuals beyond
 // the options' bounds).
 Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks& tracks,
