@@ -97,9 +97,10 @@ TEST(KltTracker, StepsLandWithinATenthOfAPixelAndTracksDriftLittle) {
             << " px, above 1 px " << a.FractionAbove(1.0) << "; one frame on: median "
             << Median(a.first_step) << " px\n";
   // One step of LK lands within a few hundredths of a pixel; along a track
-  // the steps' errors add up (measured: median 0.06 px one frame on, 0.2 px
-  // over the 10 frames, 95 % within 1.3 px; AffineRefinementRemovesTheDrift
-  // below measures the refinement).
+  // the steps' errors add up (measured with the 11 px window: median 0.055 px
+  // one frame on, 0.17 px over the 10 frames, 95 % within 0.93 px; 21 px gave
+  // 0.06, 0.21 and 1.3; AffineRefinementRemovesTheDrift below measures the
+  // refinement).
   EXPECT_GE(a.tracks_checked, 300);
   EXPECT_LT(Median(a.first_step), 0.1);
   EXPECT_LT(a.Percentile(0.5), 0.3);
@@ -112,8 +113,8 @@ TEST(KltTracker, StepsLandWithinATenthOfAPixelAndTracksDriftLittle) {
 
 // The affine refinement (--refine affine) against frame-to-frame LK alone, on the
 // same sequence: aligning every step to the track's first patch removes most
-// of the drift (measured: median 0.045 against 0.21 px over the track, 95 %
-// within 0.29 against 1.3 px).
+// of the drift (measured, 11 px window: median 0.035 against 0.17 px over the
+// track, 95 % within 0.12 against 0.93 px).
 TEST(KltTracker, AffineRefinementRemovesTheDrift) {
   testing::RenderedSequenceOptions render;
   render.num_frames = 10;
@@ -173,8 +174,8 @@ TEST(KltTracker, SiftGuideCarriesWideBaselines) {
     steps[guide == MotionGuide::kSift] = summary.steps_tracked;
     median[guide == MotionGuide::kSift] = a.Percentile(0.5);
     if (guide == MotionGuide::kSift) {
-      // Measured: median 0.29 px, 3 % beyond 2 px (without the guide 0.40
-      // px and 5 %, on 28 % fewer steps).
+      // Measured (11 px window): median 0.26 px (without the guide 0.34 px,
+      // on 36 % fewer steps).
       EXPECT_LT(a.Percentile(0.5), 0.4);
       EXPECT_LT(a.FractionAbove(2.0), 0.05);
     }
