@@ -601,7 +601,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     if (!colmap_note.empty()) out << ", " << colmap_note;
     if (summary.has_outliers) out << ", " << outliers_path;
     out << "\n";
-    if (summary.has_turntable) out << "  " << summary.turntable.BriefReport() << "\n";
+    // A refusal is the warning printed above.
+    if (summary.has_turntable && summary.turntable.success) {
+      out << "  " << summary.turntable.BriefReport() << "\n";
+    }
     if (summary.has_metric) {
       // Its first line: the warnings are printed with the others above.
       const std::string brief = summary.metric.BriefReport();

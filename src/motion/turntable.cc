@@ -357,15 +357,18 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
                                      << tracks.num_tracks() << " tracks");
   const auto start = std::chrono::steady_clock::now();
   TurntableSummary summary;
+  auto failed = [&](const std::string& message) {
+    summary.message = message;
+    summary.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return summary;
+  };
   summary.input_stats = ReprojectionStats(tracks, *cameras, *points);
   Result<TurntableFit> fitted = FitTurntable(options, tracks, *cameras, *points);
-  if (!fitted.ok()) {
-    summary.message = fitted.status().message();
-    return summary;
-  }
+  if (!fitted.ok()) return failed(fitted.status().message());
   summary.fit = *fitted;
   TurntableModel model = fitted->model;
-  Points4 X = fitted->frame.colPivHouseholderQr().solve(*points);
+  // Column by column: a NaN point stays NaN without touching the others.
+  Points4 X = fitted->frame.inverse() * *points;
   for (Eigen::Index j = 0; j < X.cols(); ++j) {
     const double norm = X.col(j).norm();
     if (norm > 0 && std::isfinite(norm)) X.col(j) /= norm;
@@ -392,7 +395,6 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   ceres::SphereManifold<12> camera_sphere;
   ceres::SphereManifold<4> point_sphere;
   std::int64_t adjusted = 0;
-  std::vector<char> point_added(static_cast<std::size_t>(X.cols()), 0);
   for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
     const auto obs = tracks.track_observations(t);
     if (!X.col(t).allFinite() || X.col(t).norm() == 0) continue;
@@ -409,13 +411,9 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
                                loss.get(), a.data(), th, X.col(t).data());
       ++adjusted;
     }
-    point_added[static_cast<std::size_t>(t)] = 1;
     problem.SetManifold(X.col(t).data(), &point_sphere);
   }
-  if (adjusted == 0) {
-    summary.message = "no track is seen by two cameras of the turntable";
-    return summary;
-  }
+  if (adjusted == 0) return failed("no track is seen by two cameras of the turntable");
   problem.SetManifold(a.data(), &camera_sphere);
   problem.SetParameterBlockConstant(&theta[static_cast<std::size_t>(model.reference_frame)]);
 
@@ -443,8 +441,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver, &problem, &ceres_summary);
   if (!ceres_summary.IsSolutionUsable()) {
-    summary.message = "the turntable bundle adjustment failed: " + ceres_summary.message;
-    return summary;
+    return failed("the turntable bundle adjustment failed: " + ceres_summary.message);
   }
   summary.iterations = static_cast<int>(ceres_summary.iterations.size()) - 1;
   for (int i = 0; i < 3; ++i) {
@@ -471,8 +468,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     m << "the tracks do not fit a turntable: its normalized cost is "
       << summary.final_stats.normalized_cost_px << " px against " << summary.input_stats.normalized_cost_px
       << " px for the free reconstruction (at most " << options.max_cost_growth << " times)";
-    summary.message = m.str();
-    return summary;
+    return failed(m.str());
   }
   summary.termination = callback.stopped ? Termination::kUserStopped
                         : ceres_summary.termination_type == ceres::NO_CONVERGENCE

@@ -579,8 +579,6 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     summary.turntable = RefineTurntable(t, *fitted, &reconstruction->cameras, &reconstruction->points,
                                         &reconstruction->turntable);
     summary.has_turntable = true;
-    summary.warnings.insert(summary.warnings.end(), summary.turntable.warnings.begin(),
-                            summary.turntable.warnings.end());
     if (summary.turntable.success) {
       reconstruction->is_turntable = true;
       StageSummary stage;

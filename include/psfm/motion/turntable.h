@@ -108,7 +108,6 @@ struct TurntableSummary {
   ErrorStats final_stats;
   std::vector<double> angles_deg;  // refined, per frame (reference frame 0); NaN where no camera
   std::vector<IterationRecord> history;
-  std::vector<Warning> warnings;
   double time_s = 0.0;
 
   std::string BriefReport() const;
