@@ -197,7 +197,7 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
   const Mat4 W = PointConditioning(points);
   const Mat4 W_inverse = W.inverse();
   std::vector<FrameIndex> frames;
-  std::vector<Mat34> P;  // conditioned, unit Frobenius norm
+  AlignedVector<Mat34> P;  // conditioned, unit Frobenius norm
   for (std::size_t f = 0; f < cameras.size(); ++f) {
     if (!cameras[f].allFinite()) continue;
     Mat34 c = T * cameras[f] * W_inverse;
@@ -244,7 +244,7 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
     return Status::Failed(m.str());
   }
   // 2. The angles: the action off the axis lies on an ellipse of a plane in R⁶.
-  std::vector<Eigen::Matrix<double, 3, 4>> Q(n);
+  AlignedVector<Mat34> Q(n);
   for (std::size_t i = 0; i < n; ++i) Q[i] = P[i] / lambda[i];
   MatX B(static_cast<Eigen::Index>(n), 6);
   for (std::size_t i = 0; i < n; ++i) {
