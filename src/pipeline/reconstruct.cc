@@ -423,23 +423,22 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
   reconstruction->points = std::move(part.points);
   reconstruction->is_metric = part.is_metric;
   reconstruction->metric = std::move(part.metric);
+  // Per-frame values of the part, by the input's frames (NaN for the weak ones).
+  auto by_input_frame = [&](const std::vector<double>& values) {
+    std::vector<double> all(static_cast<std::size_t>(tracks.num_frames()), nan);
+    for (std::size_t i = 0; i < kept.size() && i < values.size(); ++i) {
+      all[static_cast<std::size_t>(kept[i])] = values[i];
+    }
+    return all;
+  };
   reconstruction->is_turntable = part.is_turntable;
   reconstruction->turntable = part.turntable;
   if (!part.turntable.angles_rad.empty()) {
-    // Angles by the input's frames; the reference frame is one of the kept ones.
-    std::vector<double> all(static_cast<std::size_t>(tracks.num_frames()), nan);
-    for (std::size_t i = 0; i < kept.size() && i < part.turntable.angles_rad.size(); ++i) {
-      all[static_cast<std::size_t>(kept[i])] = part.turntable.angles_rad[i];
-    }
-    reconstruction->turntable.angles_rad = std::move(all);
+    reconstruction->turntable.angles_rad = by_input_frame(part.turntable.angles_rad);
     reconstruction->turntable.reference_frame = kept[static_cast<std::size_t>(part.turntable.reference_frame)];
   }
   if (!summary.turntable.angles_deg.empty()) {
-    std::vector<double> all(static_cast<std::size_t>(tracks.num_frames()), nan);
-    for (std::size_t i = 0; i < kept.size() && i < summary.turntable.angles_deg.size(); ++i) {
-      all[static_cast<std::size_t>(kept[i])] = summary.turntable.angles_deg[i];
-    }
-    summary.turntable.angles_deg = std::move(all);
+    summary.turntable.angles_deg = by_input_frame(summary.turntable.angles_deg);
   }
   if (!reconstruction->metric.cameras.empty()) {
     MetricCamera missing;
