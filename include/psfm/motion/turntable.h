@@ -60,7 +60,7 @@ struct TurntableModel {
 };
 
 // How well a projective reconstruction fits circular motion, before any
-// refinement: each is a relative algebraic residual in [0, 1] (0 = exact).
+// refinement: relative algebraic residuals, 0 for exact circular motion.
 struct TurntableFit {
   TurntableModel model;
   Mat4 frame = Mat4::Identity();  // H: points of the input frame X ↦ H⁻¹ X in the model's
@@ -75,8 +75,8 @@ struct TurntableFit {
 
 struct TurntableOptions {
   // Refusals of FitTurntable: a reconstruction whose cameras do not turn about
-  // one axis (measured: exact circular motion gives 1e-12; the dinosaur's
-  // free reconstruction 0.005–0.02; a general motion 0.2 and more,
+  // one axis (measured: exact circular motion below 1e-9; the dinosaur's
+  // free reconstructions 0.006–0.038; general motions 0.27 and more,
   // docs/turntable.md).
   double max_axis_residual = 0.1;
   double max_ellipse_residual = 0.2;
