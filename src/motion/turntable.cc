@@ -267,7 +267,8 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
     const double x = p(i, 0), y = p(i, 1);
     D.row(i) << x * x, x * y, y * y, x, y, 1.0;
   }
-  Eigen::JacobiSVD<MatX> conic_svd(D, Eigen::ComputeThinV);
+  // Full V: with five cameras D is 5 × 6, and its null vector is V's sixth column.
+  Eigen::JacobiSVD<MatX> conic_svd(D, Eigen::ComputeFullV);
   Eigen::Matrix<double, 6, 1> k = conic_svd.matrixV().col(5);
   if (k(0) + k(2) < 0) k = -k;
   Eigen::Matrix2d M2;

@@ -110,6 +110,17 @@ TEST(RefineTurntable, HoldsANearAffineTurntableCloserThanTheFreeModel) {
   }
 }
 
+// Five cameras, the fewest: the conic through their five points is exact.
+TEST(FitTurntable, FiveCamerasAreEnough) {
+  const SyntheticScene scene = Turntable(5, 0.0, 900, 4.0, 4);
+  const Result<TurntableFit> fit =
+      FitTurntable({}, scene.tracks, scene.cameras, Homogeneous(scene.points));
+  ASSERT_TRUE(fit.ok()) << fit.status().ToString();
+  for (std::size_t f = 1; f < 5; ++f) {
+    EXPECT_NEAR(fit->model.angles_rad[f] - fit->model.angles_rad[f - 1], 10 * kPi / 180, 1e-8);
+  }
+}
+
 TEST(FitTurntable, RefusesOtherMotions) {
   SelfCalibrationSceneOptions o;
   o.num_frames = 10;
