@@ -38,10 +38,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <random>
 #include <string>
-#include <limits>
 #include <vector>
 
 #include "psfm/core/validation.h"
@@ -248,7 +248,8 @@ int main(int argc, char** argv) {
     std::vector<Vec2> detrended = residual;
     for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
       const auto obs = tracks.track_observations(t);
-      if (obs.size() < 3) continue;
+      // Tracks without a point have no residuals.
+      if (obs.size() < 3 || !X.col(t).allFinite()) continue;
       const double b = SlopeY(tracks, residual, t);
       double fbar = 0;
       for (std::int32_t k : obs) fbar += tracks.observation(k).frame;

@@ -15,6 +15,7 @@
 #include <Eigen/SVD>
 
 #include "psfm/ba/affine_camera_chart.h"
+#include "psfm/ba/ceres_loss.h"
 #include "psfm/ba/ortho_manifolds.h"
 #include "psfm/ba/reprojection_cost.h"
 #include "psfm/ba/smooth_two_view_manifold.h"
@@ -849,10 +850,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
-  std::unique_ptr<ceres::LossFunction> loss;
-  const double a = options.loss_scale_px;
-  if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(a);
-  if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(a);
+  const std::unique_ptr<ceres::LossFunction> loss = MakeCeresLoss(options.loss, options.loss_scale_px);
   ceres::SphereManifold<4> sphere;
   std::vector<std::unique_ptr<ceres::Manifold>> camera_manifolds;
   // Points first in the elimination order: they never share a residual.

@@ -11,6 +11,7 @@
 #include <ceres/sphere_manifold.h>
 
 #include "metric_internal.h"
+#include "psfm/ba/ceres_loss.h"
 
 namespace psfm::metric_internal {
 namespace {
@@ -202,9 +203,7 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     if (d > far_distance) far = i, far_distance = d;
   }
 
-  std::unique_ptr<ceres::LossFunction> loss;
-  if (settings.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(settings.loss_scale_px);
-  if (settings.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(settings.loss_scale_px);
+  const std::unique_ptr<ceres::LossFunction> loss = MakeCeresLoss(settings.loss, settings.loss_scale_px);
   ceres::SphereManifold<3> sphere;
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;

@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 #include <ceres/ceres.h>
 
+#include "psfm/ba/ceres_loss.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
 #include "psfm/geometry/normalization.h"
@@ -386,9 +387,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     for (int j = 0; j < 4; ++j) a(4 * i + j) = Ac(i, j);
   }
   std::vector<double> theta = model.angles_rad;
-  std::unique_ptr<ceres::LossFunction> loss;
-  if (options.loss == RobustLoss::kHuber) loss = std::make_unique<ceres::HuberLoss>(options.loss_scale_px);
-  if (options.loss == RobustLoss::kCauchy) loss = std::make_unique<ceres::CauchyLoss>(options.loss_scale_px);
+  const std::unique_ptr<ceres::LossFunction> loss = MakeCeresLoss(options.loss, options.loss_scale_px);
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
