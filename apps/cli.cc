@@ -239,8 +239,12 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default auto: the best route for the data, ending in bundle adjustment; affine, sturm-triggs and factorization need complete tracks)");
   parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
   parser.AddString("init", &options.initialization, "I",
-                   "start of the bilinear method and of bundle adjustment: incremental (default), "
+                   "start of the bilinear method and of bundle adjustment: auto (default: sequential "
+                   "for video-like sequences, else incremental), incremental, sequential, "
                    "blockwise, two-view or random (with --seed)");
+  parser.AddInt("segment-frames", &options.sequential.segment_frames, "N",
+                "frames per segment of --init sequential (default 0: the tracks' median "
+                "length, 8 to 64)");
   int seed = 1;
   parser.AddInt("seed", &seed, "S", "seed of --init random (default 1)");
   std::string gauge = ToString(options.bundle_adjustment.gauge);

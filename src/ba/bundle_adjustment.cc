@@ -160,6 +160,7 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
     return false;
   };
   auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (coarse_segment_frames < 0) return fail("coarse_segment_frames must be >= 0");
   switch (gauge) {
     case Gauge::kOrtho:
     case Gauge::kFree:
@@ -842,6 +843,10 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
         free.resize(12);
         std::iota(free.begin(), free.end(), 0);
       }
+    }
+    if (options.coarse_segment_frames > 0 && F > options.coarse_segment_frames) {
+      own_problem.coarse_segment.resize(F);
+      for (FrameIndex f = 0; f < F; ++f) own_problem.coarse_segment[f] = f / options.coarse_segment_frames;
     }
   }
 

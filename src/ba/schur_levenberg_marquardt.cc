@@ -4,10 +4,13 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 #include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 
 #include "psfm/core/check.h"
 
@@ -100,6 +103,10 @@ class SchurSystem {
     }
     moving_point_.assign(N_, 0);
     for (const ReprojectionTerm& t : terms_) moving_point_[t.track] = 1;
+    if (!problem.coarse_segment.empty()) {
+      PSFM_CHECK(static_cast<int>(problem.coarse_segment.size()) == F_);
+      segments_ = 1 + *std::max_element(problem.coarse_segment.begin(), problem.coarse_segment.end());
+    }
   }
 
   bool has_held_entries() const { return has_held_entries_; }
@@ -386,6 +393,10 @@ class SchurSystem {
   // The coarse basis Z (16 columns: M_i ↦ M_i E_ab, scale removed, in the
   // scaled coordinates) and the pseudo-inverse of Zᵀ S Z at the current damping.
   void BuildCoarseSpace() {
+    if (segments_ > 1) {
+      BuildSegmentedCoarseSpace();
+      return;
+    }
     const CameraBlocks& m = *problem_.cameras;
     const Points4& P = *problem_.points;
     Z_.setZero(size(), 16);
@@ -451,18 +462,177 @@ class SchurSystem {
     use_coarse_ = largest > 0.0 && std::isfinite(largest);
   }
 
+  // The coarse space with one copy of the 16 gauge directions per segment of
+  // frames (problem.coarse_segment): M_i ↦ M_i E_s for the cameras of segment
+  // s. A loop of hundreds of frames bends by a different change of frame
+  // along the sequence, which one global E cannot undo and block Jacobi
+  // assembles slowly; per segment, CG gets it in one shot. Zᵀ S Z is summed
+  // as for one segment, a point's 4 × 4 sums split by the segments of its
+  // views (a point couples the segments it is seen in: Zᵀ S Z is sparse,
+  // block-banded along the sequence, plus the loop's closing blocks), and
+  // factored by sparse LDLᵀ with a ridge of 1e-10 of its largest diagonal
+  // entry (each segment's E = I is a null direction of Z: the scale).
+  void BuildSegmentedCoarseSpace() {
+    const CameraBlocks& m = *problem_.cameras;
+    const Points4& P = *problem_.points;
+    const std::vector<int>& segment = problem_.coarse_segment;
+    const int S = segments_;
+    Zf_.assign(F_, Mat12x16::Zero());
+    for (FrameIndex f = 0; f < F_; ++f) {
+      if (kind_[f] != CameraKind::kConstant) Zf_[f] = CameraCoarseRows(f, m[f]);
+    }
+    AlignedVector<Mat16> diagonal(static_cast<std::size_t>(S), Mat16::Zero());
+    std::unordered_map<std::int64_t, Mat16, std::hash<std::int64_t>, std::equal_to<std::int64_t>,
+                       Eigen::aligned_allocator<std::pair<const std::int64_t, Mat16>>>
+        off_diagonal;  // key s · S + s', s < s'
+    auto add = [&](int a, int b, const Mat16& block) {
+      if (a == b) {
+        diagonal[a] += block;
+      } else if (a < b) {
+        auto it = off_diagonal.find(static_cast<std::int64_t>(a) * S + b);
+        if (it == off_diagonal.end()) {
+          off_diagonal.emplace(static_cast<std::int64_t>(a) * S + b, block);
+        } else {
+          it->second += block;
+        }
+      }
+    };
+    for (FrameIndex f = 0; f < F_; ++f) {
+      if (kind_[f] == CameraKind::kConstant) continue;
+      const Mat12x16& Z = Zf_[f];
+      Mat16 block = Z.transpose() * U_damping_[f].asDiagonal() * Z;
+      const Eigen::Matrix<double, 1, 16> n = norm_jacobian_[f].transpose() * Z;
+      block.noalias() += n.transpose() * n;
+      diagonal[segment[f]] += block;
+    }
+    // Per point, its 4 × 4 sums by segment (kScaleHeld views), and the
+    // explicit rows of kOther views.
+    if (point_terms_begin_.empty()) {
+      point_terms_begin_.assign(N_ + 1, 0);
+      for (const ReprojectionTerm& t : terms_) ++point_terms_begin_[t.track + 1];
+      for (TrackIndex t = 0; t < N_; ++t) point_terms_begin_[t + 1] += point_terms_begin_[t];
+      point_terms_.resize(terms_.size());
+      std::vector<std::int64_t> next(point_terms_begin_.begin(), point_terms_begin_.end() - 1);
+      for (std::size_t k = 0; k < terms_.size(); ++k) {
+        point_terms_[next[terms_[k].track]++] = static_cast<std::int64_t>(k);
+      }
+    }
+    struct Part {
+      int segment;
+      Mat4 G;
+      Mat16 H;
+      Mat3x16 A;
+    };
+    std::vector<Part, Eigen::aligned_allocator<Part>> parts;
+    for (TrackIndex t = 0; t < N_; ++t) {
+      if (!moving_point_[t]) continue;
+      parts.clear();
+      auto part = [&](int s) -> Part& {
+        for (Part& q : parts) {
+          if (q.segment == s) return q;
+        }
+        parts.push_back({s, Mat4::Zero(), Mat16::Zero(), Mat3x16::Zero()});
+        return parts.back();
+      };
+      for (std::int64_t i = point_terms_begin_[t]; i < point_terms_begin_[t + 1]; ++i) {
+        const std::int64_t k = point_terms_[static_cast<std::size_t>(i)];
+        const FrameIndex f = terms_[static_cast<std::size_t>(k)].frame;
+        if (kind_[f] == CameraKind::kScaleHeld) {
+          part(segment[f]).G.noalias() += JP_[k].transpose() * JP_[k];
+        } else if (kind_[f] == CameraKind::kOther) {
+          const Eigen::Matrix<double, 2, 16> JZ = Jc_[k] * Zf_[f];
+          Part& q = part(segment[f]);
+          q.H.noalias() += JZ.transpose() * JZ;
+          q.A.noalias() += Jp_[k].transpose() * JZ;
+        }
+      }
+      const Vec4 p = P.col(t);
+      const Mat4 ppT = p * p.transpose();
+      for (Part& q : parts) {
+        const Mat3x4 C = point_scale_[t].asDiagonal() * B_[t].transpose() * q.G;
+        for (int a = 0; a < 4; ++a) {
+          for (int b = 0; b < 4; ++b) {
+            q.A.col(4 * a + b) += C.col(a) * p(b);
+            for (int c = 0; c < 4; ++c) {
+              for (int d = 0; d < 4; ++d) q.H(4 * a + b, 4 * c + d) += q.G(a, c) * ppT(b, d);
+            }
+          }
+        }
+      }
+      for (std::size_t i = 0; i < parts.size(); ++i) {
+        const Eigen::Matrix<double, 3, 16> VA = V_inverse_[t] * parts[i].A;
+        diagonal[parts[i].segment] += parts[i].H - parts[i].A.transpose() * VA;
+        for (std::size_t j = 0; j < parts.size(); ++j) {
+          if (j == i) continue;
+          add(parts[j].segment, parts[i].segment, -parts[j].A.transpose() * VA);
+        }
+      }
+    }
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(static_cast<std::size_t>(S + 2 * off_diagonal.size()) * 256);
+    double largest = 0.0;
+    for (int s = 0; s < S; ++s) largest = std::max(largest, diagonal[s].diagonal().cwiseAbs().maxCoeff());
+    const double ridge = 1e-10 * largest;
+    for (int s = 0; s < S; ++s) {
+      for (int a = 0; a < 16; ++a) {
+        for (int b = 0; b < 16; ++b) {
+          const double v = 0.5 * (diagonal[s](a, b) + diagonal[s](b, a)) + (a == b ? ridge : 0.0);
+          entries.emplace_back(16 * s + a, 16 * s + b, v);
+        }
+      }
+    }
+    for (const auto& [key, block] : off_diagonal) {
+      const int a = static_cast<int>(key / S), b = static_cast<int>(key % S);
+      for (int i = 0; i < 16; ++i) {
+        for (int j = 0; j < 16; ++j) {
+          entries.emplace_back(16 * a + i, 16 * b + j, block(i, j));
+          entries.emplace_back(16 * b + j, 16 * a + i, block(i, j));
+        }
+      }
+    }
+    segmented_coarse_.resize(16 * S, 16 * S);
+    segmented_coarse_.setFromTriplets(entries.begin(), entries.end());
+    segmented_solver_.compute(segmented_coarse_);
+    use_coarse_ = largest > 0.0 && std::isfinite(largest) && segmented_solver_.info() == Eigen::Success;
+  }
+
   // z = B⁻¹ r (+ Z (Zᵀ S Z)⁺ Zᵀ r with the coarse space).
   void Precondition(const VectorXd& r, VectorXd* z) const {
     z->resize(size());
     for (FrameIndex f = 0; f < F_; ++f) z->segment<12>(12 * f).noalias() = U_inverse_[f] * r.segment<12>(12 * f);
+    if (use_coarse_ && segments_ > 1) {
+      const std::vector<int>& segment = problem_.coarse_segment;
+      VectorXd c = VectorXd::Zero(16 * segments_);
+      for (FrameIndex f = 0; f < F_; ++f) {
+        c.segment<16>(16 * segment[f]).noalias() += Zf_[f].transpose() * r.segment<12>(12 * f);
+      }
+      const VectorXd y = segmented_solver_.solve(c);
+      for (FrameIndex f = 0; f < F_; ++f) {
+        z->segment<12>(12 * f).noalias() += Zf_[f] * y.segment<16>(16 * segment[f]);
+      }
+      return;
+    }
     if (use_coarse_) {
       const Eigen::Matrix<double, 16, 1> c = coarse_inverse_ * (Z_.transpose() * r);
       z->noalias() += Z_ * c;
     }
   }
 
-  const Eigen::MatrixXd& Z() const { return Z_; }
-  const Mat16& coarse() const { return coarse_; }
+  // For tests: Z (12 F × 16 segments) and Zᵀ S Z by the formula, dense.
+  Eigen::MatrixXd Z() const {
+    if (segments_ == 1) return Z_;
+    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(size(), 16 * segments_);
+    for (FrameIndex f = 0; f < F_; ++f) {
+      Z.block<12, 16>(12 * f, 16 * problem_.coarse_segment[f]) = Zf_[f];
+    }
+    return Z;
+  }
+  Eigen::MatrixXd coarse() const {
+    if (segments_ == 1) return coarse_;
+    Eigen::MatrixXd E = segmented_coarse_;
+    E.diagonal().array() -= 1e-10 * E.diagonal().cwiseAbs().maxCoeff() / (1.0 + 1e-10);
+    return E;
+  }
 
  private:
   double NormWeight(FrameIndex f) const {
@@ -517,6 +687,11 @@ class SchurSystem {
   AlignedVector<Mat4> G_;
   AlignedVector<Mat4x3> B_;
 
+  int segments_ = 1;
+  AlignedVector<Mat12x16> Zf_;  // segmented: each camera's 16 coarse columns
+  std::vector<std::int64_t> point_terms_begin_, point_terms_;
+  Eigen::SparseMatrix<double> segmented_coarse_;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> segmented_solver_;
   Eigen::MatrixXd Z_;
   Mat16 coarse_ = Mat16::Zero();
   Mat16 coarse_inverse_ = Mat16::Zero();

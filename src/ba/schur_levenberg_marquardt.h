@@ -60,6 +60,10 @@ struct SchurLmProblem {
   std::vector<double> norm_weight;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 1.0;  // pixels
+  // Per camera, its segment of the coarse space (0, 1, …): the 16 gauge
+  // directions are repeated for each segment's cameras (a two-level
+  // preconditioner for long sequences and loops). Empty: one segment.
+  std::vector<int> coarse_segment;
 };
 
 struct SchurLmOptions {

@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "psfm/core/check.h"
+#include "psfm/core/frame_pairs.h"
 #include "psfm/geometry/fundamental.h"
 #include "psfm/geometry/homography.h"
 
@@ -101,15 +102,9 @@ DegeneracySummary DetectDegeneracies(const Tracks& tracks, const DegeneracyOptio
   for (int k = 0; k < tested; ++k) {
     const FrameIndex f =
         tested == 1 ? 0 : static_cast<FrameIndex>(std::lround(k * (F - 1.0) / tested));
-    FrameIndex partner = -1;
-    for (FrameIndex g = F - 1; g > f; --g) {
-      SharedPoints(tracks, f, g, &x1, &x2);
-      if (static_cast<int>(x1.size()) >= options.min_shared_tracks) {
-        partner = g;
-        break;
-      }
-    }
+    const FrameIndex partner = WidestPartner(tracks, f, options.min_shared_tracks);
     if (partner < 0) continue;
+    SharedPoints(tracks, f, partner, &x1, &x2);
     const Result<Mat3> Fm = EstimateFundamental8Point(x1, x2);
     Mat3 H;
     if (!Fm.ok() || !EstimateHomography2D(x1, x2, &H)) continue;

@@ -8,6 +8,7 @@
 
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
+#include "psfm/core/frame_pairs.h"
 #include "psfm/geometry/fundamental.h"
 #include "psfm/geometry/homography.h"
 #include "psfm/geometry/normalization.h"
@@ -319,6 +320,26 @@ IncrementalInitializationSummary RunIncrementalInitialization(
                    [](const Candidate& x, const Candidate& y) { return x.shared > y.shared; });
   if (static_cast<int>(candidates.size()) > options.max_pair_candidates) {
     candidates.resize(options.max_pair_candidates);
+  }
+  // The pairs sharing the most tracks are, on a video, neighbours with little
+  // parallax: each of up to max_pair_candidates frames spread over the
+  // sequence also brings its widest partner (core/frame_pairs.h).
+  {
+    const int spread = std::min(options.max_pair_candidates, F);
+    for (int k = 0; k < spread; ++k) {
+      const FrameIndex f =
+          spread == 1 ? 0 : static_cast<FrameIndex>(std::lround(k * (F - 1.0) / (spread - 1.0)));
+      const FrameIndex g = WidestPartner(tracks, f, options.min_pair_tracks);
+      if (g < 0) continue;
+      const FrameIndex a = std::min(f, g), b = std::max(f, g);
+      const bool known = std::any_of(candidates.begin(), candidates.end(),
+                                     [&](const Candidate& c) { return c.a == a && c.b == b; });
+      if (known) continue;
+      const auto it = std::lower_bound(
+          shared[a].begin(), shared[a].end(), b,
+          [](const std::pair<FrameIndex, int>& e, FrameIndex frame) { return e.first < frame; });
+      if (it != shared[a].end() && it->first == b) candidates.push_back({a, b, it->second});
+    }
   }
   std::vector<PairEvaluation> evaluations;
   for (const Candidate& c : candidates) {

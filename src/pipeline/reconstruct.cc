@@ -14,7 +14,9 @@
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
 #include "psfm/initialization/pose_initialization.h"
+#include "psfm/initialization/sequential_initialization.h"
 #include "psfm/initialization/two_view_initialization.h"
+#include "psfm/pipeline/repair.h"
 
 namespace psfm {
 
@@ -36,13 +38,18 @@ bool ReconstructionOptions::Check(std::string* why) const {
   if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (initialization != "incremental" && initialization != "blockwise" &&
-      initialization != "two-view" && initialization != "random") {
+      initialization != "two-view" && initialization != "random" &&
+      initialization != "sequential" && initialization != "auto") {
     return fail("unknown initialization '" + initialization +
-                "' (incremental, blockwise, two-view, random)");
+                "' (auto, incremental, sequential, blockwise, two-view, random)");
   }
   std::string ba_why;
   if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
   if (!outliers.Check(&ba_why)) return fail(ba_why);
+  if (!sequential.Check(&ba_why)) return fail(ba_why);
+  if (!(sequence_function_tolerance >= 0.0 && sequence_function_tolerance < 1.0)) {
+    return fail("sequence_function_tolerance must be in [0, 1)");
+  }
   if (!degeneracies.Check(&ba_why)) return fail(ba_why);
   if (!metric_upgrade.Check(&ba_why)) return fail(ba_why);
   if (motion != MotionModel::kGeneral && motion != MotionModel::kTurntable) return fail("unknown motion");
@@ -202,6 +209,27 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     if (!s.preconditioner_used.empty()) stage.solver += ", " + s.preconditioner_used;
     stage.history = s.history;
     stage.iterations = s.iterations;
+    return stage;
+  }
+  if (method == "sequential") {
+    stage.name = "initialization";
+    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
+    SequentialInitializationOptions q = options.sequential;
+    q.num_threads = options.num_threads;
+    const SequentialInitializationSummary s =
+        RunSequentialInitialization(q, tracks, &reconstruction->cameras, &reconstruction->points);
+    take(s);
+    stage.history = s.iterations;
+    if (s.IsSolutionUsable()) {
+      std::ostringstream m;
+      m << s.segments << " segments of " << s.segment_frames << " frames, " << s.merges
+        << " merges in " << s.levels << " levels, " << s.ba_iterations
+        << " bundle adjustment iterations (segments " << s.segment_init_s << " s + "
+        << s.segment_ba_s << " s adjusting, merges " << s.merge_s << " s + " << s.merge_ba_s
+        << " s adjusting)";
+      stage.message = m.str();
+    }
+    report_records();
     return stage;
   }
   if (method == "affine" || method == "blockwise" || method == "incremental") {
@@ -474,6 +502,14 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();
 
+  // "auto" initialization: the sequential one for video-like sequences (long,
+  // with short-lived tracks), where the incremental one's sweeps are
+  // O(observations · frames); the incremental one otherwise.
+  std::string initialization = options.initialization;
+  std::string sequence_why;
+  if (initialization == "auto") {
+    initialization = LooksLikeVideoSequence(tracks, &sequence_why) ? "sequential" : "incremental";
+  }
   std::vector<std::string> stages;
   if (options.method == "auto") {
     const std::int64_t cells =
@@ -491,19 +527,34 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
                "bundle adjustment (" << GaugeDescription(options.bundle_adjustment) << ")";
     } else {
-      stages = {options.initialization, "bilinear", "bundle_adjustment"};
       const double missing = 100.0 * (1.0 - static_cast<double>(tracks.num_observations()) /
                                                  static_cast<double>(std::max<std::int64_t>(cells, 1)));
       route << "auto: " << static_cast<int>(std::round(missing)) << " % missing data, so the "
-            << options.initialization << " initialization, the bilinear method (Mahamud Table IV), "
-            << "then bundle adjustment (" << GaugeDescription(options.bundle_adjustment)
-            << ") from the better of the two";
+            << initialization << " initialization";
+      if (!sequence_why.empty()) {
+        route << " (" << (initialization == "sequential" ? "a video-like sequence: "
+                                                   : "not a video-like sequence: ")
+              << sequence_why << ")";
+      }
+      if (initialization == "incremental" || initialization == "sequential") {
+        // Both already minimize the reprojection error in pixels; the bilinear
+        // E is algebraic and, from such a start, ended above it on every set
+        // measured (docs/bilinear.md), so it would not earn its time.
+        stages = {initialization, "bundle_adjustment"};
+        route << ", then bundle adjustment (" << GaugeDescription(options.bundle_adjustment)
+              << "); the bilinear method is skipped: from a start that already minimizes "
+                 "pixel errors its algebraic cost cannot lower them (--method bilinear runs it)";
+      } else {
+        stages = {initialization, "bilinear", "bundle_adjustment"};
+        route << ", the bilinear method (Mahamud Table IV), then bundle adjustment ("
+              << GaugeDescription(options.bundle_adjustment) << ") from the better of the two";
+      }
     }
     summary.route = route.str();
   } else if (options.method == "bilinear") {
-    stages = {options.initialization, "bilinear"};
+    stages = {initialization, "bilinear"};
   } else if (options.method == "ba") {
-    stages = {options.initialization, "bundle_adjustment"};
+    stages = {initialization, "bundle_adjustment"};
   } else {
     stages = {options.method};
   }
@@ -519,6 +570,18 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   ReconstructionOptions run = options;
   if (options.outliers.remove && run.bundle_adjustment.loss == RobustLoss::kNone) {
     run.bundle_adjustment.loss = RobustLoss::kCauchy;
+  }
+  if (initialization == "sequential" && run.bundle_adjustment.coarse_segment_frames == 0) {
+    // The segments the initialization used, as the coarse space's.
+    run.bundle_adjustment.coarse_segment_frames = SequentialSegmentFrames(options.sequential, tracks);
+  }
+  if (initialization == "sequential" &&
+      options.sequence_function_tolerance > run.bundle_adjustment.function_tolerance) {
+    run.bundle_adjustment.function_tolerance = options.sequence_function_tolerance;
+    std::ostringstream tolerance;
+    tolerance << ", bundle adjustment stopping at a relative decrease of "
+              << options.sequence_function_tolerance << " (sequence_function_tolerance)";
+    summary.route += tolerance.str();
   }
   if (options.outliers.remove) {
     summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
@@ -536,6 +599,17 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
         best_cost < summary.stages.back().stats.normalized_cost_px) {
       *reconstruction = best;
       started_from = best_stage;
+    }
+    if (!summary.stages.empty()) {
+      // A few non-finite cameras or points from the stage before: placed
+      // again, so that this one can start (bundle adjustment needs finite
+      // cameras).
+      const RepairSummary repair =
+          RepairNonFinite(tracks, &reconstruction->cameras, &reconstruction->points);
+      if (repair.cameras_resected + repair.points_triangulated + repair.cameras_left > 0) {
+        summary.warnings.push_back(
+            {"nonfinite_repaired", "before " + method + ": " + repair.Describe(tracks)});
+      }
     }
     StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings);
     stage.start = started_from;

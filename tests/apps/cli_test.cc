@@ -46,11 +46,13 @@ TEST(Cli, ReconstructsTheBundledSampleWithoutInput) {
   EXPECT_NEAR(input.at("missing_fraction").as_number(), 1 - 1675.0 / (3 * 717), 1e-12);
   EXPECT_EQ(input.at("dropped_tracks").as_number(), 0);
   EXPECT_EQ(input.at("dropped_observations").as_number(), 0);
-  // The default (auto) route on missing data: initialization, bilinear, BA.
+  // The default (auto) route on missing data: the incremental initialization,
+  // then BA; the bilinear method is skipped, and the route says why.
   EXPECT_THAT(report.at("route").as_string(), HasSubstr("missing data"));
-  ASSERT_EQ(report.at("stages").size(), 3u);
-  const std::vector<std::string> names = {"initialization", "bilinear", "bundle_adjustment"};
-  for (std::size_t k = 0; k < 3; ++k) {
+  EXPECT_THAT(report.at("route").as_string(), HasSubstr("the bilinear method is skipped"));
+  ASSERT_EQ(report.at("stages").size(), 2u);
+  const std::vector<std::string> names = {"initialization", "bundle_adjustment"};
+  for (std::size_t k = 0; k < 2; ++k) {
     const io::Json& stage = report.at("stages")[k];
     for (const char* key : {"name", "method", "iterations", "termination", "time_s",
                             "normalized_cost_px", "mean_error_px", "max_error_px", "history"}) {
@@ -63,7 +65,7 @@ TEST(Cli, ReconstructsTheBundledSampleWithoutInput) {
       EXPECT_TRUE(stage.at("history")[0].contains(key)) << key;
     }
   }
-  EXPECT_EQ(report.at("stages")[2].at("method").as_string(), "ortho");
+  EXPECT_EQ(report.at("stages")[1].at("method").as_string(), "ortho");
   for (const char* key : {"normalized_cost_px", "mean_error_px", "max_error_px"}) {
     ASSERT_TRUE(report.at("final").at(key).is_number()) << key;
   }
@@ -85,8 +87,7 @@ TEST(Cli, ReconstructsTheBundledSampleWithoutInput) {
     EXPECT_THAT(r.out, HasSubstr(picture));
   }
   const std::string convergence = *io::ReadFileToString(dir + "/convergence.svg");
-  for (const char* stage : {"initialization (incremental)", "bilinear (bilinear)",
-                            "bundle_adjustment (ortho)"}) {
+  for (const char* stage : {"initialization (incremental)", "bundle_adjustment (ortho)"}) {
     EXPECT_THAT(convergence, HasSubstr(stage));
   }
   EXPECT_THAT(*io::ReadFileToString(dir + "/visibility.svg"), HasSubstr("3 frames x 717 tracks"));

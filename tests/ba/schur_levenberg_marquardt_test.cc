@@ -119,6 +119,27 @@ TEST(SchurLevenbergMarquardt, CoarseMatrixFormulaMatchesTheReducedSystem) {
   ExpectCoarseFormulaExact(robust, 1e-3);
 }
 
+TEST(SchurLevenbergMarquardt, SegmentedCoarseMatrixFormulaMatchesTheReducedSystem) {
+  // The gauge directions once per segment of consecutive frames (long
+  // sequences): segments 0-3, 4-7, 8-11 of a ring whose views overlap, so
+  // that points couple neighbouring segments, and the last with the first.
+  Fixture fixture(12, 120, true);
+  SchurLmProblem ortho = fixture.Problem();
+  OrthoPattern(fixture.m, &ortho);
+  for (FrameIndex f = 0; f < 12; ++f) ortho.coarse_segment.push_back(f / 4);
+  for (double lambda : {1e-4, 1e-1}) ExpectCoarseFormulaExact(ortho, lambda);
+  const ReducedCameraSystemForTest s = BuildReducedCameraSystemForTest(ortho, 1e-3);
+  EXPECT_EQ(s.Z.cols(), 48);
+  const double closing = s.coarse.block(0, 32, 16, 16).cwiseAbs().maxCoeff();
+  EXPECT_GT(closing, 0.0);  // the loop closes
+
+  SchurLmProblem robust = ortho;
+  robust.loss = RobustLoss::kCauchy;
+  robust.loss_scale = 0.3;
+  robust.norm_weight.assign(fixture.m.size(), 0.7);
+  ExpectCoarseFormulaExact(robust, 1e-3);
+}
+
 TEST(SchurLevenbergMarquardt, GaugeDirectionsAreNullWhenEveryCameraIsFree) {
   Fixture fixture(10, 100, false);
   SchurLmProblem free = fixture.Problem();

@@ -50,7 +50,9 @@ TEST(Reconstruct, AutoOnCompleteDataFactorizesThenAdjusts) {
   EXPECT_LE(summary.final_stats.normalized_cost_px, truth * (1 + 1e-6));
 }
 
-// Bundle adjustment starts from the lowest normalized cost so far, and says so.
+// Bundle adjustment starts from the lowest normalized cost so far, and says
+// so. After the block-wise start (affine blocks, not fitted in pixels) auto
+// still runs the bilinear method; after the incremental one it does not.
 TEST(Reconstruct, AutoOnMissingDataStartsAdjustmentFromTheBetterStage) {
   RingSceneOptions ring;
   ring.num_frames = 20;
@@ -58,7 +60,16 @@ TEST(Reconstruct, AutoOnMissingDataStartsAdjustmentFromTheBetterStage) {
   ring.visible_fraction = 0.3;
   ring.noise_px = 1.0;
   const SyntheticScene scene = MakeRingScene(ring, 77);
+  {
+    Reconstruction result;
+    const ReconstructionSummary summary = Reconstruct(ReconstructionOptions(), scene.tracks, &result);
+    ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;
+    ASSERT_EQ(summary.stages.size(), 2u);
+    EXPECT_EQ(summary.stages[0].method, "incremental");
+    EXPECT_THAT(summary.route, ::testing::HasSubstr("the bilinear method is skipped"));
+  }
   ReconstructionOptions options;
+  options.initialization = "blockwise";
   Reconstruction result;
   const ReconstructionSummary summary = Reconstruct(options, scene.tracks, &result);
   ASSERT_TRUE(summary.IsSolutionUsable()) << summary.message;

@@ -124,6 +124,12 @@ struct BundleAdjustmentOptions {
   // Measured per LM iteration at 192 000 observations (bench_ba_speed,
   // docs/bundle_adjustment.md).
   IterativePreconditioner iterative_preconditioner = IterativePreconditioner::kGaugeCoarse;
+  // kGaugeCoarse on an ordered sequence: the 16 gauge directions once per
+  // run of this many consecutive frames (frame f in segment f / n) instead of
+  // once for all cameras: a two-level preconditioner that holds on long
+  // sequences and loops, whose bending along the sequence one global change
+  // of frame cannot undo (docs/sequences.md). 0: one global coarse space.
+  int coarse_segment_frames = 0;
   int num_threads = 1;
   // false: Ceres also gets num_threads (faster on large problems, results
   // no longer identical across thread counts; CeresThreads in core/parallel.h).

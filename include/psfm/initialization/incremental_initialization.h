@@ -5,7 +5,8 @@
 //
 //  1. the initial pair of frames is chosen by parallax, not only by the number
 //     of shared tracks (a sequence can begin with repeated frames, zero
-//     baseline): among the pairs sharing the most tracks, each gets a
+//     baseline): among the pairs sharing the most tracks and wide pairs spread
+//     over the sequence, each gets a
 //     fundamental matrix by RANSAC over 8-point samples (Sampson distance in
 //     pixels) and a homography by RANSAC over 4-point samples on the F
 //     inliers; the score is the number of F inliers the best homography does
@@ -45,8 +46,10 @@ struct IncrementalInitializationOptions {
   // --- the initial pair
   // Pairs sharing fewer tracks are not considered.
   int min_pair_tracks = 16;
-  // Only the pairs sharing the most tracks are scored (each score is two
-  // RANSACs); ties in the number of shared tracks go to the lower frames.
+  // The pairs scored (each score is two RANSACs): the max_pair_candidates
+  // pairs sharing the most tracks (ties to the lower frames), and the widest
+  // partner (WidestPartner, core/frame_pairs.h) of each of max_pair_candidates
+  // frames spread over the sequence: on a video the first are all neighbours.
   int max_pair_candidates = 40;
   // F inliers: Sampson distance (first-order geometric distance, both images
   // together) below this, in pixels.

@@ -16,6 +16,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/factorization/projective_factorization.h"
+#include "psfm/initialization/sequential_initialization.h"
 #include "psfm/metric/self_calibration.h"
 #include "psfm/motion/turntable.h"
 
@@ -46,7 +47,21 @@ struct ReconstructionOptions {
   // optimal triangulation, resection; for complete, outlier-free data).
   // "random": cameras and points drawn at random (seeded by `seed`), to
   // measure how wide the basin of the rest of the route is.
-  std::string initialization = "incremental";
+  // "auto" (default): "sequential" for video-like sequences
+  // (LooksLikeVideoSequence: many frames, short-lived tracks; segments
+  // reconstructed on their own and merged, linear in the sequence), else
+  // "incremental".
+  std::string initialization = "auto";
+  // The "sequential" initialization's options (its num_threads is overridden).
+  SequentialInitializationOptions sequential;
+  // After the sequential initialization, bundle adjustment (and the inlier
+  // refinement) stop at this relative decrease of the cost when
+  // bundle_adjustment.function_tolerance is tighter (Ceres' own default; 0 =
+  // keep bundle_adjustment's). On a loop of hundreds of frames conjugate
+  // gradients converge the last, low-frequency mode slowly: from 1.0004 × the
+  // optimum, 50 more iterations (55 s of 60) bought 4e-5 of the normalized
+  // cost on the 300-frame ring at 1e-10 (docs/sequences.md).
+  double sequence_function_tolerance = 1e-5;
   std::uint64_t seed = 1;
   // The bundle adjustment stage (gauge, solver, loss, tolerances). Its
   // max_iterations, num_threads and callback are overridden by the ones here.

@@ -1,0 +1,168 @@
+#include "psfm/initialization/sequential_initialization.h"
+
+#include <cmath>
+
+#include "psfm/ba/bundle_adjustment.h"
+#include "psfm/eval/reprojection.h"
+#include "psfm/pipeline/reconstruct.h"
+#include "psfm/pipeline/repair.h"
+#include "psfm/synthetic/scenes.h"
+#include "support/test_support.h"
+
+namespace psfm {
+namespace {
+
+using ::testing::HasSubstr;
+
+// The video ring of issue "Video-length sequences" scaled down: `frames`
+// cameras closing a 360° loop, `per_frame` tracks visible in each, every track
+// seen in about `length` consecutive frames.
+SyntheticScene VideoRing(int frames, int per_frame, double length, double noise_px = 0.5,
+                         std::uint64_t seed = 1) {
+  RingSceneOptions options;
+  options.num_frames = frames;
+  options.num_tracks = static_cast<int>(std::lround(frames * per_frame / length));
+  options.visible_fraction = static_cast<double>(per_frame) / options.num_tracks;
+  options.noise_px = noise_px;
+  return MakeRingScene(options, seed);
+}
+
+// The optimum: bundle adjustment from the true cameras and points.
+double Optimum(const SyntheticScene& scene) {
+  Cameras cameras = scene.cameras;
+  Points4 points(4, scene.points.cols());
+  points.topRows<3>() = scene.points;
+  points.row(3).setOnes();
+  const BundleAdjustmentSummary s =
+      RunBundleAdjustment(BundleAdjustmentOptions(), scene.tracks, &cameras, &points);
+  EXPECT_TRUE(s.IsSolutionUsable()) << s.message;
+  return s.final_normalized_cost_px;
+}
+
+TEST(LooksLikeVideoSequence, ARingIsAndAShortSceneIsNot) {
+  std::string why;
+  EXPECT_TRUE(LooksLikeVideoSequence(VideoRing(200, 100, 20).tracks, &why)) << why;
+  EXPECT_THAT(why, HasSubstr("200 frames"));
+  // 30 frames, each track seen in 30 % of them: neither long nor short-lived.
+  RingSceneOptions short_ring;
+  short_ring.num_frames = 30;
+  short_ring.num_tracks = 600;
+  short_ring.visible_fraction = 0.3;
+  EXPECT_FALSE(LooksLikeVideoSequence(MakeRingScene(short_ring, 1).tracks, &why)) << why;
+}
+
+TEST(SequentialInitialization, ReachesTheBasinOfTheOptimumOnALoop) {
+  const SyntheticScene scene = VideoRing(240, 150, 20);
+  Cameras cameras;
+  Points4 points;
+  const SequentialInitializationSummary s =
+      RunSequentialInitialization(SequentialInitializationOptions(), scene.tracks, &cameras, &points);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  EXPECT_EQ(s.segment_frames, 20);
+  EXPECT_EQ(s.segments, 12);
+  EXPECT_EQ(s.merges, 11);
+  EXPECT_EQ(s.failed_tracks, 0);
+  ASSERT_EQ(cameras.size(), 240u);
+  // The segments adjusted, the merges registered only: the start is close,
+  // and bundle adjustment as Reconstruct runs it after this initialization
+  // (a coarse space per segment, the sequence's tolerance) finishes it in a
+  // few iterations.
+  const double start = ReprojectionStats(scene.tracks, cameras, points).normalized_cost_px;
+  EXPECT_LT(start, 1.0);
+  BundleAdjustmentOptions options;
+  options.coarse_segment_frames = s.segment_frames;
+  options.function_tolerance = ReconstructionOptions().sequence_function_tolerance;
+  BundleAdjustmentSummary b = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
+  ASSERT_TRUE(b.IsSolutionUsable()) << b.message;
+  EXPECT_LT(b.final_normalized_cost_px, 1.002 * Optimum(scene));
+  EXPECT_LE(b.iterations, 15);
+}
+
+TEST(SequentialInitialization, TheSameForAnyNumberOfThreads) {
+  const SyntheticScene scene = VideoRing(160, 100, 20);
+  SequentialInitializationOptions one, two;
+  two.num_threads = 2;
+  Cameras c1, c2;
+  Points4 p1, p2;
+  ASSERT_TRUE(RunSequentialInitialization(one, scene.tracks, &c1, &p1).IsSolutionUsable());
+  ASSERT_TRUE(RunSequentialInitialization(two, scene.tracks, &c2, &p2).IsSolutionUsable());
+  for (std::size_t f = 0; f < c1.size(); ++f) EXPECT_EQ(c1[f], c2[f]) << "frame " << f;
+  ASSERT_EQ(p1.cols(), p2.cols());
+  EXPECT_TRUE((p1.array() == p2.array() || (p1.array().isNaN() && p2.array().isNaN())).all());
+}
+
+TEST(SequentialInitialization, NamesTheFramesWhereTheSequenceIsDisconnected) {
+  // Two rings one after the other, sharing no track: the merge of the blocks
+  // on either side of frame 120 has nothing to register with.
+  const SyntheticScene a = VideoRing(120, 100, 20), b = VideoRing(120, 100, 20, 0.5, 2);
+  std::vector<Observation> obs(a.tracks.observations().begin(), a.tracks.observations().end());
+  for (Observation o : b.tracks.observations()) {
+    o.frame += a.tracks.num_frames();
+    o.track += a.tracks.num_tracks();
+    obs.push_back(o);
+  }
+  const Tracks both(240, a.tracks.num_tracks() + b.tracks.num_tracks(), std::move(obs));
+  Cameras cameras;
+  Points4 points;
+  const SequentialInitializationSummary s =
+      RunSequentialInitialization(SequentialInitializationOptions(), both, &cameras, &points);
+  EXPECT_FALSE(s.IsSolutionUsable());
+  EXPECT_THAT(s.message, HasSubstr("share no track"));
+}
+
+TEST(Reconstruct, AutoTakesTheSequentialRouteOnAVideoRingAndReachesTheOptimum) {
+  const SyntheticScene scene = VideoRing(300, 100, 20);
+  Reconstruction result;
+  const ReconstructionSummary s = Reconstruct(ReconstructionOptions(), scene.tracks, &result);
+  ASSERT_TRUE(s.success) << s.message;
+  EXPECT_THAT(s.route, HasSubstr("sequential initialization"));
+  EXPECT_THAT(s.route, HasSubstr("the bilinear method is skipped"));
+  ASSERT_EQ(s.stages.size(), 2u);
+  EXPECT_EQ(s.stages[0].method, "sequential");
+  EXPECT_LT(s.final_stats.normalized_cost_px, 1.002 * Optimum(scene));
+  for (const Warning& w : s.warnings) {
+    EXPECT_NE(w.code, "planar_scene") << w.message;
+    EXPECT_NE(w.code, "low_parallax") << w.message;
+  }
+}
+
+TEST(RepairNonFinite, ResectsCamerasAndTriangulatesPointsAgain) {
+  const SyntheticScene scene = VideoRing(60, 100, 20, 0.0);
+  Cameras cameras = scene.cameras;
+  Points4 points(4, scene.points.cols());
+  points.topRows<3>() = scene.points;
+  points.row(3).setOnes();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  cameras[7].setConstant(nan);
+  cameras[31](1, 2) = nan;
+  for (TrackIndex t = 0; t < 40; ++t) points.col(3 * t).setConstant(nan);
+  const RepairSummary r = RepairNonFinite(scene.tracks, &cameras, &points);
+  EXPECT_EQ(r.cameras_resected, 2);
+  EXPECT_EQ(r.points_triangulated, 40);
+  EXPECT_EQ(r.cameras_left + r.points_left, 0);
+  EXPECT_THAT(r.Describe(scene.tracks), HasSubstr("frames 7, 31"));
+  EXPECT_LT(ReprojectionStats(scene.tracks, cameras, points).max_px, 1e-6);
+}
+
+TEST(RepairNonFinite, ABrokenCameraInAnInitializationStillReachesTheOptimum) {
+  // One camera and one point of a good start made NaN (a failed resection):
+  // bundle adjustment refuses such a start, so Reconstruct repairs it first.
+  const SyntheticScene scene = VideoRing(160, 100, 20);
+  Cameras cameras;
+  Points4 points;
+  ASSERT_TRUE(RunSequentialInitialization(SequentialInitializationOptions(), scene.tracks, &cameras,
+                                          &points)
+                  .IsSolutionUsable());
+  cameras[42].setConstant(std::numeric_limits<double>::quiet_NaN());
+  points.col(5).setConstant(std::numeric_limits<double>::quiet_NaN());
+  const RepairSummary r = RepairNonFinite(scene.tracks, &cameras, &points);
+  EXPECT_EQ(r.cameras_resected, 1);
+  EXPECT_EQ(r.points_triangulated, 1);
+  const BundleAdjustmentSummary b =
+      RunBundleAdjustment(BundleAdjustmentOptions(), scene.tracks, &cameras, &points);
+  ASSERT_TRUE(b.IsSolutionUsable()) << b.message;
+  EXPECT_LT(b.final_normalized_cost_px, 1.002 * Optimum(scene));
+}
+
+}  // namespace
+}  // namespace psfm
