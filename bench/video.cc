@@ -8,6 +8,10 @@
 //
 //   bench_video --frames F [--per-frame W] [--track-length L] [--noise PX]
 //               [--threads T] [--init NAME] [--no-truth-optimum] [--seed S] [--trace]
+//               [--open]
+//
+// --open keeps the first half of the frames: an open sequence of the same
+// geometry, without the loop (tracks seen once there are dropped).
 //
 // --per-frame W (default 1000) tracks visible per frame, each seen in about
 // --track-length L (default 20) frames: N = F W / L tracks, p = F W
@@ -46,7 +50,8 @@ int main(int argc, char** argv) {
   int frames = 100, per_frame = 1000, threads = 1;
   double track_length = 20, noise = 0.5;
   std::uint64_t seed = 1;
-  bool truth_optimum = true, trace = false;
+  bool truth_optimum = true, trace = false, open = false;
+  std::string gauge;
   std::string init;
   int segment_frames = -1, segment_iterations = -1, merge_iterations = -1;
   for (int i = 1; i < argc; ++i) {
@@ -67,6 +72,8 @@ int main(int argc, char** argv) {
     else if (a == "--init") init = value();
     else if (a == "--no-truth-optimum") truth_optimum = false;
     else if (a == "--trace") trace = true;
+    else if (a == "--open") open = true;
+    else if (a == "--gauge") gauge = value();
     else if (a == "--segment-frames") segment_frames = std::atoi(value());
     else if (a == "--segment-iterations") segment_iterations = std::atoi(value());
     else if (a == "--merge-iterations") merge_iterations = std::atoi(value());
@@ -89,12 +96,33 @@ int main(int argc, char** argv) {
   psfm::SyntheticScene scene = psfm::MakeRingScene(ring, seed);
   const double generate_s = Since(t0);
   const double scene_mib = PeakResidentMiB();
+  if (open) {
+    // The first half of the ring only: an open sequence, no loop to close.
+    const int kept = frames / 2;
+    std::vector<psfm::Observation> obs;
+    std::vector<int> seen(static_cast<std::size_t>(scene.tracks.num_tracks()), 0);
+    for (const psfm::Observation& o : scene.tracks.observations()) {
+      if (o.frame < kept) obs.push_back(o);
+    }
+    for (const psfm::Observation& o : obs) ++seen[o.track];
+    std::vector<psfm::Observation> twice;
+    for (const psfm::Observation& o : obs) {
+      if (seen[o.track] >= 2) twice.push_back(o);
+    }
+    scene.tracks = psfm::Tracks(kept, scene.tracks.num_tracks(), std::move(twice));
+    scene.cameras.resize(kept);
+    frames = kept;
+  }
   const psfm::Tracks& tracks = scene.tracks;
   const double p = static_cast<double>(tracks.num_observations());
 
   psfm::ReconstructionOptions options;
   options.num_threads = threads;
   if (!init.empty()) options.initialization = init;
+  if (!gauge.empty() && !psfm::ParseGauge(gauge, &options.bundle_adjustment.gauge)) {
+    std::fprintf(stderr, "unknown gauge %s\n", gauge.c_str());
+    return 2;
+  }
   if (segment_frames >= 0) options.sequential.segment_frames = segment_frames;
   if (segment_iterations >= 0) options.sequential.segment_iterations = segment_iterations;
   if (merge_iterations >= 0) options.sequential.merge_iterations = merge_iterations;

@@ -757,7 +757,10 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
     summary.message = "gradient tolerance reached at the start";
     return summary;
   }
-  const bool coarse = options.coarse_space && system.has_held_entries();
+  // Per segment, the gauge directions are not null directions of S even
+  // when every camera is free (only their sum over the segments is).
+  const bool coarse = options.coarse_space &&
+                      (system.has_held_entries() || !problem->coarse_segment.empty());
   summary.used_coarse_space = coarse;
 
   double radius = options.initial_trust_region_radius;

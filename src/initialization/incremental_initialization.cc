@@ -215,6 +215,7 @@ bool IncrementalInitializationOptions::Check(std::string* why) const {
   };
   if (min_pair_tracks < 8) return fail("min_pair_tracks must be >= 8 (the 8-point algorithm)");
   if (max_pair_candidates < 1) return fail("max_pair_candidates must be >= 1");
+  if (spread_pair_candidates < 0) return fail("spread_pair_candidates must be >= 0");
   if (!(epipolar_threshold_px > 0.0) || !std::isfinite(epipolar_threshold_px)) {
     return fail("epipolar_threshold_px must be > 0 and finite");
   }
@@ -322,10 +323,10 @@ IncrementalInitializationSummary RunIncrementalInitialization(
     candidates.resize(options.max_pair_candidates);
   }
   // The pairs sharing the most tracks are, on a video, neighbours with little
-  // parallax: each of up to max_pair_candidates frames spread over the
-  // sequence also brings its widest partner (core/frame_pairs.h).
+  // parallax: each of spread_pair_candidates frames spread over the sequence
+  // also brings its widest partner (core/frame_pairs.h).
   {
-    const int spread = std::min(options.max_pair_candidates, F);
+    const int spread = std::min(options.spread_pair_candidates, F);
     for (int k = 0; k < spread; ++k) {
       const FrameIndex f =
           spread == 1 ? 0 : static_cast<FrameIndex>(std::lround(k * (F - 1.0) / (spread - 1.0)));

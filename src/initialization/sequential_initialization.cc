@@ -353,6 +353,7 @@ SequentialInitializationOptions::SequentialInitializationOptions() {
   // segment is short: a few candidates suffice, and bundle adjustment follows
   // instead of sweeps.
   segment.max_pair_candidates = 4;
+  segment.spread_pair_candidates = 4;
   segment.sweep_interval = 0;
   segment.geometric_refinement = false;
   segment.retriangulate_seen = false;

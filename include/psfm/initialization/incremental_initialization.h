@@ -5,8 +5,8 @@
 //
 //  1. the initial pair of frames is chosen by parallax, not only by the number
 //     of shared tracks (a sequence can begin with repeated frames, zero
-//     baseline): among the pairs sharing the most tracks and wide pairs spread
-//     over the sequence, each gets a
+//     baseline): among the pairs sharing the most tracks (and, if asked, wide
+//     pairs spread over the sequence), each gets a
 //     fundamental matrix by RANSAC over 8-point samples (Sampson distance in
 //     pixels) and a homography by RANSAC over 4-point samples on the F
 //     inliers; the score is the number of F inliers the best homography does
@@ -48,9 +48,14 @@ struct IncrementalInitializationOptions {
   int min_pair_tracks = 16;
   // The pairs scored (each score is two RANSACs): the max_pair_candidates
   // pairs sharing the most tracks (ties to the lower frames), and the widest
-  // partner (WidestPartner, core/frame_pairs.h) of each of max_pair_candidates
-  // frames spread over the sequence: on a video the first are all neighbours.
+  // partner (WidestPartner, core/frame_pairs.h) of each of
+  // spread_pair_candidates frames spread over the sequence: on a video the
+  // first are all neighbours. The sequential initialization's segments use 4
+  // of each; 0 spread by default, which keeps the start the shared sets were
+  // measured with (with 40, Blender's backyard started at 1.368 px instead of
+  // 1.196 and ended in a worse optimum, 1.2093 px against 1.1371).
   int max_pair_candidates = 40;
+  int spread_pair_candidates = 0;
   // F inliers: Sampson distance (first-order geometric distance, both images
   // together) below this, in pixels.
   double epipolar_threshold_px = 3.0;
