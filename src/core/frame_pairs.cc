@@ -6,15 +6,19 @@
 
 namespace psfm {
 
-FrameIndex WidestPartner(const Tracks& tracks, FrameIndex f, int min_shared) {
-  // Only the frames f shares tracks with are touched: O(f's tracks' lengths),
-  // not O(frames), so that calling it for many frames of a long video stays
-  // linear.
-  struct Partner {
-    FrameIndex frame;
-    int count;
-    double moved;
-  };
+namespace {
+
+struct Partner {
+  FrameIndex frame;
+  int count;
+  double moved;  // Σ of the shared tracks' image distances
+};
+
+// The frames f shares tracks with, ascending, and the count needed of them
+// (min_shared, and half the most). Only those frames are touched: O(f's
+// tracks' lengths), not O(frames), so that calling it for many frames of a
+// long video stays linear.
+std::vector<Partner> Partners(const Tracks& tracks, FrameIndex f, int min_shared, int* needed) {
   std::vector<Partner> partners;
   for (const Observation& o : tracks.frame_observations(f)) {
     for (std::int32_t k : tracks.track_observations(o.track)) {
@@ -36,7 +40,15 @@ FrameIndex WidestPartner(const Tracks& tracks, FrameIndex f, int min_shared) {
   }
   int most = 0;
   for (const Partner& p : merged) most = std::max(most, p.count);
-  const int needed = std::max(min_shared, (most + 1) / 2);
+  *needed = std::max(min_shared, (most + 1) / 2);
+  return merged;
+}
+
+}  // namespace
+
+FrameIndex WidestPartner(const Tracks& tracks, FrameIndex f, int min_shared) {
+  int needed = 0;
+  const std::vector<Partner> merged = Partners(tracks, f, min_shared, &needed);
   FrameIndex best = -1;
   double widest = -1.0;
   for (const Partner& p : merged) {
@@ -48,6 +60,16 @@ FrameIndex WidestPartner(const Tracks& tracks, FrameIndex f, int min_shared) {
     }
   }
   return best;
+}
+
+FrameIndex FarthestLaterPartner(const Tracks& tracks, FrameIndex f, int min_shared) {
+  int needed = 0;
+  const std::vector<Partner> merged = Partners(tracks, f, min_shared, &needed);
+  for (auto it = merged.rbegin(); it != merged.rend(); ++it) {
+    if (it->frame <= f) break;
+    if (it->count >= needed) return it->frame;
+  }
+  return -1;
 }
 
 }  // namespace psfm

@@ -102,7 +102,7 @@ DegeneracySummary DetectDegeneracies(const Tracks& tracks, const DegeneracyOptio
   for (int k = 0; k < tested; ++k) {
     const FrameIndex f =
         tested == 1 ? 0 : static_cast<FrameIndex>(std::lround(k * (F - 1.0) / tested));
-    const FrameIndex partner = WidestPartner(tracks, f, options.min_shared_tracks);
+    const FrameIndex partner = FarthestLaterPartner(tracks, f, options.min_shared_tracks);
     if (partner < 0) continue;
     SharedPoints(tracks, f, partner, &x1, &x2);
     const Result<Mat3> Fm = EstimateFundamental8Point(x1, x2);

@@ -17,4 +17,10 @@ namespace psfm {
 // shares min_shared tracks with f. O(Σ over f's tracks of their length).
 FrameIndex WidestPartner(const Tracks& tracks, FrameIndex f, int min_shared);
 
+// The last frame after f that shares at least min_shared tracks with f and at
+// least half as many as the frame sharing the most; -1 when none. For
+// complete tracks, the last frame. The half rule keeps out the frames that
+// share only a thin slab of f's view.
+FrameIndex FarthestLaterPartner(const Tracks& tracks, FrameIndex f, int min_shared);
+
 }  // namespace psfm

@@ -27,9 +27,9 @@ namespace psfm {
 
 struct DegeneracyOptions {
   // Pairs tested for a homography: up to max_pairs frames spread over the
-  // sequence, each with its widest partner: of the frames sharing at least
-  // min_shared_tracks and half as many as the one sharing the most, the one
-  // whose shared tracks moved the most in the image.
+  // sequence, each with the farthest later frame that shares at least
+  // min_shared_tracks and half as many as the frame sharing the most
+  // (FarthestLaterPartner, core/frame_pairs.h).
   int max_pairs = 6;
   int min_shared_tracks = 12;
   // A pair is explained by a homography when Torr's GRIC (geometric robust
