@@ -33,8 +33,12 @@ double Optimum(const SyntheticScene& scene) {
   Points4 points(4, scene.points.cols());
   points.topRows<3>() = scene.points;
   points.row(3).setOnes();
-  const BundleAdjustmentSummary s =
-      RunBundleAdjustment(BundleAdjustmentOptions(), scene.tracks, &cameras, &points);
+  BundleAdjustmentOptions options;
+  // A loop: a coarse space per track length, or CG crawls; the comparisons
+  // need the optimum to 1e-4, not to the default's 1e-10.
+  options.coarse_segment_frames = 20;
+  options.function_tolerance = 1e-8;
+  const BundleAdjustmentSummary s = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
   EXPECT_TRUE(s.IsSolutionUsable()) << s.message;
   return s.final_normalized_cost_px;
 }
@@ -52,7 +56,7 @@ TEST(LooksLikeVideoSequence, ARingIsAndAShortSceneIsNot) {
 }
 
 TEST(SequentialInitialization, ReachesTheBasinOfTheOptimumOnALoop) {
-  const SyntheticScene scene = VideoRing(240, 150, 20);
+  const SyntheticScene scene = VideoRing(240, 100, 20);
   Cameras cameras;
   Points4 points;
   const SequentialInitializationSummary s =
@@ -158,8 +162,10 @@ TEST(RepairNonFinite, ABrokenCameraInAnInitializationStillReachesTheOptimum) {
   const RepairSummary r = RepairNonFinite(scene.tracks, &cameras, &points);
   EXPECT_EQ(r.cameras_resected, 1);
   EXPECT_EQ(r.points_triangulated, 1);
-  const BundleAdjustmentSummary b =
-      RunBundleAdjustment(BundleAdjustmentOptions(), scene.tracks, &cameras, &points);
+  BundleAdjustmentOptions options;  // as Reconstruct runs it after this initialization
+  options.coarse_segment_frames = 20;
+  options.function_tolerance = ReconstructionOptions().sequence_function_tolerance;
+  const BundleAdjustmentSummary b = RunBundleAdjustment(options, scene.tracks, &cameras, &points);
   ASSERT_TRUE(b.IsSolutionUsable()) << b.message;
   EXPECT_LT(b.final_normalized_cost_px, 1.002 * Optimum(scene));
 }
