@@ -218,6 +218,15 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     q.num_threads = options.num_threads;
     const SequentialInitializationSummary s =
         RunSequentialInitialization(q, tracks, &reconstruction->cameras, &reconstruction->points);
+    if (!s.IsSolutionUsable() && options.initialization == "auto") {
+      // Chosen by auto, not by the user: the incremental initialization,
+      // slower on a video but the route of every other input, gets its turn.
+      warnings->push_back({"sequential_failed", s.message + "; the incremental initialization "
+                                                            "was used instead"});
+      StageSummary fallback = RunStage(options, "incremental", tracks, reconstruction, warnings);
+      fallback.time_s += s.time_s;
+      return fallback;
+    }
     take(s);
     stage.history = s.iterations;
     if (s.IsSolutionUsable()) {
