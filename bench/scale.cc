@@ -21,8 +21,6 @@
 // at a fixed W more observations mean more frames around the same ring, and
 // each track (20 frames long) spans a smaller angle: 7.2° at 1000 frames,
 // 0.72° at 10 000. A larger W keeps the frames, and so the geometry, as they are.
-#include <sys/resource.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,23 +30,13 @@
 #include <random>
 #include <string>
 
+#include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/synthetic/scenes.h"
 
-namespace {
-
-double PeakResidentMiB() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: KiB
-}
-
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
+using psfm_bench::PeakResidentMiB;
+using psfm_bench::Since;
 
 int main(int argc, char** argv) {
   long long observations = 1000000;

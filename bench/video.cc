@@ -18,8 +18,6 @@
 // observations. One size per process, so that the peak resident memory is
 // that size's (scene generation included: it is reported apart).
 // Prints one CSV header and one row, then each stage's time per observation.
-#include <sys/resource.h>
-
 #include <chrono>
 #include <algorithm>
 #include <cmath>
@@ -28,23 +26,13 @@
 #include <cstring>
 #include <string>
 
+#include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/pipeline/reconstruct.h"
 #include "psfm/synthetic/scenes.h"
 
-namespace {
-
-double PeakResidentMiB() {
-  rusage usage{};
-  getrusage(RUSAGE_SELF, &usage);
-  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux: KiB
-}
-
-double Since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
-}  // namespace
+using psfm_bench::PeakResidentMiB;
+using psfm_bench::Since;
 
 int main(int argc, char** argv) {
   int frames = 100, per_frame = 1000, threads = 1;

@@ -11,7 +11,6 @@
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
-#include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 
 namespace psfm {
