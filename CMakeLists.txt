@@ -17,6 +17,15 @@ option(PSFM_SANITIZE "Build everything with AddressSanitizer and UndefinedBehavi
 set(PSFM_BUILD_PYTHON AUTO CACHE STRING
     "Build the Python module psfm._psfm: ON, OFF, or AUTO (when pybind11 is found; never sanitized)")
 option(PSFM_BUILD_FUZZERS "Build the readers' libFuzzer targets (clang; scripts/fuzz)" OFF)
+# ccache, when installed: CI builds the same library twice with the same flags
+# (ctest's build, then `pip install .`), and the second one is then a cache hit.
+option(PSFM_CCACHE "Compile through ccache when it is installed" ON)
+if(PSFM_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  find_program(PSFM_CCACHE_PROGRAM ccache)
+  if(PSFM_CCACHE_PROGRAM)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${PSFM_CCACHE_PROGRAM})
+  endif()
+endif()
 if(PSFM_SANITIZE)
   # Every target, tests and benchmarks included; UB is fatal so that ctest sees it.
   # -O1 (after the build type's -O3, so it wins): instrumented code compiles 3x

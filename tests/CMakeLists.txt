@@ -9,7 +9,8 @@ target_include_directories(psfm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} 
 target_link_libraries(psfm_test_support PUBLIC psfm::psfm GTest::gmock GTest::gtest)
 target_compile_definitions(psfm_test_support PUBLIC
   PSFM_SHARED_DATA_DIR="${PSFM_SHARED_DATA_DIR}"
-  PSFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  PSFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  $<$<BOOL:${PSFM_SANITIZE}>:PSFM_TEST_SANITIZED>)
 psfm_target_warnings(psfm_test_support)
 
 # One executable and one ctest entry per test file: tests/<module>/<name>_test.cc

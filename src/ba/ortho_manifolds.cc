@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -499,13 +500,13 @@ bool BringToOrthoGauge(int first, int second, Cameras* cameras, Points4* points,
   // H1 = [M1⁺ | c1] takes camera first to [I | 0]; its inverse is [M1; c1ᵀ]
   // because c1 is orthogonal to the rows of M1.
   const Mat34& M1 = (*cameras)[first];
-  const Eigen::JacobiSVD<Mat34> svd1(M1, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Vec3 s = svd1.singularValues();
+  const Svd svd1 = ComputeSvd(M1, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Vec3 s = svd1.singular_values;
   if (!(s(2) > 1e-12 * s(0))) return fail(camera(first) + " has rank < 3");
-  const Vec4 c1 = svd1.matrixV().col(3);
+  const Vec4 c1 = svd1.V.col(3);
   Mat4 H1;
   H1.leftCols<3>() =
-      svd1.matrixV().leftCols<3>() * s.cwiseInverse().asDiagonal() * svd1.matrixU().transpose();
+      svd1.V.leftCols<3>() * s.cwiseInverse().asDiagonal() * svd1.U.transpose();
   H1.col(3) = c1;
   Mat4 H1_inv;
   H1_inv.topRows<3>() = M1;

@@ -4,7 +4,7 @@
 #include <sstream>
 #include <vector>
 
-#include <Eigen/SVD>
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 namespace {
@@ -71,7 +71,7 @@ CollapseMeasures MeasureCollapseFromEnergies(const std::vector<double>& frame_en
   m.frame_energy_ratio = QuantileOverMedian(frame_energies, 0.0, &m.weakest_frame);
   m.point_energy_ratio = QuantileOverMedian(point_energies, point_quantile, &m.weakest_point);
   for (std::size_t i = 0; i < cameras.size(); ++i) {
-    const Eigen::Vector3d s = Eigen::JacobiSVD<Mat34>(cameras[i]).singularValues();
+    const Eigen::Vector3d s = ComputeSvd(cameras[i]).singular_values;
     const double ratio = s(0) > 0 ? s(2) / s(0) : 0.0;
     if (ratio < m.camera_singular_ratio) {
       m.camera_singular_ratio = ratio;

@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -25,8 +26,8 @@ Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::v
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) A(static_cast<Eigen::Index>(k), 3 * r + c) = b(r) * a(c);
   }
-  Eigen::JacobiSVD<MatX> svd(A, Eigen::ComputeFullV);
-  const VecX& s = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const VecX& s = svd.singular_values;
   // The null space must be one-dimensional: s(7) is the second-smallest
   // singular value (the smallest of all with exactly 8 points, whose null
   // space is then the 9th column of the full V).
@@ -34,7 +35,7 @@ Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::v
     return Status::Failed("degenerate correspondences: they do not determine F (points on a "
                           "plane or a critical surface, or repeated)");
   }
-  const Eigen::Matrix<double, 9, 1> f = svd.matrixV().col(8);
+  const Eigen::Matrix<double, 9, 1> f = svd.V.col(8);
   Mat3 F;
   F << f(0), f(1), f(2), f(3), f(4), f(5), f(6), f(7), f(8);
   // Nearest rank-2 matrix.
@@ -81,8 +82,8 @@ void CanonicCameras(const Mat3& F, Mat34* P1, Mat34* P2) {
 }
 
 Mat3 FundamentalFromCameras(const Mat34& P1, const Mat34& P2) {
-  Eigen::JacobiSVD<Mat34> svd(P1, Eigen::ComputeFullV);
-  const Vec4 C1 = svd.matrixV().col(3);
+  const Svd svd = ComputeSvd(P1, Eigen::ComputeFullV);
+  const Vec4 C1 = svd.V.col(3);
   const Eigen::Matrix<double, 4, 3> pinv =
       P1.transpose() * (P1 * P1.transpose()).inverse();
   const Mat3 F = CrossProductMatrix(P2 * C1) * P2 * pinv;

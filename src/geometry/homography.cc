@@ -3,10 +3,9 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/SVD>
-
 #include "psfm/core/check.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -27,10 +26,10 @@ bool EstimateHomography2D(const std::vector<Vec2>& x1, const std::vector<Vec2>& 
     A.block<1, 3>(r + 1, 0) = b(2) * a.transpose();
     A.block<1, 3>(r + 1, 6) = -b(0) * a.transpose();
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 9>> svd(A, Eigen::ComputeFullV);
-  const auto& s = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& s = svd.singular_values;
   if (!(s(7) > 1e-12 * s(0))) return false;
-  const Eigen::Matrix<double, 9, 1> h = svd.matrixV().col(8);
+  const Eigen::Matrix<double, 9, 1> h = svd.V.col(8);
   Mat3 Hn;
   Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
   Mat3 T2_inverse = Mat3::Identity();

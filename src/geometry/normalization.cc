@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -64,13 +65,13 @@ Mat4 ProjectiveConditioning3D(const std::vector<Vec4>& points, double* spread) {
     return Mat4::Identity();
   }
   stacked.conservativeResize(n, 4);
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 4>> svd(stacked, Eigen::ComputeFullV);
-  Vec4 sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(stacked, Eigen::ComputeFullV);
+  Vec4 sigma = svd.singular_values;
   if (n < 4) sigma.tail(4 - n).setZero();
   if (spread) *spread = sigma(3) / sigma(0);
   const double floor = 1e-12 * sigma(0);
   for (int i = 0; i < 4; ++i) sigma(i) = std::max(sigma(i), floor);
-  return sigma.cwiseInverse().asDiagonal() * svd.matrixV().transpose();
+  return sigma.cwiseInverse().asDiagonal() * svd.V.transpose();
 }
 
 HartleyNormalization HartleyNormalization::Compute(const Tracks& tracks) {

@@ -9,6 +9,7 @@
 
 #include "psfm/core/check.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -143,14 +144,14 @@ Result<Mat4> AlignPointsProjective(const Points4& from, const Points3& to,
       A.block<1, 4>(r, 12) = -q[j](i) * p[j].transpose();
     }
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 16>> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   if (!(sigma(14) > kRankTolerance * sigma(0))) {
     return Status::Failed("projective alignment: degenerate configuration of " +
                           std::to_string(n) + " points (σ15/σ1 = " + Ratio(sigma(14) / sigma(0)) +
                           ")");
   }
-  Mat4 H = FromRows(svd.matrixV().col(15));
+  Mat4 H = FromRows(svd.V.col(15));
   if (options.max_refinement_iterations > 0) H = RefineAlignment(H, p, q, options);
 
   // q' = T_to q and p' ~ T_from p: H = T_to^{-1} H' T_from.
@@ -187,13 +188,13 @@ Result<Mat4> AlignCamerasProjective(const Cameras& from, const Cameras& to) {
     A.block<12, 16>(12 * static_cast<Eigen::Index>(i), 0) =
         (Mat12::Identity() - b * b.transpose()) * K;
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 16>> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   if (!(sigma(14) > kRankTolerance * sigma(0))) {
     return Status::Failed("camera alignment: degenerate configuration of " + std::to_string(n) +
                           " cameras (σ15/σ1 = " + Ratio(sigma(14) / sigma(0)) + ")");
   }
-  const Vec16 h = svd.matrixV().col(15);
+  const Vec16 h = svd.V.col(15);
   Mat4 H;
   for (int c = 0; c < 4; ++c) H.col(c) = h.segment<4>(4 * c);  // column-major vec
   return Mat4(H / H.norm());

@@ -9,6 +9,7 @@
 #include "psfm/core/check.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -59,14 +60,14 @@ Result<Mat34> ResectLinear(const std::vector<Vec2>& image_points, const std::vec
     A.row(r) << -P.transpose(), Eigen::RowVector4d::Zero(), x.x() * P.transpose();
     A.row(r + 1) << Eigen::RowVector4d::Zero(), -P.transpose(), x.y() * P.transpose();
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 12>> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   if (!(sigma(10) > kResectionRankTolerance * sigma(0))) {
     return Status::Failed("resection: degenerate configuration of " + std::to_string(n) +
                           " points (DLT singular values σ11/σ1 = " + Number(sigma(10) / sigma(0)) +
                           ", σ12/σ11 = " + Number(sigma(11) / sigma(10)) + ")");
   }
-  const Vec12 m = svd.matrixV().col(11);
+  const Vec12 m = svd.V.col(11);
   Mat34 M_conditioned;
   M_conditioned << m.segment<4>(0).transpose(), m.segment<4>(4).transpose(),
       m.segment<4>(8).transpose();

@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -28,14 +29,14 @@ bool AddView(const Mat34& M, const Vec2& x, Eigen::Index view, TriangulationSyst
 }
 
 Result<Vec4> SolveTriangulation(const TriangulationSystem& A, const Mat34* const* cameras) {
-  Eigen::JacobiSVD<TriangulationSystem> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   if (!(sigma(2) > kTriangulationRankTolerance * sigma(0))) {
     char ratio[32];
     std::snprintf(ratio, sizeof ratio, "%.3g", sigma(2) / sigma(0));
     return Status::Failed(std::string("triangulation: degenerate rays (σ3/σ1 = ") + ratio + ")");
   }
-  Vec4 X = svd.matrixV().col(3);
+  Vec4 X = svd.V.col(3);
   int positive = 0;
   const Eigen::Index views = A.rows() / 2;
   for (Eigen::Index i = 0; i < views; ++i) positive += cameras[i]->row(2).dot(X) > 0.0 ? 1 : -1;

@@ -17,6 +17,7 @@
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/linalg/low_rank.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -287,12 +288,12 @@ Result<Mat4> RegisterByReprojection(const Tracks& normalized, const std::vector<
   if (rows.size() < 15) return Status::Failed("too few observations of the common points");
   Eigen::Matrix<double, Eigen::Dynamic, 16> A(static_cast<Eigen::Index>(rows.size()), 16);
   for (std::size_t r = 0; r < rows.size(); ++r) A.row(static_cast<Eigen::Index>(r)) = rows[r];
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 16>> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   if (!(sigma(14) > 1e-9 * sigma(0))) {
     return Status::Failed("the common points do not determine the registration");
   }
-  const Eigen::Matrix<double, 16, 1> g = svd.matrixV().col(15);
+  const Eigen::Matrix<double, 16, 1> g = svd.V.col(15);
   Mat4 G;
   for (int r = 0; r < 4; ++r) G.row(r) = g.segment<4>(4 * r).transpose();
   G = G * T;

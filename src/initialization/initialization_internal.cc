@@ -11,6 +11,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/resection.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm::initialization_internal {
 
@@ -298,11 +299,11 @@ bool TriangulateWithConditioning(const std::vector<const Mat34*>& cameras,
       A.row(2 * i + k) = rows[k] / norm;
     }
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 4>> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   const double c = sigma(2) / sigma(0);
   if (!(c > kDegenerateTolerance)) return false;
-  Vec4 P = svd.matrixV().col(3);
+  Vec4 P = svd.V.col(3);
   int positive = 0;
   for (Eigen::Index i = 0; i < views; ++i) positive += cameras[i]->row(2).dot(P) > 0.0 ? 1 : -1;
   if (positive < 0 || (positive == 0 && P(3) < 0.0)) P = -P;
@@ -345,13 +346,13 @@ Result<Mat4> EstimateHomography3D(const std::vector<Vec4>& from, const std::vect
       A.block<1, 4>(r, 4 * i) -= b(k) * a.transpose();
     }
   }
-  Eigen::JacobiSVD<Eigen::Matrix<double, Eigen::Dynamic, 16>> svd(A, Eigen::ComputeFullV);
-  const auto& sigma = svd.singularValues();
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
   if (!(sigma(14) > kDegenerateTolerance * sigma(0))) {
     return Status::Failed("homography of P^3: the " + std::to_string(n) +
                           " common points do not determine it (degenerate configuration)");
   }
-  const Eigen::Matrix<double, 16, 1> h = svd.matrixV().col(15);
+  const Eigen::Matrix<double, 16, 1> h = svd.V.col(15);
   Mat4 H;
   for (int r = 0; r < 4; ++r) H.row(r) = h.segment<4>(4 * r).transpose();
   H = T_to.fullPivLu().solve(H * T_from);

@@ -7,6 +7,7 @@
 #include <Eigen/SVD>
 
 #include "psfm/core/check.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -70,12 +71,12 @@ const TruncatedSvd& SubspaceRankApproximation::Compute(const MatX& A) {
     last_sweeps_ = sweep;
     // Rayleigh–Ritz in span(basis): B = Qᵀ A = U_B S V_Bᵀ gives Aᵀ (Q U_B) = V_B S exactly.
     const MatX Bt = A.transpose() * basis_;  // cols x k
-    Eigen::JacobiSVD<MatX> small(Bt, Eigen::ComputeThinU | Eigen::ComputeThinV);
-    result_.singular_values = small.singularValues().head(rank_);
-    result_.V = small.matrixU().leftCols(rank_);
-    result_.U = basis_ * small.matrixV().leftCols(rank_);
+    const Svd small = ComputeSvd(Bt, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    result_.singular_values = small.singular_values.head(rank_);
+    result_.V = small.U.leftCols(rank_);
+    result_.U = basis_ * small.V.leftCols(rank_);
     // One product serves both the convergence test and the next sweep.
-    const MatX AV = A * small.matrixU();  // rows x k: A v_i, the power step
+    const MatX AV = A * small.U;  // rows x k: A v_i, the power step
     const double scale = std::max(result_.singular_values(0), 1e-300);
     double worst = 0.0;
     for (int i = 0; i < rank_; ++i) {

@@ -6,9 +6,9 @@
 
 #include <ceres/ceres.h>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 #include "metric_internal.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm::metric_internal {
 
@@ -96,8 +96,8 @@ Mat4 LinearAbsoluteQuadric(const Cameras& canonical, int reweighting_iterations,
       hard.row(4 * i + 2) = OmegaRow(C, 0, 2) / v;
       hard.row(4 * i + 3) = OmegaRow(C, 1, 2) / v;
     }
-    Eigen::JacobiSVD<MatX> svd(A, Eigen::ComputeFullV);
-    const Eigen::Matrix<double, 10, 1> q = svd.matrixV().col(9);
+    const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+    const Eigen::Matrix<double, 10, 1> q = svd.V.col(9);
     Q = QuadricFromVector(q);
     double sum_nu = 0;
     for (int i = 0; i < F; ++i) sum_nu += canonical[i].row(2) * Q * canonical[i].row(2).transpose();
@@ -107,8 +107,8 @@ Mat4 LinearAbsoluteQuadric(const Cameras& canonical, int reweighting_iterations,
       nu[i] = std::max(std::abs(v), 1e-12);
     }
     if (it == reweighting_iterations && null_ratio) {
-      Eigen::JacobiSVD<MatX> hs(hard);
-      const VecX s = hs.singularValues();
+      const Svd hs = ComputeSvd(hard);
+      const VecX s = hs.singular_values;
       *null_ratio = s(8) > 0 ? s(9) / s(8) : 1.0;
     }
   }
@@ -132,10 +132,10 @@ bool QuadricFactor(const Mat4& Q, Eigen::Matrix<double, 4, 3>* A, std::string* w
 }
 
 Mat4 UpgradeFromFactor(const Eigen::Matrix<double, 4, 3>& A) {
-  Eigen::JacobiSVD<Eigen::Matrix<double, 4, 3>> svd(A, Eigen::ComputeFullU);
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullU);
   Mat4 H;
   H.leftCols<3>() = A;
-  H.col(3) = svd.matrixU().col(3);
+  H.col(3) = svd.U.col(3);
   return H;
 }
 

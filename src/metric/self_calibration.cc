@@ -16,6 +16,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 
@@ -386,8 +387,8 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
       const Vec4 c = CameraCenter(canonical[i]);
       centres.col(i) = whitened ? Vec4((W * c).normalized()) : c;
     }
-    Eigen::JacobiSVD<MatX> svd(centres);
-    summary.centre_planarity = svd.singularValues()(2) > 0 ? svd.singularValues()(3) / svd.singularValues()(2) : 0.0;
+    const Svd svd = ComputeSvd(centres);
+    summary.centre_planarity = svd.singular_values(2) > 0 ? svd.singular_values(3) / svd.singular_values(2) : 0.0;
   }
   const Mat4 Q = metric_internal::LinearAbsoluteQuadric(
       canonical, options.linear_reweighting_iterations, &summary.linear_null_ratio);

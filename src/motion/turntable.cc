@@ -14,6 +14,7 @@
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 
 namespace psfm {
 namespace {
@@ -222,9 +223,9 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
   for (int it = 0; it < 100; ++it) {
     MatX M(3 * (n - 1), 4);
     for (std::size_t i = 1; i < n; ++i) M.middleRows<3>(3 * static_cast<Eigen::Index>(i - 1)) = P[i] - lambda[i] * P[0];
-    Eigen::JacobiSVD<MatX> svd(M, Eigen::ComputeFullV);
-    S = svd.matrixV().rightCols<2>();
-    C = svd.matrixV().leftCols<2>();
+    const Svd svd = ComputeSvd(M, Eigen::ComputeFullV);
+    S = svd.V.rightCols<2>();
+    C = svd.V.leftCols<2>();
     double change = 0, residual = 0, scale = 0;
     const Eigen::Matrix<double, 3, 2> ref = P[0] * S;
     for (std::size_t i = 1; i < n; ++i) {
@@ -254,12 +255,12 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
   }
   const Eigen::Matrix<double, 1, 6> mean = B.colwise().mean();
   const MatX centred = B.rowwise() - mean;
-  Eigen::JacobiSVD<MatX> pca(centred, Eigen::ComputeThinV);
-  const VecX sv = pca.singularValues();
+  const Svd pca = ComputeSvd(centred, Eigen::ComputeThinV);
+  const VecX sv = pca.singular_values;
   const double in_plane = sv(0) * sv(0) + sv(1) * sv(1);
   const double off_plane = sv.tail(sv.size() - 2).squaredNorm();
   const double plane_residual = in_plane > 0 ? std::sqrt(off_plane / in_plane) : 1.0;
-  MatX p = centred * pca.matrixV().leftCols<2>();  // n × 2
+  MatX p = centred * pca.V.leftCols<2>();  // n × 2
   const double spread = std::sqrt(p.squaredNorm() / static_cast<double>(n));
   if (!(spread > 0)) return Status::Failed("the cameras do not turn: they all act alike off the axis");
   p /= spread;
@@ -269,8 +270,8 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
     D.row(i) << x * x, x * y, y * y, x, y, 1.0;
   }
   // Full V: with five cameras D is 5 × 6, and its null vector is V's sixth column.
-  Eigen::JacobiSVD<MatX> conic_svd(D, Eigen::ComputeFullV);
-  Eigen::Matrix<double, 6, 1> k = conic_svd.matrixV().col(5);
+  const Svd conic_svd = ComputeSvd(D, Eigen::ComputeFullV);
+  Eigen::Matrix<double, 6, 1> k = conic_svd.V.col(5);
   if (k(0) + k(2) < 0) k = -k;
   Eigen::Matrix2d M2;
   M2 << k(0), k(1) / 2, k(1) / 2, k(2);
@@ -320,8 +321,8 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
     E.block<3, 3>(r + 3, 11) = -c * Mat3::Identity();
     A34 += Q[i] * S / static_cast<double>(n);
   }
-  Eigen::JacobiSVD<MatX> e_svd(E, Eigen::ComputeThinV);
-  const Eigen::Matrix<double, 14, 1> z = e_svd.matrixV().col(13);
+  const Svd e_svd = ComputeSvd(E, Eigen::ComputeThinV);
+  const Eigen::Matrix<double, 14, 1> z = e_svd.V.col(13);
   Mat4 H;
   H << z.segment<4>(0), z.segment<4>(4), S;
   // The gauge leaves (h1, h2) a free scale against S: comparable columns.

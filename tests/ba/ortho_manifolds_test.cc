@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/linalg/svd.h"
 #include "psfm/synthetic/scenes.h"
 #include "support/manifold_matchers.h"
 #include "support/test_support.h"
@@ -139,7 +140,7 @@ double RelativeDifference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 }
 
 int Rank(const Eigen::MatrixXd& J) {
-  const Eigen::VectorXd s = J.jacobiSvd().singularValues();
+  const Eigen::VectorXd s = ComputeSvd(J).singular_values;
   int rank = 0;
   for (int i = 0; i < s.size(); ++i) rank += s(i) > 1e-10 * s(0);
   return rank;

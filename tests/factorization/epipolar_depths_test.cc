@@ -2,6 +2,7 @@
 
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/linalg/svd.h"
 #include "psfm/synthetic/scenes.h"
 #include "support/test_support.h"
 
@@ -22,7 +23,7 @@ TEST(EpipolarDepths, NoiseFreeDepthsAreTheTrueOnesUpToRowAndColumnScales) {
       ratio(i, j) = (*z)(i, j) / ProjectiveDepth(scene.cameras[i], Homogeneous(Vec3(scene.points.col(j))));
     }
   }
-  const VecX s = Eigen::JacobiSVD<MatX>(ratio).singularValues();
+  const VecX s = ComputeSvd(ratio).singular_values;
   EXPECT_LT(s(1), 1e-8 * s(0));
 }
 

@@ -25,8 +25,11 @@ TEST(Hopkins155, BothMethodsRunOnEveryGroupAndImproveOrWarn) {
   }
   std::sort(files.begin(), files.end());
   ASSERT_GE(files.size(), 90u);
+  // Every fourth group under the sanitizers (300 s for all of them there).
+  const std::size_t stride = testing::kSanitizedBuild ? 4 : 1;
   std::vector<double> ratios;  // factorization / sturm-triggs final normalized cost
-  for (const std::string& file : files) {
+  for (std::size_t i = 0; i < files.size(); i += stride) {
+    const std::string& file = files[i];
     Result<RawTracks> raw = io::ReadMatrix(file);
     ASSERT_TRUE(raw.ok()) << raw.status().ToString();
     Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
@@ -62,6 +65,7 @@ TEST(Hopkins155, BothMethodsRunOnEveryGroupAndImproveOrWarn) {
   // 25 %; the outliers are groups where minimizing the algebraic error moves
   // away from the geometric optimum (e.g. cars4_g1, where F drifts toward a
   // trivial solution, reported as such).
+  if (stride != 1) return;  // the statistics below are over all the groups
   std::sort(ratios.begin(), ratios.end());
   const double median = ratios[ratios.size() / 2];
   const auto within = std::count_if(ratios.begin(), ratios.end(),

@@ -15,6 +15,15 @@
 
 namespace psfm::testing {
 
+// The suite built with -DPSFM_SANITIZE=ON, where code runs 10-50x slower: the
+// few tests that sweep a whole data set then take a sample of it (the release
+// run covers it all; memory errors do not depend on which files are read).
+#ifdef PSFM_TEST_SANITIZED
+inline constexpr bool kSanitizedBuild = true;
+#else
+inline constexpr bool kSanitizedBuild = false;
+#endif
+
 // Reseeded to a fixed value (PSFM_TEST_SEED overrides) before every test, so
 // each test is reproducible on its own and independent of the test order.
 std::mt19937_64& Rng();
