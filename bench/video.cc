@@ -8,7 +8,8 @@
 //
 //   bench_video --frames F [--per-frame W] [--track-length L] [--noise PX]
 //               [--threads T] [--init NAME] [--no-truth-optimum] [--seed S] [--trace]
-//               [--open]
+//               [--open] [--segment-frames N] [--segment-iterations N]
+//               [--merge-iterations N] [--point-iterations N]
 //
 // --open keeps the first half of the frames: an open sequence of the same
 // geometry, without the loop (tracks seen once there are dropped).
@@ -41,7 +42,7 @@ int main(int argc, char** argv) {
   bool truth_optimum = true, trace = false, open = false;
   std::string gauge;
   std::string init;
-  int segment_frames = -1, segment_iterations = -1, merge_iterations = -1;
+  int segment_frames = -1, segment_iterations = -1, merge_iterations = -1, point_iterations = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* {
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
     else if (a == "--segment-frames") segment_frames = std::atoi(value());
     else if (a == "--segment-iterations") segment_iterations = std::atoi(value());
     else if (a == "--merge-iterations") merge_iterations = std::atoi(value());
+    else if (a == "--point-iterations") point_iterations = std::atoi(value());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -114,6 +116,7 @@ int main(int argc, char** argv) {
   if (segment_frames >= 0) options.sequential.segment_frames = segment_frames;
   if (segment_iterations >= 0) options.sequential.segment_iterations = segment_iterations;
   if (merge_iterations >= 0) options.sequential.merge_iterations = merge_iterations;
+  if (point_iterations >= 0) options.sequential.point_iterations = point_iterations;
   if (trace) {
     options.callback = [](const psfm::IterationRecord& r) {
       std::fprintf(stderr, "  it %d cost %.6g %.5f px at %.3f s\n", r.iteration, r.cost,

@@ -161,6 +161,7 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
   };
   auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0; };
   if (coarse_segment_frames < 0) return fail("coarse_segment_frames must be >= 0");
+  if (embedded_point_iterations < 0) return fail("embedded_point_iterations must be >= 0");
   switch (gauge) {
     case Gauge::kOrtho:
     case Gauge::kFree:
@@ -1005,6 +1006,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       lm.parameter_tolerance = options.parameter_tolerance;
       lm.initial_trust_region_radius = initial_radius;
       lm.max_trust_region_radius = max_radius;
+      lm.point_iterations = options.embedded_point_iterations;
       lm.callback = [&](int iteration, double cost) {
         IterationRecord r;
         r.iteration = iteration;

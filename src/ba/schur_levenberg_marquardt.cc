@@ -359,6 +359,78 @@ class SchurSystem {
     return -(gd + 0.5 * quadratic);
   }
 
+  // The terms of each point, contiguous (point_terms_ from point_terms_begin_[t]).
+  void GroupTermsByPoint() const {
+    if (!point_terms_begin_.empty()) return;
+    point_terms_begin_.assign(N_ + 1, 0);
+    for (const ReprojectionTerm& t : terms_) ++point_terms_begin_[t.track + 1];
+    for (TrackIndex t = 0; t < N_; ++t) point_terms_begin_[t + 1] += point_terms_begin_[t];
+    point_terms_.resize(terms_.size());
+    std::vector<std::int64_t> next(point_terms_begin_.begin(), point_terms_begin_.end() - 1);
+    for (std::size_t k = 0; k < terms_.size(); ++k) {
+      point_terms_[next[terms_[k].track]++] = static_cast<std::int64_t>(k);
+    }
+  }
+
+  // Embedded point iterations (Jeong, Nistér, Steedly, Szeliski and Kweon,
+  // "Pushing the envelope of modern methods for bundle adjustment", 2012):
+  // each moving point refined alone for the cameras m, by Gauss–Newton steps
+  // on its 3 tangent coordinates, a step kept only when it lowers the point's
+  // own cost. The joint step moves cameras and points to first order only;
+  // along a long sequence's smooth bending that leaves the points far from
+  // their best place for the new cameras.
+  void RefinePoints(const CameraBlocks& m, Points4* P, int iterations) const {
+    GroupTermsByPoint();
+    const std::vector<double>& scale = *problem_.scale;
+    auto point_cost = [&](TrackIndex track, const Vec4& X) {
+      double sum = 0.0;
+      for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
+        const ReprojectionTerm& t = terms_[point_terms_[i]];
+        const Vec12& c = m[t.frame];
+        const double u = c.segment<4>(0).dot(X), v = c.segment<4>(4).dot(X),
+                     w = c.segment<4>(8).dot(X);
+        const double dx = (u / w - t.x) / scale[t.frame], dy = (v / w - t.y) / scale[t.frame];
+        sum += loss_.Rho(dx * dx + dy * dy);
+      }
+      return std::isfinite(sum) ? sum : std::numeric_limits<double>::infinity();
+    };
+    for (TrackIndex track = 0; track < N_; ++track) {
+      if (!moving_point_[track]) continue;
+      Vec4 X = P->col(track);
+      double cost = point_cost(track, X);
+      for (int it = 0; it < iterations; ++it) {
+        const Mat4x3 B = TangentBasis(X);
+        Mat3 H = Mat3::Zero();
+        Vec3 g = Vec3::Zero();
+        for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
+          const ReprojectionTerm& t = terms_[point_terms_[i]];
+          const Vec12& c = m[t.frame];
+          const double u = c.segment<4>(0).dot(X), v = c.segment<4>(4).dot(X),
+                       w = c.segment<4>(8).dot(X);
+          const double x = u / w, y = v / w, s = 1.0 / (w * scale[t.frame]);
+          Vec2 r((x - t.x) / scale[t.frame], (y - t.y) / scale[t.frame]);
+          const double weight = std::sqrt(loss_.Derivative(r.squaredNorm()));
+          Mat2x4 JP;
+          JP.row(0) = (s * weight) * (c.segment<4>(0) - x * c.segment<4>(8)).transpose();
+          JP.row(1) = (s * weight) * (c.segment<4>(4) - y * c.segment<4>(8)).transpose();
+          const Mat2x3 J = JP * B;
+          H.noalias() += J.transpose() * J;
+          g.noalias() += J.transpose() * (weight * r);
+        }
+        const Eigen::LDLT<Mat3> ldlt(H);
+        if (ldlt.info() != Eigen::Success) break;
+        const Vec3 d = -ldlt.solve(g);
+        if (!d.allFinite()) break;
+        const Vec4 candidate = (X + B * d).normalized();
+        const double candidate_cost = point_cost(track, candidate);
+        if (!(candidate_cost < cost)) break;
+        X = candidate;
+        cost = candidate_cost;
+      }
+      P->col(track) = X;
+    }
+  }
+
   // The iterate moved by the (scaled) step; *step_norm is the unscaled norm.
   void Step(const VectorXd& dc, const std::vector<Vec3>& dp, CameraBlocks* m, Points4* P,
             double* step_norm) const {
@@ -507,16 +579,7 @@ class SchurSystem {
     }
     // Per point, its 4 × 4 sums by segment (kScaleHeld views), and the
     // explicit rows of kOther views.
-    if (point_terms_begin_.empty()) {
-      point_terms_begin_.assign(N_ + 1, 0);
-      for (const ReprojectionTerm& t : terms_) ++point_terms_begin_[t.track + 1];
-      for (TrackIndex t = 0; t < N_; ++t) point_terms_begin_[t + 1] += point_terms_begin_[t];
-      point_terms_.resize(terms_.size());
-      std::vector<std::int64_t> next(point_terms_begin_.begin(), point_terms_begin_.end() - 1);
-      for (std::size_t k = 0; k < terms_.size(); ++k) {
-        point_terms_[next[terms_[k].track]++] = static_cast<std::int64_t>(k);
-      }
-    }
+    GroupTermsByPoint();
     struct Part {
       int segment;
       Mat4 G;
@@ -689,7 +752,7 @@ class SchurSystem {
 
   int segments_ = 1;
   AlignedVector<Mat12x16> Zf_;  // segmented: each camera's 16 coarse columns
-  std::vector<std::int64_t> point_terms_begin_, point_terms_;
+  mutable std::vector<std::int64_t> point_terms_begin_, point_terms_;
   Eigen::SparseMatrix<double> segmented_coarse_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> segmented_solver_;
   Eigen::MatrixXd Z_;
@@ -795,6 +858,9 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
     } else {
       double candidate_cost = 0.0;
       timed = std::chrono::steady_clock::now();
+      if (options.point_iterations > 0) {
+        system.RefinePoints(candidate_m, &candidate_P, options.point_iterations);
+      }
       const bool finite = system.Cost(candidate_m, candidate_P, &candidate_cost);
       summary.residual_time_s += Seconds(timed);
       const double rho = finite && model_change > 0.0 ? (cost - candidate_cost) / model_change

@@ -79,6 +79,10 @@ struct SchurLmOptions {
   // With every camera free the gauge directions are null directions of S,
   // damped only: the right-hand side has no component along them to solve for.
   bool coarse_space = true;
+  // Embedded point iterations: after each step, before its cost is taken,
+  // every moving point is refined alone for the new cameras by up to this
+  // many Gauss–Newton steps (RefinePoints in the .cc). 0: the plain joint step.
+  int point_iterations = 0;
   // After every iteration (accepted or rejected step) with its number and the
   // cost of the current iterate, which the problem's cameras and points hold;
   // false stops the run (kUserStopped).

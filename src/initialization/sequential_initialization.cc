@@ -80,9 +80,10 @@ Tracks SubSequence(const Tracks& tracks, FrameIndex begin, FrameIndex end,
   return sub;
 }
 
-BundleAdjustmentOptions BlockAdjustment(int iterations, int segment_frames) {
+BundleAdjustmentOptions BlockAdjustment(int iterations, int segment_frames, int point_iterations) {
   BundleAdjustmentOptions b;
   b.coarse_segment_frames = segment_frames;
+  b.embedded_point_iterations = point_iterations;
   b.max_iterations = iterations;
   b.record_normalized_cost = false;
   b.linear_solver = BundleLinearSolver::kIterativeSchur;
@@ -147,8 +148,9 @@ SegmentResult ReconstructSegment(const SequentialInitializationOptions& options,
     return r;
   }
   t0 = std::chrono::steady_clock::now();
-  const BundleAdjustmentSummary b = RunBundleAdjustment(BlockAdjustment(options.segment_iterations, 0),
-                                                        sub, &r.block.cameras, &r.block.points);
+  const BundleAdjustmentSummary b = RunBundleAdjustment(
+      BlockAdjustment(options.segment_iterations, 0, options.point_iterations),
+      sub, &r.block.cameras, &r.block.points);
   r.ba_s = Seconds(t0);
   r.ba_iterations = b.iterations;
   for (const Warning& w : s.warnings) {
@@ -326,7 +328,8 @@ MergeResult MergeBlocks(const SequentialInitializationOptions& options, const Tr
   if (iterations > 0) {
     const auto t1 = std::chrono::steady_clock::now();
     const BundleAdjustmentSummary s =
-        RunBundleAdjustment(BlockAdjustment(iterations, segment_frames), sub, &m.cameras, &m.points);
+        RunBundleAdjustment(BlockAdjustment(iterations, segment_frames, options.point_iterations),
+                            sub, &m.cameras, &m.points);
     r.ba_s = Seconds(t1);
     r.ba_iterations = s.iterations;
   }
@@ -368,8 +371,8 @@ bool SequentialInitializationOptions::Check(std::string* why) const {
   if (max_segment_frames < min_segment_frames) {
     return fail("max_segment_frames must be >= min_segment_frames");
   }
-  if (segment_iterations < 0 || merge_iterations < 0 || final_iterations < 0) {
-    return fail("segment_iterations, merge_iterations and final_iterations must be >= 0");
+  if (segment_iterations < 0 || merge_iterations < 0 || final_iterations < 0 || point_iterations < 0) {
+    return fail("segment_iterations, merge_iterations, final_iterations and point_iterations must be >= 0");
   }
   if (min_shared_tracks < 5) return fail("min_shared_tracks must be >= 5 (15 degrees of freedom)");
   if (num_threads < 1) return fail("num_threads must be >= 1");

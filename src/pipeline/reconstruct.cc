@@ -584,6 +584,13 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     // The segments the initialization used, as the coarse space's.
     run.bundle_adjustment.coarse_segment_frames = SequentialSegmentFrames(options.sequential, tracks);
   }
+  if (initialization == "sequential" && run.bundle_adjustment.embedded_point_iterations == 0 &&
+      options.sequential.point_iterations > 0) {
+    run.bundle_adjustment.embedded_point_iterations = options.sequential.point_iterations;
+    summary.route += ", bundle adjustment refining each point alone after each step (" +
+                     std::to_string(options.sequential.point_iterations) +
+                     " embedded point iterations, sequential.point_iterations)";
+  }
   if (initialization == "sequential" &&
       options.sequence_function_tolerance > run.bundle_adjustment.function_tolerance) {
     run.bundle_adjustment.function_tolerance = options.sequence_function_tolerance;

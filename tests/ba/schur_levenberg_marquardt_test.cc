@@ -186,6 +186,44 @@ TEST(SchurLevenbergMarquardt, CoarseSpaceCutsConjugateGradientIterationsForAFixe
   EXPECT_LE(coarse.cost, jacobi.cost * (1 + 1e-6));
 }
 
+// Refining the points after each step changes the path, not the optimum: the
+// same cost at convergence, through decreasing costs, and a first step at
+// least as good as the plain one (its points are then the best for its cameras).
+TEST(SchurLevenbergMarquardt, EmbeddedPointIterationsReachTheSameOptimum) {
+  const Fixture start(24, 300, true);
+  auto run = [&](int point_iterations, int max_iterations, std::vector<double>* costs) {
+    Fixture f = start;
+    SchurLmProblem p = f.Problem();
+    OrthoPattern(f.m, &p);
+    SchurLmOptions options;
+    options.eta = 1e-6;
+    options.max_cg_iterations = 1000;
+    options.max_iterations = max_iterations;
+    options.point_iterations = point_iterations;
+    options.callback = [&](int, double cost) {
+      costs->push_back(cost);
+      return true;
+    };
+    return SolveSchurLevenbergMarquardt(options, &p);
+  };
+  std::vector<double> plain_costs, embedded_costs, one_plain, one_embedded;
+  const SchurLmSummary plain = run(0, 200, &plain_costs);
+  const SchurLmSummary embedded = run(3, 200, &embedded_costs);
+  std::cout << "iterations: plain " << plain.iterations << ", embedded " << embedded.iterations
+            << "; costs " << plain.final_cost << ", " << embedded.final_cost << "\n";
+  EXPECT_EQ(plain.termination, Termination::kConverged) << plain.message;
+  EXPECT_EQ(embedded.termination, Termination::kConverged) << embedded.message;
+  EXPECT_NEAR(embedded.final_cost, plain.final_cost, 1e-8 * plain.final_cost);
+  for (std::size_t k = 1; k < embedded_costs.size(); ++k) {
+    EXPECT_LE(embedded_costs[k], embedded_costs[k - 1]);
+  }
+  run(0, 1, &one_plain);
+  run(3, 1, &one_embedded);
+  ASSERT_EQ(one_plain.size(), 1u);
+  ASSERT_EQ(one_embedded.size(), 1u);
+  EXPECT_LT(one_embedded[0], one_plain[0]);
+}
+
 TEST(SchurLevenbergMarquardt, CallbackStopsAndKeepsTheBestIterate) {
   Fixture f(12, 120, true);
   SchurLmProblem p = f.Problem();

@@ -130,6 +130,13 @@ struct BundleAdjustmentOptions {
   // sequences and loops, whose bending along the sequence one global change
   // of frame cannot undo (docs/sequences.md). 0: one global coarse space.
   int coarse_segment_frames = 0;
+  // psfm's own Levenberg–Marquardt loop (iterative Schur, the gauge coarse
+  // preconditioner): after each step every point is refined alone for the new
+  // cameras by up to this many Gauss–Newton steps before the step is judged
+  // (embedded point iterations, Jeong et al. 2012). On a long sequence's
+  // smooth bending the joint step leaves the points behind: 2 halved the
+  // iterations of a 500-frame sequence (docs/sequences.md). 0: off.
+  int embedded_point_iterations = 0;
   int num_threads = 1;
   // false: Ceres also gets num_threads (faster on large problems, results
   // no longer identical across thread counts; CeresThreads in core/parallel.h).

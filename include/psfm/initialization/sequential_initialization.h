@@ -54,6 +54,10 @@ struct SequentialInitializationOptions {
   int segment_iterations = 8;
   int merge_iterations = 0;
   int final_iterations = 0;
+  // Embedded point iterations (BundleAdjustmentOptions) of every adjustment on
+  // the sequential route: the segments', the merges' and, through
+  // Reconstruct, the final one.
+  int point_iterations = 2;
   // Two neighbouring blocks are registered through at least this many shared
   // tracks (placed in both); fewer and the sequence is (nearly) disconnected
   // there: the initialization fails, naming the frames.
