@@ -371,8 +371,10 @@ bool SequentialInitializationOptions::Check(std::string* why) const {
   if (max_segment_frames < min_segment_frames) {
     return fail("max_segment_frames must be >= min_segment_frames");
   }
-  if (segment_iterations < 0 || merge_iterations < 0 || final_iterations < 0 || point_iterations < 0) {
-    return fail("segment_iterations, merge_iterations, final_iterations and point_iterations must be >= 0");
+  if (segment_iterations < 0 || merge_iterations < 0 || final_iterations < 0 ||
+      point_iterations < 0) {
+    return fail("segment_iterations, merge_iterations, final_iterations and point_iterations "
+                "must be >= 0");
   }
   if (min_shared_tracks < 5) return fail("min_shared_tracks must be >= 5 (15 degrees of freedom)");
   if (num_threads < 1) return fail("num_threads must be >= 1");
