@@ -67,6 +67,23 @@ Mat4x3 TangentBasis(const Vec4& P) {
   return B;
 }
 
+// The image (x, y) of the point p by the camera rows c, and its depth w.
+struct Projection {
+  double x, y, w;
+};
+Projection Project(const Vec12& c, const Vec4& p) {
+  const double u = c.segment<4>(0).dot(p), v = c.segment<4>(4).dot(p), w = c.segment<4>(8).dot(p);
+  return {u / w, v / w, w};
+}
+
+// The Jacobian of (x, y) in p, times `factor` (1 / (w · scale) and a loss weight).
+Mat2x4 PointJacobian(const Vec12& c, const Projection& q, double factor) {
+  Mat2x4 J;
+  J.row(0) = factor * (c.segment<4>(0) - q.x * c.segment<4>(8)).transpose();
+  J.row(1) = factor * (c.segment<4>(4) - q.y * c.segment<4>(8)).transpose();
+  return J;
+}
+
 enum class CameraKind {
   kConstant,  // no free entry
   kScaleHeld,  // 12 free, or 11 with one entry held: only the scale is fixed, J_m vec(M E) = J_P E P
@@ -117,11 +134,8 @@ class SchurSystem {
     const std::vector<double>& scale = *problem_.scale;
     double sum = 0.0;
     for (const ReprojectionTerm& t : terms_) {
-      const Vec12& c = m[t.frame];
-      const auto p = P.col(t.track);
-      const double u = c.segment<4>(0).dot(p), v = c.segment<4>(4).dot(p),
-                   w = c.segment<4>(8).dot(p);
-      const double dx = (u / w - t.x) / scale[t.frame], dy = (v / w - t.y) / scale[t.frame];
+      const Projection q = Project(m[t.frame], P.col(t.track));
+      const double dx = (q.x - t.x) / scale[t.frame], dy = (q.y - t.y) / scale[t.frame];
       sum += loss_.Rho(dx * dx + dy * dy);
     }
     for (FrameIndex f = 0; f < F_; ++f) {
@@ -171,10 +185,9 @@ class SchurSystem {
       const ReprojectionTerm& t = terms_[k];
       const Vec12& c = m[t.frame];
       const Vec4 p = P.col(t.track);
-      const double u = c.segment<4>(0).dot(p), v = c.segment<4>(4).dot(p),
-                   w = c.segment<4>(8).dot(p);
-      const double g = 1.0 / (w * scale[t.frame]);
-      const double x = u / w, y = v / w;
+      const Projection q = Project(c, p);
+      const double g = 1.0 / (q.w * scale[t.frame]);
+      const double x = q.x, y = q.y;
       Vec2 r((x - t.x) / scale[t.frame], (y - t.y) / scale[t.frame]);
       const double weight = std::sqrt(loss_.Derivative(r.squaredNorm()));
       r *= weight;
@@ -184,8 +197,7 @@ class SchurSystem {
       J_m.block<1, 4>(0, 8) = -gw * x * p.transpose();
       J_m.block<1, 4>(1, 4) = gw * p.transpose();
       J_m.block<1, 4>(1, 8) = -gw * y * p.transpose();
-      JP[k].row(0) = gw * (c.segment<4>(0) - x * c.segment<4>(8)).transpose();
-      JP[k].row(1) = gw * (c.segment<4>(4) - y * c.segment<4>(8)).transpose();
+      JP[k] = PointJacobian(c, q, gw);
       const std::vector<int>& free = problem_.free_entries[t.frame];
       Mat2x12& Jc = Jc_[k];
       Jc.setZero();
@@ -386,10 +398,8 @@ class SchurSystem {
       double sum = 0.0;
       for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
         const ReprojectionTerm& t = terms_[point_terms_[i]];
-        const Vec12& c = m[t.frame];
-        const double u = c.segment<4>(0).dot(X), v = c.segment<4>(4).dot(X),
-                     w = c.segment<4>(8).dot(X);
-        const double dx = (u / w - t.x) / scale[t.frame], dy = (v / w - t.y) / scale[t.frame];
+        const Projection q = Project(m[t.frame], X);
+        const double dx = (q.x - t.x) / scale[t.frame], dy = (q.y - t.y) / scale[t.frame];
         sum += loss_.Rho(dx * dx + dy * dy);
       }
       return std::isfinite(sum) ? sum : std::numeric_limits<double>::infinity();
@@ -405,15 +415,10 @@ class SchurSystem {
         for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
           const ReprojectionTerm& t = terms_[point_terms_[i]];
           const Vec12& c = m[t.frame];
-          const double u = c.segment<4>(0).dot(X), v = c.segment<4>(4).dot(X),
-                       w = c.segment<4>(8).dot(X);
-          const double x = u / w, y = v / w, s = 1.0 / (w * scale[t.frame]);
-          Vec2 r((x - t.x) / scale[t.frame], (y - t.y) / scale[t.frame]);
+          const Projection q = Project(c, X);
+          const Vec2 r((q.x - t.x) / scale[t.frame], (q.y - t.y) / scale[t.frame]);
           const double weight = std::sqrt(loss_.Derivative(r.squaredNorm()));
-          Mat2x4 JP;
-          JP.row(0) = (s * weight) * (c.segment<4>(0) - x * c.segment<4>(8)).transpose();
-          JP.row(1) = (s * weight) * (c.segment<4>(4) - y * c.segment<4>(8)).transpose();
-          const Mat2x3 J = JP * B;
+          const Mat2x3 J = PointJacobian(c, q, (1.0 / (q.w * scale[t.frame])) * weight) * B;
           H.noalias() += J.transpose() * J;
           g.noalias() += J.transpose() * (weight * r);
         }
