@@ -244,7 +244,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                    "blockwise, two-view or random (with --seed)");
   parser.AddInt("segment-frames", &options.sequential.segment_frames, "N",
                 "frames per segment of --init sequential (default 0: the tracks' median "
-                "length, 8 to 64)");
+                "length, 8 to 20)");
   int seed = 1;
   parser.AddInt("seed", &seed, "S", "seed of --init random (default 1)");
   std::string gauge = ToString(options.bundle_adjustment.gauge);

@@ -9,7 +9,7 @@
 //   bench_video --frames F [--per-frame W] [--track-length L] [--noise PX]
 //               [--threads T] [--init NAME] [--no-truth-optimum] [--seed S] [--trace]
 //               [--open] [--segment-frames N] [--segment-iterations N]
-//               [--merge-iterations N] [--point-iterations N]
+//               [--merge-iterations N] [--final-iterations N] [--point-iterations N]
 //
 // --open keeps the first half of the frames: an open sequence of the same
 // geometry, without the loop (tracks seen once there are dropped).
@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   std::string gauge;
   std::string init;
   int segment_frames = -1, segment_iterations = -1, merge_iterations = -1, point_iterations = -1;
+  int final_iterations = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&]() -> const char* {
@@ -66,6 +67,7 @@ int main(int argc, char** argv) {
     else if (a == "--segment-frames") segment_frames = std::atoi(value());
     else if (a == "--segment-iterations") segment_iterations = std::atoi(value());
     else if (a == "--merge-iterations") merge_iterations = std::atoi(value());
+    else if (a == "--final-iterations") final_iterations = std::atoi(value());
     else if (a == "--point-iterations") point_iterations = std::atoi(value());
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
@@ -95,11 +97,26 @@ int main(int argc, char** argv) {
       if (o.frame < kept) obs.push_back(o);
     }
     for (const psfm::Observation& o : obs) ++seen[o.track];
-    std::vector<psfm::Observation> twice;
-    for (const psfm::Observation& o : obs) {
-      if (seen[o.track] >= 2) twice.push_back(o);
+    // Only the tracks seen twice, renumbered, so that the formula's 3 N
+    // counts the tracks that remain.
+    std::vector<int> renumbered(seen.size(), -1);
+    int kept_tracks = 0;
+    for (std::size_t t = 0; t < seen.size(); ++t) {
+      if (seen[t] >= 2) renumbered[t] = kept_tracks++;
     }
-    scene.tracks = psfm::Tracks(kept, scene.tracks.num_tracks(), std::move(twice));
+    std::vector<psfm::Observation> twice;
+    psfm::Points3 kept_points(3, kept_tracks);
+    for (std::size_t t = 0; t < seen.size(); ++t) {
+      if (renumbered[t] >= 0) kept_points.col(renumbered[t]) = scene.points.col(static_cast<Eigen::Index>(t));
+    }
+    for (psfm::Observation o : obs) {
+      if (renumbered[o.track] < 0) continue;
+      o.track = renumbered[o.track];
+      twice.push_back(o);
+    }
+    scene.points = kept_points;
+    ring.num_tracks = kept_tracks;
+    scene.tracks = psfm::Tracks(kept, kept_tracks, std::move(twice));
     scene.cameras.resize(kept);
     frames = kept;
   }
@@ -116,6 +133,7 @@ int main(int argc, char** argv) {
   if (segment_frames >= 0) options.sequential.segment_frames = segment_frames;
   if (segment_iterations >= 0) options.sequential.segment_iterations = segment_iterations;
   if (merge_iterations >= 0) options.sequential.merge_iterations = merge_iterations;
+  if (final_iterations >= 0) options.sequential.final_iterations = final_iterations;
   if (point_iterations >= 0) options.sequential.point_iterations = point_iterations;
   if (trace) {
     options.callback = [](const psfm::IterationRecord& r) {

@@ -61,6 +61,12 @@ bool Inside(const Vec3& e, const std::vector<Vec2>& points) {
   return (p.array() >= lo.array()).all() && (p.array() <= hi.array()).all();
 }
 
+double MedianSampson(const Mat3& F, const std::vector<Vec2>& x1, const std::vector<Vec2>& x2) {
+  std::vector<double> d(x1.size());
+  for (std::size_t j = 0; j < x1.size(); ++j) d[j] = std::sqrt(SampsonSquared(F, x1[j], x2[j]));
+  return Median(d);
+}
+
 std::string Px(double v) {
   std::ostringstream out;
   out << std::fixed << std::setprecision(2) << v << " px";
@@ -105,7 +111,21 @@ DegeneracySummary DetectDegeneracies(const Tracks& tracks, const DegeneracyOptio
     const FrameIndex partner = FarthestLaterPartner(tracks, f, options.min_shared_tracks);
     if (partner < 0) continue;
     SharedPoints(tracks, f, partner, &x1, &x2);
-    const Result<Mat3> Fm = EstimateFundamental8Point(x1, x2);
+    // The 8-point F, unless the Sampson-refined one fits its own data more
+    // than twice as well: over small baselines the 8-point F lies pixels off
+    // (a 3.6° pair of a video ring: 7.5 px at 0.5 px noise, the epipole inside
+    // the image), which gave false planar_scene and forward_motion verdicts.
+    // Elsewhere the refined F is kept out of GRIC: on degenerate pairs it
+    // overfits (a family of F explains a homography's points), and the
+    // verdicts below were measured with the 8-point F (on Hopkins, refining
+    // every pair turned 7 of 11 pure_rotation and all 4 planar_scene verdicts
+    // off, camera-rotation groups among them; docs/degeneracies.md).
+    Result<Mat3> Fm = EstimateFundamental8Point(x1, x2);
+    if (const Result<Mat3> refined = EstimateFundamentalSampson(x1, x2); refined.ok()) {
+      if (!Fm.ok() || MedianSampson(*Fm, x1, x2) > 2.0 * MedianSampson(*refined, x1, x2)) {
+        Fm = refined;
+      }
+    }
     Mat3 H;
     if (!Fm.ok() || !EstimateHomography2D(x1, x2, &H)) continue;
     PairDiagnosis d;

@@ -40,7 +40,28 @@ struct Block {
   Cameras cameras;
   std::vector<TrackIndex> tracks;
   Points4 points;
+  // Σ ||r||² (px²) over the views of the placed tracks, and their count
+  // (leaves only: they choose between two attempts).
+  double squared_error = 0.0;
+  std::int64_t views = 0;
+  double MeanSquaredError() const { return views > 0 ? squared_error / static_cast<double>(views) : 0.0; }
 };
+
+// Block::squared_error and views for `sub`, the block's tracks.
+void MeasureBlock(const Tracks& sub, Block* block) {
+  block->squared_error = 0.0;
+  block->views = 0;
+  for (const Observation& o : sub.observations()) {
+    const Vec4 X = block->points.col(o.track);
+    if (!X.allFinite()) continue;
+    const Vec3 x = block->cameras[static_cast<std::size_t>(o.frame)] * X;
+    const double u = x.x() / x.z() - o.x, v = x.y() / x.z() - o.y;
+    const double e = u * u + v * v;
+    if (!std::isfinite(e)) continue;
+    block->squared_error += e;
+    ++block->views;
+  }
+}
 
 // The tracks restricted to frames [begin, end): frames renumbered from 0,
 // only the tracks seen there at least twice, renumbered in ascending order
@@ -130,6 +151,7 @@ struct SegmentResult {
   Block block;
   double init_s = 0.0, ba_s = 0.0;
   int ba_iterations = 0;
+  bool retried = false;  // reconstructed again with SequentialInitializationOptions::segment_retry
   std::vector<Warning> warnings;
 };
 
@@ -139,24 +161,49 @@ SegmentResult ReconstructSegment(const SequentialInitializationOptions& options,
   r.block.begin = begin;
   r.block.end = end;
   const Tracks sub = SubSequence(tracks, begin, end, &r.block.tracks);
-  auto t0 = std::chrono::steady_clock::now();
-  const IncrementalInitializationSummary s =
-      RunIncrementalInitialization(options.segment, sub, &r.block.cameras, &r.block.points);
-  r.init_s = Seconds(t0);
-  if (!s.IsSolutionUsable()) {
-    r.message = s.message;
-    return r;
+  // One attempt: an initialization, then bundle adjustment.
+  enum class Attempt { kFailed, kUnconverged, kConverged };
+  auto attempt = [&](const IncrementalInitializationOptions& init, Block* block,
+                     std::vector<Warning>* warnings, std::string* message) {
+    auto t0 = std::chrono::steady_clock::now();
+    const IncrementalInitializationSummary s =
+        RunIncrementalInitialization(init, sub, &block->cameras, &block->points);
+    r.init_s += Seconds(t0);
+    if (!s.IsSolutionUsable()) {
+      *message = s.message;
+      return Attempt::kFailed;
+    }
+    t0 = std::chrono::steady_clock::now();
+    const BundleAdjustmentSummary b = RunBundleAdjustment(
+        BlockAdjustment(options.segment_iterations, 0, options.point_iterations), sub,
+        &block->cameras, &block->points);
+    r.ba_s += Seconds(t0);
+    r.ba_iterations += b.iterations;
+    MeasureBlock(sub, block);
+    for (const Warning& w : s.warnings) {
+      if (w.code == "low_parallax") warnings->push_back(w);
+    }
+    return b.termination == Termination::kConverged ? Attempt::kConverged : Attempt::kUnconverged;
+  };
+  const Attempt first = attempt(options.segment, &r.block, &r.warnings, &r.message);
+  r.ok = first != Attempt::kFailed;
+  if (first == Attempt::kConverged) return r;
+  // Not converged, or failed: the cheap start was poor (its frames added by
+  // resection alone, each from points the frames before placed). The full
+  // incremental initialization, sweeps and refinement included, costs 5 to 8
+  // times as much; it is kept when it fits better.
+  r.retried = true;
+  Block retry = r.block;
+  std::vector<Warning> warnings;
+  std::string message;
+  const Attempt second = attempt(options.segment_retry, &retry, &warnings, &message);
+  if (second != Attempt::kFailed &&
+      (first == Attempt::kFailed || retry.MeanSquaredError() < r.block.MeanSquaredError())) {
+    r.block = std::move(retry);
+    r.warnings = std::move(warnings);
+    r.ok = true;
   }
-  t0 = std::chrono::steady_clock::now();
-  const BundleAdjustmentSummary b = RunBundleAdjustment(
-      BlockAdjustment(options.segment_iterations, 0, options.point_iterations),
-      sub, &r.block.cameras, &r.block.points);
-  r.ba_s = Seconds(t0);
-  r.ba_iterations = b.iterations;
-  for (const Warning& w : s.warnings) {
-    if (w.code == "low_parallax") r.warnings.push_back(w);
-  }
-  r.ok = true;
+  if (!r.ok) r.message += "; the full incremental initialization: " + message;
   return r;
 }
 
@@ -371,6 +418,9 @@ bool SequentialInitializationOptions::Check(std::string* why) const {
   if (max_segment_frames < min_segment_frames) {
     return fail("max_segment_frames must be >= min_segment_frames");
   }
+  if (max_enlarged_segment_frames < max_segment_frames) {
+    return fail("max_enlarged_segment_frames must be >= max_segment_frames");
+  }
   if (segment_iterations < 0 || merge_iterations < 0 || final_iterations < 0 ||
       point_iterations < 0) {
     return fail("segment_iterations, merge_iterations, final_iterations and point_iterations "
@@ -378,7 +428,7 @@ bool SequentialInitializationOptions::Check(std::string* why) const {
   }
   if (min_shared_tracks < 5) return fail("min_shared_tracks must be >= 5 (15 degrees of freedom)");
   if (num_threads < 1) return fail("num_threads must be >= 1");
-  return segment.Check(why);
+  return segment.Check(why) && segment_retry.Check(why);
 }
 
 int SequentialSegmentFrames(const SequentialInitializationOptions& options, const Tracks& tracks) {
@@ -477,19 +527,21 @@ SequentialInitializationSummary RunSequentialInitialization(
   // neighbours decide what it can take).
   std::vector<Block> blocks;
   std::vector<int> low_parallax;  // blocks whose leaf warned low_parallax
-  const int max_frames = 4 * std::max(options.max_segment_frames, L);
-  for (int s = 0; s < S; ++s) {
-    SegmentResult& leaf = leaves[s];
+  const int max_frames = std::max(options.max_enlarged_segment_frames, 2 * L);
+  auto account = [&](const SegmentResult& leaf) {
     summary.segment_init_s += leaf.init_s;
     summary.segment_ba_s += leaf.ba_s;
     summary.ba_iterations += leaf.ba_iterations;
+    summary.retried_segments += leaf.retried;
+  };
+  for (int s = 0; s < S; ++s) {
+    SegmentResult& leaf = leaves[s];
+    account(leaf);
     while (!leaf.ok && s + 1 < S && ranges[s + 1].second - leaf.block.begin <= max_frames) {
       ++s;
       ++summary.enlarged_segments;
       leaf = ReconstructSegment(options, tracks, leaf.block.begin, ranges[s].second);
-      summary.segment_init_s += leaf.init_s;
-      summary.segment_ba_s += leaf.ba_s;
-      summary.ba_iterations += leaf.ba_iterations;
+      account(leaf);
     }
     if (!leaf.ok && !blocks.empty() && leaf.block.end - blocks.back().begin <= max_frames) {
       // The last segment: reconstruct it with the block before it.
@@ -497,6 +549,7 @@ SequentialInitializationSummary RunSequentialInitialization(
       const FrameIndex b = blocks.back().begin;
       blocks.pop_back();
       leaf = ReconstructSegment(options, tracks, b, leaf.block.end);
+      account(leaf);
     }
     if (!leaf.ok) {
       return fail("frames " + std::to_string(tracks.frame_info(leaf.block.begin).label) + "-" +

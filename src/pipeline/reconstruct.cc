@@ -231,7 +231,9 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.history = s.iterations;
     if (s.IsSolutionUsable()) {
       std::ostringstream m;
-      m << s.segments << " segments of " << s.segment_frames << " frames, " << s.merges
+      m << s.segments << " segments of " << s.segment_frames << " frames";
+      if (s.retried_segments > 0) m << " (" << s.retried_segments << " reconstructed again)";
+      m << ", " << s.merges
         << " merges in " << s.levels << " levels, " << s.ba_iterations
         << " bundle adjustment iterations (segments " << s.segment_init_s << " s + "
         << s.segment_ba_s << " s adjusting, merges " << s.merge_s << " s + " << s.merge_ba_s

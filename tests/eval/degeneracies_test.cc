@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "psfm/synthetic/scenes.h"
 #include "support/degenerate_scenes.h"
 #include "support/test_support.h"
 
@@ -46,6 +47,33 @@ TEST(DetectDegeneracies, ForwardMotionPutsTheEpipolesInTheImages) {
   EXPECT_EQ(Codes(s), std::vector<std::string>{"forward_motion"});
   EXPECT_TRUE(std::all_of(s.pairs.begin(), s.pairs.end(),
                           [](const PairDiagnosis& d) { return d.epipole_inside; }));
+}
+
+TEST(DetectDegeneracies, ASmallBaselineIsNeitherAPlaneNorForwardMotion) {
+  // The first 100 frames of a 1000-frame ring (0.36° a frame, the cameras
+  // moving sideways round a ball of points): the pairs tested are 3.6°
+  // apart. Their 8-point F lies 4-8 px off the tracks, whose noise is 0.5 px,
+  // and in the basin of a minimum with the epipole inside the image; that
+  // F gave planar_scene and forward_motion here.
+  RingSceneOptions ring;
+  ring.num_frames = 1000;
+  ring.num_tracks = 50000;
+  ring.visible_fraction = 0.02;
+  const SyntheticScene scene = MakeRingScene(ring, 1);
+  std::vector<Observation> kept;
+  for (const Observation& o : scene.tracks.observations()) {
+    if (o.frame < 100) kept.push_back(o);
+  }
+  const Tracks tracks(100, ring.num_tracks, std::move(kept));
+  const DegeneracySummary s = DetectDegeneracies(tracks);
+  EXPECT_TRUE(s.warnings.empty()) << s.warnings.front().message;
+  ASSERT_FALSE(s.pairs.empty());
+  for (const PairDiagnosis& d : s.pairs) {
+    EXPECT_FALSE(d.homography) << d.first << "-" << d.second;
+    EXPECT_FALSE(d.epipole_inside) << d.first << "-" << d.second;
+    // Sampson's distance has one degree of freedom: its median is 0.67 σ.
+    EXPECT_LT(d.fundamental_error_px, 0.6745 * 0.5 * 1.2) << d.first << "-" << d.second;
+  }
 }
 
 TEST(DetectDegeneracies, RepeatedFramesAreNamedByLabel) {

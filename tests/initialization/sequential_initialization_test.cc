@@ -82,6 +82,53 @@ TEST(SequentialInitialization, ReachesTheBasinOfTheOptimumOnALoop) {
   EXPECT_LE(b.iterations, 15);
 }
 
+// Frames [begin, end) of `scene`, renumbered from 0, the tracks seen there
+// at least twice.
+Tracks Stretch(const SyntheticScene& scene, FrameIndex begin, FrameIndex end) {
+  std::vector<Observation> kept;
+  std::vector<int> seen(static_cast<std::size_t>(scene.tracks.num_tracks()), 0);
+  for (Observation o : scene.tracks.observations()) {
+    if (o.frame < begin || o.frame >= end) continue;
+    o.frame -= begin;
+    kept.push_back(o);
+    ++seen[o.track];
+  }
+  std::vector<Observation> twice;
+  for (const Observation& o : kept) {
+    if (seen[o.track] >= 2) twice.push_back(o);
+  }
+  return Tracks(end - begin, scene.tracks.num_tracks(), std::move(twice));
+}
+
+TEST(SequentialInitialization, ReconstructsALeafAgainWhenItsAdjustmentDoesNotConverge) {
+  // 80 frames of the 1000-frame ring (0.36° a frame). With seed 1 the cheap
+  // start of its second leaf (the ring's frames 100-119) grows from frames 17
+  // and 19, 0.7° apart, by resection alone and lands at 110 px; its 8
+  // iterations of bundle adjustment end near 1 px, not converged.
+  const SyntheticScene ring = VideoRing(1000, 1000, 20);
+  const Tracks tracks = Stretch(ring, 80, 160);
+  SequentialInitializationOptions options;
+  options.segment_frames = 20;
+  // The same cheap start again: what the leaves give without a real retry.
+  SequentialInitializationOptions cheap = options;
+  cheap.segment_retry = cheap.segment;
+  Cameras cameras, cheap_cameras;
+  Points4 points, cheap_points;
+  const SequentialInitializationSummary s =
+      RunSequentialInitialization(options, tracks, &cameras, &points);
+  const SequentialInitializationSummary c =
+      RunSequentialInitialization(cheap, tracks, &cheap_cameras, &cheap_points);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  ASSERT_TRUE(c.IsSolutionUsable()) << c.message;
+  EXPECT_GE(s.retried_segments, 1);
+  const double start = ReprojectionStats(tracks, cameras, points).normalized_cost_px;
+  const double cheap_start = ReprojectionStats(tracks, cheap_cameras, cheap_points).normalized_cost_px;
+  // The noise is 0.5 px: with the full incremental initialization for the
+  // leaf that did not converge, the start is at the noise; without, well above.
+  EXPECT_LT(start, 0.55);
+  EXPECT_GT(cheap_start, 0.6);
+}
+
 TEST(SequentialInitialization, TheSameForAnyNumberOfThreads) {
   const SyntheticScene scene = VideoRing(160, 100, 20);
   SequentialInitializationOptions one, two;

@@ -15,6 +15,29 @@ namespace psfm {
 // they do not determine F (fewer, or a degenerate configuration).
 Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2);
 
+// F refined from `start` by Levenberg–Marquardt on the Sampson distances of
+// the correspondences (pixels), over rank-2 matrices in the orthonormal
+// representation F = U diag(1, s, 0) Vᵀ (U ← U R(ω1), V ← V R(ω2), s ← s + δ:
+// 7 parameters, Bartoli's for the two-view motion), with Huber's loss at 3
+// robust standard deviations of the start's distances (at least 0.5 px).
+// The 8-point algorithm minimizes an algebraic error, then projects to rank
+// 2: over a small baseline that projection moves F far (a 3.6° pair of the
+// 1000-frame ring: median Sampson distance 7.5 px at 0.5 px noise), which
+// made its epipoles and its comparison with a homography meaningless.
+// Unit Frobenius norm, rank 2; `start` itself when nothing lowers the cost.
+Mat3 RefineFundamentalSampson(const Mat3& start, const std::vector<Vec2>& x1,
+                              const std::vector<Vec2>& x2, int max_iterations = 20);
+
+// The F of the smaller median Sampson distance of two refined starts
+// (RefineFundamentalSampson): the 8-point F, and the plane-plus-parallax F =
+// [e2]x H, H the homography of all the correspondences and e2 the epipole
+// that best fits (H x1 × x2)ᵀ e2 = 0 (linear). Over a small baseline the
+// 8-point start lies in the basin of a wrong minimum: on that 3.6° pair it
+// converged to 1.08 px with the epipole inside the image, the true motion
+// being sideways (0.34 px from the true F); the second start gives 0.34 px.
+// Failed when neither start exists (fewer than 8 points, degenerate).
+Result<Mat3> EstimateFundamentalSampson(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2);
+
 // Squared Sampson distance of x2ᵀ F x1 = 0 (the first-order geometric
 // distance, both images), in the units of the points; infinite when F maps
 // the points to nothing.

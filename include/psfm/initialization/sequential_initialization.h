@@ -40,12 +40,17 @@ namespace psfm {
 struct SequentialInitializationOptions {
   // Frames per leaf segment; 0 = from the data: the tracks' median length
   // (observations per track, counting tracks seen twice), clamped to
-  // [min_segment_frames, max_segment_frames]. A segment the incremental
+  // [min_segment_frames, max_segment_frames]. Longer leaves grow their cheap
+  // start over more frames by resection alone: on the dense 3000-frame video
+  // (tracks of 60) 20-frame leaves took 15.5 s to the optimum, 30-frame ones
+  // 18.2 s, 60-frame ones 28.3 s; on the 1000-frame ring 40 and 60 frames
+  // started far worse than 20 (docs/sequences.md). A segment the incremental
   // initialization cannot reconstruct (too little parallax, too few tracks)
-  // takes in the next one, up to max_segment_frames · 4 frames.
+  // takes in the next one, up to max_enlarged_segment_frames frames.
   int segment_frames = 0;
   int min_segment_frames = 8;
-  int max_segment_frames = 64;
+  int max_segment_frames = 20;
+  int max_enlarged_segment_frames = 256;
   // Bundle adjustment iterations on each leaf and after each merge (the last
   // merge is the whole sequence: its adjustment is left to the caller's bundle
   // adjustment stage when final_iterations = 0). No merge adjustment by
@@ -65,6 +70,12 @@ struct SequentialInitializationOptions {
   // The leaves' incremental initialization (its initial pair among fewer
   // candidates, no sweeps by default: bundle adjustment follows).
   IncrementalInitializationOptions segment;
+  // A leaf whose bundle adjustment does not converge within
+  // segment_iterations (or whose `segment` initialization fails) is
+  // reconstructed again with these, the full incremental initialization by
+  // default, and the better fit kept. On a 1000-frame ring 5 of 50 leaves
+  // needed it, one starting at 110 px (docs/sequences.md).
+  IncrementalInitializationOptions segment_retry;
   int num_threads = 1;
 
   SequentialInitializationOptions();
@@ -87,6 +98,7 @@ struct SequentialInitializationSummary {
   int segment_frames = 0;  // as used
   int segments = 0;        // leaves reconstructed
   int enlarged_segments = 0;  // leaves that had to take in the next one
+  int retried_segments = 0;   // leaves reconstructed again with segment_retry
   int merges = 0;
   int levels = 0;
   int failed_tracks = 0;  // tracks seen twice left without a point
