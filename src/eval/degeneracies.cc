@@ -112,9 +112,9 @@ DegeneracySummary DetectDegeneracies(const Tracks& tracks, const DegeneracyOptio
     if (partner < 0) continue;
     SharedPoints(tracks, f, partner, &x1, &x2);
     // The 8-point F, unless the Sampson-refined one fits its own data more
-    // than twice as well: over small baselines the 8-point F lies pixels off
-    // (a 3.6° pair of a video ring: 7.5 px at 0.5 px noise, the epipole inside
-    // the image), which gave false planar_scene and forward_motion verdicts.
+    // than twice as well: on nearly affine views the 8-point F can lie pixels
+    // off (a video ring: 7.5 px at 0.5 px noise, the epipole inside the image),
+    // which gave false planar_scene and forward_motion verdicts.
     // Elsewhere the refined F is kept out of GRIC: on degenerate pairs it
     // overfits (a family of F explains a homography's points), and the
     // verdicts below were measured with the 8-point F (on Hopkins, refining

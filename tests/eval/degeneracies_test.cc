@@ -49,12 +49,13 @@ TEST(DetectDegeneracies, ForwardMotionPutsTheEpipolesInTheImages) {
                           [](const PairDiagnosis& d) { return d.epipole_inside; }));
 }
 
-TEST(DetectDegeneracies, ASmallBaselineIsNeitherAPlaneNorForwardMotion) {
-  // The first 100 frames of a 1000-frame ring (0.36° a frame, the cameras
-  // moving sideways round a ball of points): the pairs tested are 3.6°
-  // apart. Their 8-point F lies 4-8 px off the tracks, whose noise is 0.5 px,
-  // and in the basin of a minimum with the epipole inside the image; that
-  // F gave planar_scene and forward_motion here.
+TEST(DetectDegeneracies, AVideoRingIsNeitherAPlaneNorForwardMotion) {
+  // The first 100 frames of a 1000-frame ring (0.36° of azimuth a frame,
+  // the elevation jittering, the cameras round a ball of points that fills
+  // the central 40 % of the image): the pairs tested are 10 frames apart. Their
+  // 8-point F lies 4-8 px off the tracks, whose noise is 0.5 px, in the basin
+  // of a minimum with the epipole inside the image; that F gave planar_scene
+  // and forward_motion here.
   RingSceneOptions ring;
   ring.num_frames = 1000;
   ring.num_tracks = 50000;

@@ -101,9 +101,9 @@ Tracks Stretch(const SyntheticScene& scene, FrameIndex begin, FrameIndex end) {
 }
 
 TEST(SequentialInitialization, ReconstructsALeafAgainWhenItsAdjustmentDoesNotConverge) {
-  // 80 frames of the 1000-frame ring (0.36° a frame). With seed 1 the cheap
-  // start of its second leaf (the ring's frames 100-119) grows from frames 17
-  // and 19, 0.7° apart, by resection alone and lands at 110 px; its 8
+  // 80 frames of the 1000-frame ring. With seed 1 the cheap start of its
+  // second leaf (the ring's frames 100-119) grows from frames 17 and 19 at
+  // the leaf's end, by resection alone, and lands at 110 px; its 8
   // iterations of bundle adjustment end near 1 px, not converged.
   const SyntheticScene ring = VideoRing(1000, 1000, 20);
   const Tracks tracks = Stretch(ring, 80, 160);

@@ -21,9 +21,10 @@ Result<Mat3> EstimateFundamental8Point(const std::vector<Vec2>& x1, const std::v
 // 7 parameters, Bartoli's for the two-view motion), with Huber's loss at 3
 // robust standard deviations of the start's distances (at least 0.5 px).
 // The 8-point algorithm minimizes an algebraic error, then projects to rank
-// 2: over a small baseline that projection moves F far (a 3.6° pair of the
-// 1000-frame ring: median Sampson distance 7.5 px at 0.5 px noise), which
-// made its epipoles and its comparison with a homography meaningless.
+// 2: on nearly affine views that can be far from the best F (frames 0 and 10
+// of the 1000-frame video ring, 6° apart, the points in the central 40 % of
+// the image: median Sampson distance 7.5 px at 0.5 px noise), which made its
+// epipoles and its comparison with a homography meaningless.
 // Unit Frobenius norm, rank 2; `start` itself when nothing lowers the cost.
 Mat3 RefineFundamentalSampson(const Mat3& start, const std::vector<Vec2>& x1,
                               const std::vector<Vec2>& x2, int max_iterations = 20);
@@ -31,10 +32,10 @@ Mat3 RefineFundamentalSampson(const Mat3& start, const std::vector<Vec2>& x1,
 // The F of the smaller median Sampson distance of two refined starts
 // (RefineFundamentalSampson): the 8-point F, and the plane-plus-parallax F =
 // [e2]x H, H the homography of all the correspondences and e2 the epipole
-// that best fits (H x1 × x2)ᵀ e2 = 0 (linear). Over a small baseline the
-// 8-point start lies in the basin of a wrong minimum: on that 3.6° pair it
-// converged to 1.08 px with the epipole inside the image, the true motion
-// being sideways (0.34 px from the true F); the second start gives 0.34 px.
+// that best fits (H x1 × x2)ᵀ e2 = 0 (linear). The 8-point start can lie in
+// the basin of a wrong minimum: on that pair it converged to 1.08 px with the
+// epipole inside the image, the true one lying far outside (0.34 px from the
+// true F); the second start gives 0.34 px.
 // Failed when neither start exists (fewer than 8 points, degenerate).
 Result<Mat3> EstimateFundamentalSampson(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2);
 
