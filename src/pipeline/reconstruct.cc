@@ -589,9 +589,12 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   if (initialization == "sequential" && run.bundle_adjustment.embedded_point_iterations == 0 &&
       options.sequential.point_iterations > 0) {
     run.bundle_adjustment.embedded_point_iterations = options.sequential.point_iterations;
+    // Only psfm's own loop has them (iterative Schur, gauge_coarse, affine
+    // charts for ortho); the route says so rather than claim them for Ceres'.
     summary.route += ", bundle adjustment refining each point alone after each step (" +
                      std::to_string(options.sequential.point_iterations) +
-                     " embedded point iterations, sequential.point_iterations)";
+                     " embedded point iterations, sequential.point_iterations; in psfm's own "
+                     "loop only: iterative_schur with gauge_coarse, and affine charts for ortho)";
   }
   if (initialization == "sequential" &&
       options.sequence_function_tolerance > run.bundle_adjustment.function_tolerance) {
