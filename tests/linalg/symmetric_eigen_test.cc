@@ -18,6 +18,10 @@ template <int N>
 using Mat = Eigen::Matrix<double, N, N>;
 template <int N>
 using Vec = Eigen::Matrix<double, N, 1>;
+// The references (Eigen's dense solver, QR) are dynamic-size: one
+// instantiation for all seven sizes instead of one each, which took most of
+// this file's compile time in GCC (docs/building.md).
+using Reference = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
@@ -34,7 +38,10 @@ template <int N>
 Mat<N> RandomOrthogonal() {
   Mat<N> G;
   for (int j = 0; j < N; ++j) G.col(j) = Gaussian<N>();
-  return Eigen::HouseholderQR<Mat<N>>(G).householderQ() * Mat<N>::Identity();
+  const Eigen::MatrixXd Gd = G;
+  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(Gd).householderQ() *
+                            Eigen::MatrixXd::Identity(N, N);
+  return Q;
 }
 
 template <int N>
@@ -89,7 +96,7 @@ void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>
                  Fallback fallback, const std::string& what) {
   SCOPED_TRACE(what);
   const Mat<N> S = A.template selfadjointView<Eigen::Lower>();
-  const Eigen::SelfAdjointEigenSolver<Mat<N>> reference(S);
+  const Reference reference{Eigen::MatrixXd(S)};
   const Vec<N> lambda = reference.eigenvalues();
   const double s = MaxAbsLower<N>(A);
   const double norm2 = lambda.cwiseAbs().maxCoeff();
@@ -188,7 +195,7 @@ constexpr Warm kAllWarm[] = {Warm::kNone, Warm::kExact, Warm::kClose, Warm::kNea
 template <int N>
 Vec<N> SmallestReferenceVector(const Mat<N>& A) {
   const Mat<N> S = A.template selfadjointView<Eigen::Lower>();
-  return Eigen::SelfAdjointEigenSolver<Mat<N>>(S).eigenvectors().col(0);
+  return Reference(Eigen::MatrixXd(S)).eigenvectors().col(0);
 }
 
 // Counts of fallbacks per warm-start kind, for the expectations below.
@@ -384,7 +391,7 @@ void NearRepeated() {
       EXPECT_GT(std::abs(r.vector.dot(v1)), 1.0 - 1e-6) << what;
     }
     const Mat<N> S = A;
-    const Vec<N> v2 = Eigen::SelfAdjointEigenSolver<Mat<N>>(S).eigenvectors().col(1);
+    const Vec<N> v2 = Reference(Eigen::MatrixXd(S)).eigenvectors().col(1);
     const SmallestEigenpair<N> r = ComputeSmallestEigenpair<N>(A, &v2);
     CheckResult<N>(A, &v2, r, Fallback::kMay, what + " from v2");
     const SmallestEigenpair<N> cold = ComputeSmallestEigenpair<N>(A);
