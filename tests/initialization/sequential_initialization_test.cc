@@ -1,6 +1,7 @@
 #include "psfm/initialization/sequential_initialization.h"
 
 #include <cmath>
+#include <random>
 
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/eval/reprojection.h"
@@ -159,6 +160,41 @@ TEST(SequentialInitialization, NamesTheFramesWhereTheSequenceIsDisconnected) {
       RunSequentialInitialization(SequentialInitializationOptions(), both, &cameras, &points);
   EXPECT_FALSE(s.IsSolutionUsable());
   EXPECT_THAT(s.message, HasSubstr("share no track"));
+}
+
+TEST(SequentialInitialization, NamesTheSegmentsWithoutParallax) {
+  // A 240-frame ring whose frames 100-119 all see from frame 100's camera
+  // (noise only between them): that leaf has no pair with parallax. The
+  // sequence still reconstructs, and the warning names the leaf and the
+  // remedy.
+  const SyntheticScene scene = VideoRing(240, 100, 20);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  std::mt19937_64 rng(7);
+  std::vector<Observation> obs;
+  for (Observation o : scene.tracks.observations()) {
+    if (o.frame >= 100 && o.frame < 120) {
+      const Vec3 x = scene.cameras[100] * scene.points.col(o.track).homogeneous();
+      o.x = x.x() / x.z() + noise(rng);
+      o.y = x.y() / x.z() + noise(rng);
+    }
+    obs.push_back(o);
+  }
+  const Tracks still(240, scene.tracks.num_tracks(), std::move(obs));
+  Cameras cameras;
+  Points4 points;
+  const SequentialInitializationSummary s =
+      RunSequentialInitialization(SequentialInitializationOptions(), still, &cameras, &points);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  std::string codes;
+  for (const Warning& w : s.warnings) codes += w.code + ": " + w.message + "\n";
+  bool named = false;
+  for (const Warning& w : s.warnings) {
+    if (w.code != "small_baseline") continue;
+    named = true;
+    EXPECT_THAT(w.message, HasSubstr("100-119"));
+    EXPECT_THAT(w.message, HasSubstr("--segment-frames"));
+  }
+  EXPECT_TRUE(named) << codes;
 }
 
 TEST(Reconstruct, AutoTakesTheSequentialRouteOnAVideoRingAndReachesTheOptimum) {
