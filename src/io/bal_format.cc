@@ -7,6 +7,7 @@
 #include <bzlib.h>
 #include <Eigen/Geometry>
 
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm::io {
@@ -130,28 +131,6 @@ Mat3 RotationFromRodrigues(const Vec3& r) {
     return R;
   }
   return Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
-}
-
-// The radius r with r (1 + k1 r^2 + k2 r^4) = distorted, or false where the
-// radial factor does not invert there (it folds back on itself past some
-// radius when k1 or k2 is negative).
-bool InvertRadialDistortion(double distorted, double k1, double k2, double* radius) {
-  double r = distorted;
-  for (int iteration = 0; iteration < 50; ++iteration) {
-    const double r2 = r * r;
-    const double value = r * (1.0 + k1 * r2 + k2 * r2 * r2) - distorted;
-    const double slope = 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2;
-    if (!(slope > 0.0)) return false;
-    const double step = value / slope;
-    r -= step;
-    if (!std::isfinite(r) || r < 0.0) return false;
-    if (std::abs(step) <= 1e-15 * std::max(r, 1e-300)) break;
-  }
-  const double r2 = r * r;
-  const double residual = r * (1.0 + k1 * r2 + k2 * r2 * r2) - distorted;
-  if (!(std::abs(residual) <= 1e-12 * std::max(distorted, 1e-300))) return false;
-  *radius = r;
-  return true;
 }
 
 std::string Count(std::int64_t n, const char* what) { return std::to_string(n) + " " + what; }
@@ -312,7 +291,7 @@ Result<RawTracks> ParseBal(std::string_view data, const std::string& source) {
     double scale = 1.0;
     if (distorted_radius > 0.0 && std::isfinite(distorted_radius)) {
       double radius = 0.0;
-      if (!InvertRadialDistortion(distorted_radius, camera.k1, camera.k2, &radius)) {
+      if (!UndistortRadius(distorted_radius, camera.k1, camera.k2, &radius)) {
         return Status::InvalidInput(LocatedMessage(
             source, o.line,
             "cannot undistort: the radial distortion of camera " + std::to_string(o.frame) +

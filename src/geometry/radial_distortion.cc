@@ -1,0 +1,103 @@
+#include "psfm/geometry/radial_distortion.h"
+
+#include <algorithm>
+
+namespace psfm {
+
+void DistortJacobians(const RadialDistortion& d, const Vec2& undistorted, Eigen::Matrix2d* d_point,
+                      Eigen::Matrix2d* d_k) {
+  const Vec2 delta = undistorted - d.centre;
+  const double u2 = d.unit * d.unit;
+  const double s = delta.squaredNorm() / u2;
+  if (d_point) {
+    // x_d = c + δ f(s): f I + δ (∂f/∂δ)ᵀ, ∂f/∂δ = (k1 + 2 k2 s) 2 δ / unit².
+    const double factor = RadialFactor(d.k1, d.k2, s);
+    const Vec2 df = (d.k1 + 2.0 * d.k2 * s) * 2.0 * delta / u2;
+    *d_point = factor * Eigen::Matrix2d::Identity() + delta * df.transpose();
+  }
+  if (d_k) {
+    d_k->col(0) = delta * s;
+    d_k->col(1) = delta * (s * s);
+  }
+}
+
+double MonotoneRadius(double k1, double k2) {
+  // g(s) = 1 + 3 k1 s + 5 k2 s², s = ρ² >= 0, g(0) = 1: its first positive
+  // root, if any.
+  const double infinity = std::numeric_limits<double>::infinity();
+  const double a = 5.0 * k2, b = 3.0 * k1;
+  double root = infinity;
+  if (a == 0.0) {
+    if (b < 0.0) root = -1.0 / b;
+  } else {
+    const double discriminant = b * b - 4.0 * a;
+    if (discriminant >= 0.0) {
+      // Both roots without cancellation: q / a and 1 / q.
+      const double q = -0.5 * (b + std::copysign(std::sqrt(discriminant), b));
+      for (const double s : {q / a, q != 0.0 ? 1.0 / q : infinity}) {
+        if (s > 0.0) root = std::min(root, s);
+      }
+    }
+  }
+  return std::sqrt(root);
+}
+
+bool UndistortRadius(double distorted, double k1, double k2, double* radius) {
+  if (!std::isfinite(distorted) || !std::isfinite(k1) || !std::isfinite(k2) || distorted < 0.0) {
+    return false;
+  }
+  const double limit = MonotoneRadius(k1, k2);
+  double r = distorted;
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    const double r2 = r * r;
+    const double value = r * RadialFactor(k1, k2, r2) - distorted;
+    const double slope = 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2;
+    if (!(slope > 0.0)) {
+      // Past the fold: restart from just inside it, where the map increases.
+      if (!std::isfinite(limit) || r <= 0.99 * limit) return false;
+      r = 0.99 * limit;
+      continue;
+    }
+    const double step = value / slope;
+    r -= step;
+    if (!std::isfinite(r) || r < 0.0) return false;
+    if (std::abs(step) <= 1e-15 * std::max(r, 1e-300)) break;
+  }
+  const double residual = r * RadialFactor(k1, k2, r * r) - distorted;
+  if (!(std::abs(residual) <= 1e-12 * std::max(distorted, 1e-300)) || !(r < limit)) return false;
+  *radius = r;
+  return true;
+}
+
+bool Undistort(const RadialDistortion& d, const Vec2& distorted, Vec2* undistorted) {
+  const Vec2 delta = distorted - d.centre;
+  const double rho = delta.norm() / d.unit;
+  if (!std::isfinite(rho)) return false;
+  if (rho == 0.0) {
+    *undistorted = distorted;
+    return true;
+  }
+  double r = 0.0;
+  if (!UndistortRadius(rho, d.k1, d.k2, &r)) return false;
+  *undistorted = d.centre + delta * (r / rho);
+  return true;
+}
+
+void ToFocalNormalized(const RadialDistortion& d, double focal, double* k1, double* k2) {
+  const double ratio2 = (focal / d.unit) * (focal / d.unit);
+  *k1 = d.k1 * ratio2;
+  *k2 = d.k2 * ratio2 * ratio2;
+}
+
+RadialDistortion FromFocalNormalized(double k1, double k2, double focal, const Vec2& centre,
+                                     double unit) {
+  RadialDistortion d;
+  d.centre = centre;
+  d.unit = unit;
+  const double ratio2 = (unit / focal) * (unit / focal);
+  d.k1 = k1 * ratio2;
+  d.k2 = k2 * ratio2 * ratio2;
+  return d;
+}
+
+}  // namespace psfm
