@@ -218,6 +218,20 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     q.num_threads = options.num_threads;
     const SequentialInitializationSummary s =
         RunSequentialInitialization(q, tracks, &reconstruction->cameras, &reconstruction->points);
+    // The incremental initialization's sweeps cost O(p · F): 90 s at 300
+    // frames and 3·10⁵ observations, 37 min at 1000 frames (issue "Video-length
+    // sequences"). Beyond this many frames it is not a fallback but a hang.
+    constexpr int kMaxFallbackFrames = 400;
+    if (!s.IsSolutionUsable() && options.initialization == "auto" &&
+        tracks.num_frames() > kMaxFallbackFrames) {
+      take(s);
+      stage.message += "; the incremental initialization, whose cost grows with observations × "
+                       "frames, is not tried as a fallback on " +
+                       std::to_string(tracks.num_frames()) + " frames (more than " +
+                       std::to_string(kMaxFallbackFrames) +
+                       "): --init incremental forces it, or reconstruct the sequence in parts";
+      return stage;
+    }
     if (!s.IsSolutionUsable() && options.initialization == "auto") {
       // Chosen by auto, not by the user: the incremental initialization,
       // slower on a video but the route of every other input, gets its turn.

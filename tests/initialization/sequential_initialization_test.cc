@@ -162,6 +162,26 @@ TEST(SequentialInitialization, NamesTheFramesWhereTheSequenceIsDisconnected) {
   EXPECT_THAT(s.message, HasSubstr("share no track"));
 }
 
+TEST(Reconstruct, DoesNotFallBackToTheIncrementalInitializationOnALongSequence) {
+  // 420 frames in two rings that share no track: the sequential route fails
+  // at their seam, and auto does not start the O(p · F) incremental route on
+  // that many frames (it would take hours on 10 000); it says why and how.
+  const SyntheticScene a = VideoRing(210, 100, 20), b = VideoRing(210, 100, 20, 0.5, 2);
+  std::vector<Observation> obs(a.tracks.observations().begin(), a.tracks.observations().end());
+  for (Observation o : b.tracks.observations()) {
+    o.frame += a.tracks.num_frames();
+    o.track += a.tracks.num_tracks();
+    obs.push_back(o);
+  }
+  const Tracks both(420, a.tracks.num_tracks() + b.tracks.num_tracks(), std::move(obs));
+  Reconstruction result;
+  const ReconstructionSummary s = Reconstruct(ReconstructionOptions(), both, &result);
+  EXPECT_FALSE(s.success);
+  EXPECT_THAT(s.message, HasSubstr("share no track"));
+  EXPECT_THAT(s.message, HasSubstr("not tried as a fallback on 420 frames"));
+  EXPECT_THAT(s.message, HasSubstr("--init incremental"));
+}
+
 TEST(SequentialInitialization, NamesTheSegmentsWithoutParallax) {
   // A 240-frame ring whose frames 100-119 all see from frame 100's camera
   // (noise only between them): that leaf has no pair with parallax. The
