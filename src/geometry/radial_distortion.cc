@@ -47,17 +47,13 @@ bool UndistortRadius(double distorted, double k1, double k2, double* radius) {
     return false;
   }
   const double limit = MonotoneRadius(k1, k2);
-  double r = distorted;
+  // From inside the fold, where the map increases.
+  double r = std::min(distorted, 0.99 * limit);
   for (int iteration = 0; iteration < 50; ++iteration) {
     const double r2 = r * r;
     const double value = r * RadialFactor(k1, k2, r2) - distorted;
     const double slope = 1.0 + 3.0 * k1 * r2 + 5.0 * k2 * r2 * r2;
-    if (!(slope > 0.0)) {
-      // Past the fold: restart from just inside it, where the map increases.
-      if (!std::isfinite(limit) || r <= 0.99 * limit) return false;
-      r = 0.99 * limit;
-      continue;
-    }
+    if (!(slope > 0.0)) return false;
     const double step = value / slope;
     r -= step;
     if (!std::isfinite(r) || r < 0.0) return false;

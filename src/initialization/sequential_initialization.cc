@@ -179,7 +179,6 @@ SegmentResult ReconstructSegment(const SequentialInitializationOptions& options,
         &block->cameras, &block->points);
     r.ba_s += Seconds(t0);
     r.ba_iterations += b.iterations;
-    MeasureBlock(sub, block);
     for (const Warning& w : s.warnings) {
       if (w.code == "low_parallax") warnings->push_back(w);
     }
@@ -197,6 +196,8 @@ SegmentResult ReconstructSegment(const SequentialInitializationOptions& options,
   std::vector<Warning> warnings;
   std::string message;
   const Attempt second = attempt(options.segment_retry, &retry, &warnings, &message);
+  if (first != Attempt::kFailed) MeasureBlock(sub, &r.block);
+  if (second != Attempt::kFailed) MeasureBlock(sub, &retry);
   if (second != Attempt::kFailed &&
       (first == Attempt::kFailed || retry.MeanSquaredError() < r.block.MeanSquaredError())) {
     r.block = std::move(retry);

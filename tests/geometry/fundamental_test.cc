@@ -10,15 +10,20 @@
 namespace psfm {
 namespace {
 
+// The correspondences of frames 0 and 1 of a Bartoli scene (complete tracks).
+void FirstTwoViews(const SyntheticScene& scene, std::vector<Vec2>* x1, std::vector<Vec2>* x2) {
+  for (TrackIndex j = 0; j < scene.tracks.num_tracks(); ++j) {
+    x1->push_back(Vec2(scene.tracks.Find(0, j)->x, scene.tracks.Find(0, j)->y));
+    x2->push_back(Vec2(scene.tracks.Find(1, j)->x, scene.tracks.Find(1, j)->y));
+  }
+}
+
 TEST(Fundamental, NoiseFreeTwoViewsSatisfyTheEpipolarConstraint) {
   BartoliSceneOptions options;
   options.noise_px = 0;
   const SyntheticScene scene = MakeBartoliScene(options, 3);
   std::vector<Vec2> x1, x2;
-  for (TrackIndex j = 0; j < scene.tracks.num_tracks(); ++j) {
-    x1.push_back(Vec2(scene.tracks.Find(0, j)->x, scene.tracks.Find(0, j)->y));
-    x2.push_back(Vec2(scene.tracks.Find(1, j)->x, scene.tracks.Find(1, j)->y));
-  }
+  FirstTwoViews(scene, &x1, &x2);
   Result<Mat3> F = EstimateFundamental8Point(x1, x2);
   ASSERT_TRUE(F.ok()) << F.status().ToString();
   EXPECT_NEAR(F->norm(), 1.0, 1e-12);
@@ -60,10 +65,7 @@ TEST(Fundamental, SampsonRefinementReachesTheNoiseFromAPerturbedStart) {
   options.noise_px = 0.5;
   const SyntheticScene scene = MakeBartoliScene(options, 3);
   std::vector<Vec2> x1, x2;
-  for (TrackIndex j = 0; j < scene.tracks.num_tracks(); ++j) {
-    x1.push_back(Vec2(scene.tracks.Find(0, j)->x, scene.tracks.Find(0, j)->y));
-    x2.push_back(Vec2(scene.tracks.Find(1, j)->x, scene.tracks.Find(1, j)->y));
-  }
+  FirstTwoViews(scene, &x1, &x2);
   const Mat3 truth = FundamentalFromCameras(scene.cameras[0], scene.cameras[1]);
   // A rank-3 start 1 % off in every entry: the result is rank 2, unit norm,
   // and fits as well as the true F (Sampson's median is 0.67 σ).

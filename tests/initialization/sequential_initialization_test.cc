@@ -28,6 +28,19 @@ SyntheticScene VideoRing(int frames, int per_frame, double length, double noise_
   return MakeRingScene(options, seed);
 }
 
+// Two video rings of `frames` frames each, one after the other, sharing no
+// track: the sequence is disconnected at frame `frames`.
+Tracks TwoRingsSharingNoTrack(int frames) {
+  const SyntheticScene a = VideoRing(frames, 100, 20), b = VideoRing(frames, 100, 20, 0.5, 2);
+  std::vector<Observation> obs(a.tracks.observations().begin(), a.tracks.observations().end());
+  for (Observation o : b.tracks.observations()) {
+    o.frame += a.tracks.num_frames();
+    o.track += a.tracks.num_tracks();
+    obs.push_back(o);
+  }
+  return Tracks(2 * frames, a.tracks.num_tracks() + b.tracks.num_tracks(), std::move(obs));
+}
+
 // The optimum: bundle adjustment from the true cameras and points.
 double Optimum(const SyntheticScene& scene) {
   Cameras cameras = scene.cameras;
@@ -146,14 +159,7 @@ TEST(SequentialInitialization, TheSameForAnyNumberOfThreads) {
 TEST(SequentialInitialization, NamesTheFramesWhereTheSequenceIsDisconnected) {
   // Two rings one after the other, sharing no track: the merge of the blocks
   // on either side of frame 120 has nothing to register with.
-  const SyntheticScene a = VideoRing(120, 100, 20), b = VideoRing(120, 100, 20, 0.5, 2);
-  std::vector<Observation> obs(a.tracks.observations().begin(), a.tracks.observations().end());
-  for (Observation o : b.tracks.observations()) {
-    o.frame += a.tracks.num_frames();
-    o.track += a.tracks.num_tracks();
-    obs.push_back(o);
-  }
-  const Tracks both(240, a.tracks.num_tracks() + b.tracks.num_tracks(), std::move(obs));
+  const Tracks both = TwoRingsSharingNoTrack(120);
   Cameras cameras;
   Points4 points;
   const SequentialInitializationSummary s =
@@ -166,14 +172,7 @@ TEST(Reconstruct, DoesNotFallBackToTheIncrementalInitializationOnALongSequence) 
   // 420 frames in two rings that share no track: the sequential route fails
   // at their seam, and auto does not start the O(p · F) incremental route on
   // that many frames (it would take hours on 10 000); it says why and how.
-  const SyntheticScene a = VideoRing(210, 100, 20), b = VideoRing(210, 100, 20, 0.5, 2);
-  std::vector<Observation> obs(a.tracks.observations().begin(), a.tracks.observations().end());
-  for (Observation o : b.tracks.observations()) {
-    o.frame += a.tracks.num_frames();
-    o.track += a.tracks.num_tracks();
-    obs.push_back(o);
-  }
-  const Tracks both(420, a.tracks.num_tracks() + b.tracks.num_tracks(), std::move(obs));
+  const Tracks both = TwoRingsSharingNoTrack(210);
   Reconstruction result;
   const ReconstructionSummary s = Reconstruct(ReconstructionOptions(), both, &result);
   EXPECT_FALSE(s.success);
