@@ -17,6 +17,8 @@ if(PSFM_BUILD_FUZZERS)
     list(APPEND psfm_reader_sources ${PROJECT_SOURCE_DIR}/src/io/${f}.cc)
   endforeach()
   file(GLOB psfm_core_sources ${PROJECT_SOURCE_DIR}/src/core/*.cc)
+  # The BAL reader undistorts with the file's starting lens.
+  list(APPEND psfm_core_sources ${PROJECT_SOURCE_DIR}/src/geometry/radial_distortion.cc)
   set(psfm_fuzz_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer -g)
   add_library(psfm_fuzz_readers STATIC ${psfm_reader_sources} ${psfm_core_sources})
