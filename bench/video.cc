@@ -10,6 +10,13 @@
 //               [--threads T] [--init NAME] [--no-truth-optimum] [--seed S] [--trace]
 //               [--open] [--segment-frames N] [--segment-iterations N]
 //               [--merge-iterations N] [--final-iterations N] [--point-iterations N]
+//               [--visibility wedge|lifetime]
+//
+// --visibility (psfm::RingVisibility): wedge (the default, the scene the
+// issue's table was measured on) orders the tracks by azimuth, so that a frame
+// sees a wedge of the ball that narrows as the ring grows (1.9 px across at
+// 10 000 frames); lifetime puts the points anywhere in the ball, each tracked
+// for about L frames, as a video's tracker does. The bench prints the spread.
 //
 // --open keeps the first half of the frames: an open sequence of the same
 // geometry, without the loop (tracks seen once there are dropped).
@@ -26,6 +33,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
@@ -35,6 +43,25 @@
 using psfm_bench::PeakResidentMiB;
 using psfm_bench::Since;
 
+// The 5–95 % range of a frame's observations along one image axis, the median
+// over frames: how far from a line (a plane through the centre) a frame's
+// points are.
+double FrameSpread(const psfm::Tracks& tracks, int axis) {
+  std::vector<double> spreads;
+  for (psfm::FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    std::vector<double> values;
+    for (const psfm::Observation& o : tracks.frame_observations(f)) {
+      values.push_back(axis == 0 ? o.x : o.y);
+    }
+    if (values.size() < 2) continue;
+    std::sort(values.begin(), values.end());
+    spreads.push_back(values[values.size() * 19 / 20] - values[values.size() / 20]);
+  }
+  if (spreads.empty()) return NAN;
+  std::nth_element(spreads.begin(), spreads.begin() + spreads.size() / 2, spreads.end());
+  return spreads[spreads.size() / 2];
+}
+
 int main(int argc, char** argv) {
   int frames = 100, per_frame = 1000, threads = 1;
   double track_length = 20, noise = 0.5;
@@ -42,6 +69,7 @@ int main(int argc, char** argv) {
   bool truth_optimum = true, trace = false, open = false;
   std::string gauge;
   std::string init;
+  std::string visibility = "wedge";
   int segment_frames = -1, segment_iterations = -1, merge_iterations = -1, point_iterations = -1;
   int final_iterations = -1;
   for (int i = 1; i < argc; ++i) {
@@ -63,6 +91,7 @@ int main(int argc, char** argv) {
     else if (a == "--no-truth-optimum") truth_optimum = false;
     else if (a == "--trace") trace = true;
     else if (a == "--open") open = true;
+    else if (a == "--visibility") visibility = value();
     else if (a == "--gauge") gauge = value();
     else if (a == "--segment-frames") segment_frames = std::atoi(value());
     else if (a == "--segment-iterations") segment_iterations = std::atoi(value());
@@ -79,6 +108,12 @@ int main(int argc, char** argv) {
   ring.num_tracks = static_cast<int>(std::lround(frames * per_frame / track_length));
   ring.visible_fraction = static_cast<double>(per_frame) / ring.num_tracks;
   ring.noise_px = noise;
+  if (visibility == "lifetime") {
+    ring.visibility = psfm::RingVisibility::kTrackerLifetime;
+  } else if (visibility != "wedge") {
+    std::fprintf(stderr, "--visibility is wedge or lifetime, not %s\n", visibility.c_str());
+    return 2;
+  }
   std::string why;
   if (!ring.Check(&why)) {
     std::fprintf(stderr, "ring scene: %s\n", why.c_str());
@@ -149,6 +184,8 @@ int main(int argc, char** argv) {
   const double peak_mib = PeakResidentMiB();
 
   std::printf("route: %s\n", summary.route.c_str());
+  std::printf("a frame's points span %.1f px in x and %.1f px in y (5-95 %% range, median frame)\n",
+              FrameSpread(tracks, 0), FrameSpread(tracks, 1));
   for (const psfm::StageSummary& s : summary.stages) {
     std::printf("stage %s (%s): %d iterations, %.2f s (%.2f us/obs), %.5f px%s%s\n",
                 s.name.c_str(), s.method.c_str(), s.iterations, s.time_s, 1e6 * s.time_s / p,

@@ -93,12 +93,17 @@ SyntheticScene MakeRingScene(const RingSceneOptions& options, std::uint64_t seed
   scene.image_width = scene.image_height = options.image_size;
   scene.noise_px = options.noise_px;
 
-  // Uniform in the ball, then turned about z so that track j's azimuth lies in
-  // [j, j + 1) · 2π / N: the rotation keeps the distribution uniform (azimuth is
-  // independent of radius and height) and orders the tracks around the ring.
+  // Uniform in the ball; for the wedge, turned about z so that track j's
+  // azimuth lies in [j, j + 1) · 2π / N: the rotation keeps the distribution
+  // uniform (azimuth is independent of radius and height) and orders the
+  // tracks around the ring.
   scene.points.resize(3, N);
   for (TrackIndex j = 0; j < N; ++j) {
     const Vec3 X = geometry.InBall(options.ball_radius);
+    if (options.visibility == RingVisibility::kTrackerLifetime) {
+      scene.points.col(j) = X;
+      continue;
+    }
     const double rho = std::hypot(X.x(), X.y());
     const double azimuth = two_pi * (j + geometry.Uniform()) / N;
     scene.points.col(j) = Vec3(rho * std::cos(azimuth), rho * std::sin(azimuth), X.z());

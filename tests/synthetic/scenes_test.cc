@@ -264,6 +264,42 @@ TEST(RingScene, FramesFaceTheTracksTheySee) {
   }
 }
 
+// The 5–95 % range of a frame's noise-free x coordinates, the widest over frames.
+double WidestFrameSpreadX(const Tracks& tracks) {
+  double widest = 0;
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    std::vector<double> xs;
+    for (const Observation& o : tracks.frame_observations(f)) xs.push_back(o.x);
+    std::sort(xs.begin(), xs.end());
+    widest = std::max(widest, xs[xs.size() * 19 / 20] - xs[xs.size() / 20]);
+  }
+  return widest;
+}
+
+TEST(RingScene, ATrackerLifetimeSpreadsAFramesPointsOverTheBallWhereTheWedgeNarrows) {
+  // 2000 frames, 100 tracks a frame, each seen in 20: the wedge is 3.6° wide,
+  // so every frame's points lie within a few pixels of a vertical line; with a
+  // tracker's lifetime they cover the ball's image, and the tracks still live
+  // in the same 20 or so consecutive frames.
+  RingSceneOptions options;
+  options.num_frames = 2000;
+  options.num_tracks = 2000 * 100 / 20;
+  options.visible_fraction = 100.0 / options.num_tracks;
+  options.noise_px = 0;
+  const SyntheticScene wedge = MakeRingScene(options, 16);
+  options.visibility = RingVisibility::kTrackerLifetime;
+  const SyntheticScene lifetime = MakeRingScene(options, 16);
+  EXPECT_LT(WidestFrameSpreadX(wedge.tracks), 20);
+  EXPECT_GT(WidestFrameSpreadX(lifetime.tracks), 200);
+  // The same sliding windows: only where the points are differs.
+  ASSERT_EQ(lifetime.tracks.num_observations(), wedge.tracks.num_observations());
+  for (std::int64_t k = 0; k < wedge.tracks.num_observations(); ++k) {
+    ASSERT_EQ(lifetime.tracks.observation(k).frame, wedge.tracks.observation(k).frame);
+    ASSERT_EQ(lifetime.tracks.observation(k).track, wedge.tracks.observation(k).track);
+  }
+  EXPECT_NEAR(MaxDeviation(lifetime.tracks, lifetime.cameras, lifetime.points), 0, 1e-6);
+}
+
 TEST(RingScene, OutliersAreExactlyTheRequestedFractionAndDistance) {
   RingSceneOptions options;
   options.outlier_fraction = 0.05;

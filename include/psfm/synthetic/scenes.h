@@ -71,13 +71,29 @@ struct BartoliSceneOptions {
 };
 SyntheticScene MakeBartoliScene(const BartoliSceneOptions& options, std::uint64_t seed);
 
-// A ring of cameras around a ball of points, with missing data: the tracks are
-// ordered by azimuth around the ring's axis, and frame f sees the window of
-// W = round(visible_fraction · num_tracks) consecutive tracks (cyclically)
-// starting at floor(f · num_tracks / num_frames), from a camera at the
-// azimuth of the window's centre. Check() guarantees every frame sees >= 8
+// A ring of cameras around a ball of points, with missing data: frame f sees
+// the window of W = round(visible_fraction · num_tracks) consecutive tracks
+// (cyclically) starting at floor(f · num_tracks / num_frames), from a camera
+// at the azimuth of the window's centre, so that each track is seen in about
+// num_frames · visible_fraction consecutive frames. Where the tracks' points
+// lie is the visibility below. Check() guarantees every frame sees >= 8
 // tracks and every track is seen in >= 2 frames. Generation is
 // O(observations + frames + tracks).
+enum class RingVisibility {
+  // The tracks are ordered by azimuth around the ring's axis: a frame sees the
+  // wedge of the ball at its own azimuth, W / num_tracks · 360° wide. A ring
+  // of many frames with short tracks makes the wedge a sliver: with 1000
+  // tracks a frame, each seen in 20 frames, a frame's points span 179 px
+  // across the image at 100 frames, 19 px at 1000 and 1.9 px at 10 000 (5–95 %
+  // range, 800 px focal length): nearly a plane through the camera centres.
+  kAzimuthWedge,
+  // The points lie anywhere in the ball, in no order: a frame sees W of them
+  // across the whole ball, and a track ends because the tracker loses it, not
+  // because it leaves the view, as in a video. A frame's points span about
+  // 295 px in x and 300 px in y at any length.
+  kTrackerLifetime,
+};
+
 struct RingSceneOptions {
   int num_frames = 50;
   int num_tracks = 1000;
@@ -99,6 +115,7 @@ struct RingSceneOptions {
   // Camera centres are at a random elevation within ± this of the ring's plane
   // (all on the sphere of radius ring_radius), so that they are not coplanar.
   double elevation_jitter_deg = 10;
+  RingVisibility visibility = RingVisibility::kAzimuthWedge;
   bool Check(std::string* why) const;
 
   // The window size W and the first track of frame f's window.
