@@ -12,11 +12,12 @@
 //               [--merge-iterations N] [--final-iterations N] [--point-iterations N]
 //               [--visibility wedge|lifetime]
 //
-// --visibility (psfm::RingVisibility): wedge (the default, the scene the
-// issue's table was measured on) orders the tracks by azimuth, so that a frame
-// sees a wedge of the ball that narrows as the ring grows (1.9 px across at
-// 10 000 frames); lifetime puts the points anywhere in the ball, each tracked
-// for about L frames, as a video's tracker does. The bench prints the spread.
+// --visibility (psfm::RingVisibility): lifetime (the default) puts the points
+// anywhere in the ball, each tracked for about L frames, as a video's tracker
+// does; wedge (the scene issue "Video-length sequences" was measured on)
+// orders the tracks by azimuth, so that a frame sees a wedge of the ball that
+// narrows as the ring grows: 1.9 px across at 10 000 frames, a degenerate
+// scene (docs/sequences.md). The bench prints the spread.
 //
 // --open keeps the first half of the frames: an open sequence of the same
 // geometry, without the loop (tracks seen once there are dropped).
@@ -69,7 +70,7 @@ int main(int argc, char** argv) {
   bool truth_optimum = true, trace = false, open = false;
   std::string gauge;
   std::string init;
-  std::string visibility = "wedge";
+  std::string visibility = "lifetime";
   int segment_frames = -1, segment_iterations = -1, merge_iterations = -1, point_iterations = -1;
   int final_iterations = -1;
   for (int i = 1; i < argc; ++i) {
