@@ -154,6 +154,25 @@ bool ParseIterativePreconditioner(const std::string& name, IterativePrecondition
   return false;
 }
 
+const char* ToString(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::kNone: return "none";
+    case DistortionModel::kShared: return "shared";
+    case DistortionModel::kPerFrame: return "per-frame";
+  }
+  return "unknown";
+}
+
+bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
+  for (DistortionModel m : {DistortionModel::kNone, DistortionModel::kShared, DistortionModel::kPerFrame}) {
+    if (name == ToString(m)) {
+      *model = m;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool BundleAdjustmentOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = "BundleAdjustmentOptions: " + m;
@@ -197,6 +216,12 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
     case RobustLoss::kHuber:
     case RobustLoss::kCauchy: break;
     default: return fail("unknown robust loss");
+  }
+  switch (distortion) {
+    case DistortionModel::kNone:
+    case DistortionModel::kShared:
+    case DistortionModel::kPerFrame: break;
+    default: return fail("unknown distortion model");
   }
   if (num_threads < 1) return fail("num_threads must be >= 1");
   if (!(std::isfinite(loss_scale_px) && loss_scale_px > 0)) {
@@ -288,6 +313,23 @@ struct State {
   Points4 P;                     // unit points (adjusted columns)
   std::vector<double> scale;     // per frame: normalized = scale · pixels + t
   std::vector<Term> terms;
+  // With lenses: per frame the lens's centre and 1 / unit² in normalized
+  // coordinates, and which block of k (k1, k2) it uses; empty without.
+  std::vector<Vec2> lens_centre;
+  std::vector<double> lens_inverse_unit2;
+  std::vector<int> lens_block;
+  std::vector<std::array<double, 2>> k;
+
+  // The projection (x, y) of frame f distorted by its lens, in place.
+  void Distort(FrameIndex f, double* x, double* y) const {
+    if (lens_block.empty()) return;
+    const std::array<double, 2>& kf = k[lens_block[f]];
+    const double dx = *x - lens_centre[f].x(), dy = *y - lens_centre[f].y();
+    const double rho2 = (dx * dx + dy * dy) * lens_inverse_unit2[f];
+    const double factor = 1.0 + rho2 * (kf[0] + kf[1] * rho2);
+    *x = lens_centre[f].x() + dx * factor;
+    *y = lens_centre[f].y() + dy * factor;
+  }
 
   // Normalized cost, mean and max over the adjusted observations, in pixels;
   // an observation projecting to infinity makes all three infinite (as
@@ -301,8 +343,10 @@ struct State {
       const double u = c(0) * p[0] + c(1) * p[1] + c(2) * p[2] + c(3) * p[3];
       const double v = c(4) * p[0] + c(5) * p[1] + c(6) * p[2] + c(7) * p[3];
       const double w = c(8) * p[0] + c(9) * p[1] + c(10) * p[2] + c(11) * p[3];
-      const double dx = (u / w - t.x) / scale[t.frame];
-      const double dy = (v / w - t.y) / scale[t.frame];
+      double x = u / w, y = v / w;
+      Distort(t.frame, &x, &y);
+      const double dx = (x - t.x) / scale[t.frame];
+      const double dy = (y - t.y) / scale[t.frame];
       const double e2 = dx * dx + dy * dy;
       if (!std::isfinite(e2)) {
         invalid = true;
@@ -525,6 +569,14 @@ Termination FromCeres(ceres::TerminationType type) {
 BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
                                             const Tracks& tracks, Cameras* cameras,
                                             Points4* points) {
+  return RunBundleAdjustment(options, tracks, cameras, points, nullptr);
+}
+
+BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
+                                            const Tracks& tracks, Cameras* cameras,
+                                            Points4* points,
+                                            std::vector<RadialDistortion>* lenses) {
+  if (lenses != nullptr && lenses->empty()) lenses = nullptr;
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
@@ -538,6 +590,12 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   for (FrameIndex f : options.reference_frames) {
     PSFM_CHECK_MSG(f < F, "reference frame " << f << " of " << F << " frames");
   }
+  if (lenses != nullptr) {
+    PSFM_CHECK_MSG(static_cast<int>(lenses->size()) == F,
+                   lenses->size() << " lenses for " << F << " frames");
+  }
+  const std::vector<RadialDistortion> no_lenses;
+  const std::vector<RadialDistortion>& lenses_in = lenses != nullptr ? *lenses : no_lenses;
   const auto start = std::chrono::steady_clock::now();
   BundleAdjustmentSummary summary;
   summary.gauge = options.gauge;
@@ -556,7 +614,16 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     }
   }
 
-  summary.initial_stats = ReprojectionStats(tracks, *cameras, *points);
+  for (FrameIndex f = 0; f < static_cast<int>(lenses_in.size()); ++f) {
+    const RadialDistortion& lens = lenses_in[f];
+    if (!lens.centre.allFinite() || !std::isfinite(lens.k1) || !std::isfinite(lens.k2) ||
+        !(lens.unit > 0.0 && std::isfinite(lens.unit))) {
+      return fail("the lens of frame " + std::to_string(tracks.frame_info(f).label) +
+                  " is not finite (or its unit is not > 0)");
+    }
+  }
+
+  summary.initial_stats = ReprojectionStats(tracks, *cameras, *points, lenses_in);
   summary.initial_normalized_cost_px = summary.initial_stats.normalized_cost_px;
 
   const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
@@ -608,6 +675,30 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     const Vec2 p = normalization.NormalizePoint(o.frame, Vec2(o.x, o.y));
     state.terms.push_back({o.frame, o.track, p.x(), p.y()});
     ++frame_terms[o.frame];
+  }
+  if (lenses != nullptr) {
+    // The lenses in each frame's normalized coordinates, and their blocks of
+    // (k1, k2): one per frame, or one for all (kShared, from the first frame
+    // with adjusted observations).
+    state.lens_centre.resize(F);
+    state.lens_inverse_unit2.resize(F);
+    state.lens_block.assign(F, 0);
+    for (FrameIndex f = 0; f < F; ++f) {
+      const RadialDistortion& lens = lenses_in[f];
+      state.lens_centre[f] = normalization.NormalizePoint(f, lens.centre);
+      const double unit = lens.unit * state.scale[f];
+      state.lens_inverse_unit2[f] = 1.0 / (unit * unit);
+    }
+    if (options.distortion == DistortionModel::kShared) {
+      FrameIndex first = 0;
+      while (first + 1 < F && frame_terms[first] == 0) ++first;
+      state.k.push_back({lenses_in[first].k1, lenses_in[first].k2});
+    } else {
+      for (FrameIndex f = 0; f < F; ++f) {
+        state.lens_block[f] = f;
+        state.k.push_back({lenses_in[f].k1, lenses_in[f].k2});
+      }
+    }
   }
   for (char a : adjusted) summary.num_adjusted_tracks += a;
   summary.num_adjusted_observations = static_cast<std::int64_t>(state.terms.size());
@@ -786,7 +877,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   const bool affine = options.gauge == Gauge::kOrtho && options.ortho_chart == OrthoChart::kAffine;
   const bool own_loop = solver == BundleLinearSolver::kIterativeSchur &&
                         options.iterative_preconditioner == IterativePreconditioner::kGaugeCoarse &&
-                        (options.gauge != Gauge::kOrtho || affine);
+                        (options.gauge != Gauge::kOrtho || affine) && lenses == nullptr;
   summary.preconditioner_used =
       solver != BundleLinearSolver::kIterativeSchur ? ""
       : own_loop ? ToString(IterativePreconditioner::kGaugeCoarse)
@@ -864,6 +955,22 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   if (!own_loop) {
     for (const Term& t : state.terms) {
       ceres::CostFunction* cost = nullptr;
+      if (lenses != nullptr) {
+        const Vec2& c = state.lens_centre[t.frame];
+        const double unit = 1.0 / std::sqrt(state.lens_inverse_unit2[t.frame]);
+        const double scale = state.scale[t.frame];
+        if (!charted(t.frame)) {
+          cost = new DistortedReprojectionError<12>(t.x, t.y, scale, c, unit, nullptr);
+        } else if (charts[t.frame].tangent_size == 7) {
+          cost = new DistortedReprojectionError<7>(t.x, t.y, scale, c, unit, &charts[t.frame]);
+        } else {
+          cost = new DistortedReprojectionError<11>(t.x, t.y, scale, c, unit, &charts[t.frame]);
+        }
+        problem.AddResidualBlock(cost, loss.get(), camera_block(t.frame),
+                                 state.P.col(t.track).data(),
+                                 state.k[state.lens_block[t.frame]].data());
+        continue;
+      }
       if (!charted(t.frame)) {
         cost = new ProjectiveReprojectionError(t.x, t.y, state.scale[t.frame]);
       } else if (charts[t.frame].tangent_size == 7) {
@@ -920,6 +1027,11 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     for (FrameIndex f = 0; f < F; ++f) {
       if (frame_terms[f] > 0) ordering->AddElementToGroup(camera_block(f), 1);
     }
+    for (std::array<double, 2>& k : state.k) {
+      if (!problem.HasParameterBlock(k.data())) continue;
+      ordering->AddElementToGroup(k.data(), 1);
+      if (options.distortion == DistortionModel::kNone) problem.SetParameterBlockConstant(k.data());
+    }
   }
 
   // Record 0.
@@ -952,6 +1064,11 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       const double* block = camera_block(f);
       if (!problem.IsParameterBlockConstant(block)) parameters += problem.ParameterBlockTangentSize(block);
     }
+    for (const std::array<double, 2>& k : state.k) {
+      if (problem.HasParameterBlock(k.data()) && !problem.IsParameterBlockConstant(k.data())) {
+        parameters += 2;
+      }
+    }
     summary.num_residuals = problem.NumResiduals();
   }
   summary.num_parameters = parameters;
@@ -964,6 +1081,10 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       Mat34 M = FromRows(state.m[f]);
       if (conditioned) M = M * T;
       (*cameras)[f] = normalization.DenormalizeCamera(f, M);
+      if (lenses != nullptr) {
+        (*lenses)[f].k1 = state.k[state.lens_block[f]][0];
+        (*lenses)[f].k2 = state.k[state.lens_block[f]][1];
+      }
     }
     const Mat4 T_inverse = conditioned ? Mat4(T.fullPivLu().inverse()) : Mat4::Identity();
     for (TrackIndex t = 0; t < N; ++t) {
@@ -1131,7 +1252,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   if (!std::isfinite(final_record.normalized_cost_px)) state.Errors(&final_record);
 
   write_back();
-  summary.final_stats = ReprojectionStats(tracks, *cameras, *points);
+  summary.final_stats = ReprojectionStats(tracks, *cameras, *points, lenses_in);
   summary.final_normalized_cost_px = summary.final_stats.normalized_cost_px;
   summary.time_s = Seconds(start);
   return summary;

@@ -5,6 +5,7 @@
 
 #include "psfm/core/check.h"
 #include "psfm/geometry/camera.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/geometry/resection.h"
 
 namespace psfm {
@@ -17,6 +18,14 @@ Vec2 ReprojectionResidual(const Observation& observation, const Mat34& M, const 
 
 std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
                                        const Points4& points) {
+  return ReprojectionErrors(tracks, cameras, points, {});
+}
+
+std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
+                                       const Points4& points,
+                                       const std::vector<RadialDistortion>& lenses) {
+  PSFM_CHECK_MSG(lenses.empty() || static_cast<int>(lenses.size()) == tracks.num_frames(),
+                 lenses.size() << " lenses for " << tracks.num_frames() << " frames");
   PSFM_CHECK_MSG(static_cast<int>(cameras.size()) == tracks.num_frames(),
                  cameras.size() << " cameras for " << tracks.num_frames() << " frames");
   PSFM_CHECK_MSG(points.cols() == tracks.num_tracks(),
@@ -24,7 +33,13 @@ std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& came
   std::vector<double> errors;
   errors.reserve(static_cast<std::size_t>(tracks.num_observations()));
   for (const Observation& o : tracks.observations()) {
-    const Vec2 r = ReprojectionResidual(o, cameras[o.frame], points.col(o.track));
+    Vec2 r;
+    if (lenses.empty()) {
+      r = ReprojectionResidual(o, cameras[o.frame], points.col(o.track));
+    } else {
+      r = Distort(lenses[o.frame], Project(cameras[o.frame], Vec4(points.col(o.track)))) -
+          Vec2(o.x, o.y);
+    }
     const double e = r.norm();
     errors.push_back(std::isfinite(e) ? e : std::numeric_limits<double>::infinity());
   }
@@ -73,6 +88,11 @@ ErrorStats ComputeStats(const std::vector<double>& errors) {
 
 ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points) {
   return ComputeStats(ReprojectionErrors(tracks, cameras, points));
+}
+
+ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points,
+                             const std::vector<RadialDistortion>& lenses) {
+  return ComputeStats(ReprojectionErrors(tracks, cameras, points, lenses));
 }
 
 Result<ErrorStats> ResectedReprojectionStats(const Tracks& tracks, const Points4& points) {

@@ -1,6 +1,9 @@
 #include "psfm/geometry/radial_distortion.h"
 
+#include "psfm/core/check.h"
+
 #include <algorithm>
+#include <string>
 
 namespace psfm {
 
@@ -94,6 +97,64 @@ RadialDistortion FromFocalNormalized(double k1, double k2, double focal, const V
   d.k1 = k1 * ratio2;
   d.k2 = k2 * ratio2 * ratio2;
   return d;
+}
+
+Result<Tracks> UndistortTracks(const Tracks& tracks, const std::vector<RadialDistortion>& lenses) {
+  if (lenses.empty()) return tracks;
+  PSFM_CHECK_MSG(static_cast<int>(lenses.size()) == tracks.num_frames(),
+                 lenses.size() << " lenses for " << tracks.num_frames() << " frames");
+  std::vector<Observation> observations(tracks.observations().begin(), tracks.observations().end());
+  for (Observation& o : observations) {
+    const RadialDistortion& lens = lenses[o.frame];
+    if (lens.IsIdentity()) continue;
+    Vec2 x;
+    if (!Undistort(lens, Vec2(o.x, o.y), &x)) {
+      return Status::InvalidInput(
+          "the observation of track " + std::to_string(tracks.track_label(o.track)) +
+          " in frame " + std::to_string(tracks.frame_info(o.frame).label) +
+          " lies beyond the fold of its lens (k1 " + std::to_string(lens.k1) + ", k2 " +
+          std::to_string(lens.k2) + "): the distortion has no inverse there");
+    }
+    o.x = x.x();
+    o.y = x.y();
+  }
+  Tracks undistorted(tracks.num_frames(), tracks.num_tracks(), std::move(observations));
+  undistorted.set_frame_infos(tracks.frame_infos());
+  undistorted.set_track_labels(tracks.track_labels());
+  return undistorted;
+}
+
+bool HasLens(const Tracks& tracks) {
+  for (const FrameInfo& info : tracks.frame_infos()) {
+    if (info.lens) return true;
+  }
+  return false;
+}
+
+std::vector<RadialDistortion> StartingLenses(const Tracks& tracks) {
+  // Frames of unknown size: the box around every observation stands in for
+  // the image.
+  Vec2 low = Vec2::Constant(std::numeric_limits<double>::infinity()), high = -low;
+  for (const Observation& o : tracks.observations()) {
+    low = low.cwiseMin(Vec2(o.x, o.y));
+    high = high.cwiseMax(Vec2(o.x, o.y));
+  }
+  if (!low.allFinite()) low = high = Vec2::Zero();
+  std::vector<RadialDistortion> lenses(static_cast<std::size_t>(tracks.num_frames()));
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    const FrameInfo& info = tracks.frame_info(f);
+    RadialDistortion& lens = lenses[f];
+    if (info.lens) {
+      lens = *info.lens;
+    } else if (info.width > 0 && info.height > 0) {
+      lens.centre = Vec2(0.5 * (info.width - 1), 0.5 * (info.height - 1));
+      lens.unit = 0.5 * std::hypot(info.width, info.height);
+    } else {
+      lens.centre = 0.5 * (low + high);
+      lens.unit = std::max(1.0, 0.5 * (high - low).norm());
+    }
+  }
+  return lenses;
 }
 
 }  // namespace psfm

@@ -13,7 +13,7 @@ RawTracks Raw(std::vector<RawObservation> obs, int frames = 3) {
   RawTracks raw;
   raw.source = "tracks.txt";
   raw.format = "test";
-  for (int f = 0; f < frames; ++f) raw.frames.push_back({f, "", 0, 0});
+  for (int f = 0; f < frames; ++f) raw.frames.push_back({f, "", 0, 0, std::nullopt});
   raw.observations = std::move(obs);
   return raw;
 }

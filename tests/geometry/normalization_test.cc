@@ -130,7 +130,7 @@ TEST(HartleyNormalization, NormalizesEveryFrame) {
 TEST(HartleyNormalization, CarriesLabelsAndFrameInfos) {
   Tracks tracks = ThreeFrames();
   std::vector<FrameInfo> infos(3);
-  for (int f = 0; f < 3; ++f) infos[f] = {100 + f, "img" + std::to_string(f), 640, 480};
+  for (int f = 0; f < 3; ++f) infos[f] = {100 + f, "img" + std::to_string(f), 640, 480, std::nullopt};
   tracks.set_frame_infos(infos);
   std::vector<std::int64_t> labels(20);
   for (int j = 0; j < 20; ++j) labels[j] = 1000 + 3 * j;

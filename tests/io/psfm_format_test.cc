@@ -58,10 +58,10 @@ void ExpectSameTracks(const Tracks& a, const Tracks& b) {
 Tracks AwkwardTracks() {
   RawTracks raw;
   raw.source = "awkward";
-  raw.frames = {{17, "left/img 0017.png", 1280, 720},
-                {-3, "  leading and trailing  ", 0, 0},
-                {4000000000000LL, "100% tab\there\nnewline#", 640, 480},
-                {8, "", 0, 0}};
+  raw.frames = {{17, "left/img 0017.png", 1280, 720, std::nullopt},
+                {-3, "  leading and trailing  ", 0, 0, std::nullopt},
+                {4000000000000LL, "100% tab\there\nnewline#", 640, 480, std::nullopt},
+                {8, "", 0, 0, std::nullopt}};
   const double values[] = {0.1, 1.0 / 3.0, -0.0, 5e-324, 1e300, 123456.789, -2.5e-7, 639.5};
   int v = 0;
   for (std::int64_t track : {-9000000000000000000LL, 5LL, 42LL, 43LL}) {

@@ -260,7 +260,7 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
 
   int frame = 0;
   while (sequence->Next(&grey)) {
-    frames.push_back(FrameInfo{frame, sequence->frame_name(frame), grey.cols, grey.rows});
+    frames.push_back(FrameInfo{frame, sequence->frame_name(frame), grey.cols, grey.rows, std::nullopt});
     cv::buildOpticalFlowPyramid(grey, pyramid, window, options.pyramid_levels);
     if (refine) {
       std::swap(previous_image, image);

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "psfm/core/iteration.h"
+#include "psfm/core/lens.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 #include "psfm/eval/reprojection.h"
@@ -117,6 +118,20 @@ bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
 // ρ(s) of `loss` with scale a (px), s = ‖r‖² in px².
 double RobustLossRho(RobustLoss loss, double a, double s);
 
+// Which lens parameters bundle adjustment estimates when it is given lenses
+// (RunBundleAdjustment's `lenses`, core/lens.h):
+//   kNone      none: the lenses are held as given;
+//   kShared    one (k1, k2) for every frame, started from the first adjusted
+//              frame's (one lens, one zoom);
+//   kPerFrame  one (k1, k2) per frame.
+// The distortion acts after the projection, on the image, so it does not
+// touch the 15-dimensional projective gauge: every gauge carries over with
+// the lens blocks beside the cameras (docs/distortion.md).
+enum class DistortionModel { kNone, kShared, kPerFrame };
+// "none", "shared", "per-frame".
+const char* ToString(DistortionModel model);
+bool ParseDistortionModel(const std::string& name, DistortionModel* model);
+
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;
   OrthoChart ortho_chart = OrthoChart::kAffine;
@@ -191,6 +206,10 @@ struct BundleAdjustmentOptions {
   // conditioned (points near the plane at infinity). kOrtho chooses its own
   // frame, and returns in it.
   bool condition_projective_frame = true;
+
+  // With lenses given to RunBundleAdjustment: which of their parameters move.
+  // Ignored without lenses.
+  DistortionModel distortion = DistortionModel::kNone;
 
   // Evaluate the normalized cost, mean and max error in pixels after every
   // iteration (O(observations) each); off: only the first and last records
@@ -278,5 +297,18 @@ struct BundleAdjustmentSummary {
 BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
                                             const Tracks& tracks, Cameras* cameras,
                                             Points4* points);
+
+// The same for lenses with radial distortion: frame f's projections are
+// distorted by (*lenses)[f] before they are compared with the observations,
+// which are as the lens saw them, so that residuals, costs and statistics are
+// in observed pixels. lenses: one per frame, holding the start and receiving
+// k1, k2 as options.distortion estimated them (centre and unit stay). The lens
+// parameters are Ceres blocks beside the cameras: with lenses, psfm's own loop
+// (kGaugeCoarse) gives way to Ceres' iterative Schur with Jacobi. A null or
+// empty `lenses` is the pinhole call above.
+BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
+                                            const Tracks& tracks, Cameras* cameras,
+                                            Points4* points,
+                                            std::vector<RadialDistortion>* lenses);
 
 }  // namespace psfm

@@ -120,6 +120,91 @@ class ChartedReprojectionError final : public ceres::SizedCostFunction<2, K, 4> 
   const AffineCameraChart* chart_;
 };
 
+// The residual of a lens with radial distortion (core/lens.h): the projection
+// distorted by the frame's (k1, k2) about its centre before it is compared with
+// the observation, all in the frame's normalized coordinates. The similarity
+// p_n = s (x − t) moves the centre to c_n = s (c − t) and the unit to s · unit,
+// which leaves ρ and so k1, k2 as they are in pixels; the residual is again
+// divided by s.
+//
+// Parameter blocks: the camera (K = 12: its entries; K = 7 or 11: the
+// coordinates of an affine chart, which must then outlive the cost function),
+// the point P (4) and k = (k1, k2) (2), one block per frame or one shared.
+template <int K>
+class DistortedReprojectionError final : public ceres::SizedCostFunction<2, K, 4, 2> {
+ public:
+  // (x, y): the observation in normalized coordinates; centre, unit: the
+  // lens's in the same coordinates; chart: null for K = 12.
+  DistortedReprojectionError(double x, double y, double scale, const Vec2& centre, double unit,
+                             const AffineCameraChart* chart)
+      : x_(x), y_(y), inverse_scale_(1.0 / scale), cx_(centre.x()), cy_(centre.y()),
+        inverse_unit2_(1.0 / (unit * unit)), chart_(chart) {}
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    double charted[12];
+    const double* m = parameters[0];
+    if constexpr (K != 12) {
+      chart_->template At<K>(parameters[0], charted);
+      m = charted;
+    }
+    const bool wants_camera = jacobians != nullptr && jacobians[0] != nullptr;
+    const bool wants_point = jacobians != nullptr && jacobians[1] != nullptr;
+    // The undistorted projection u and its Jacobians (no observation, unit scale).
+    double u[2], du_dm[24], du_dP[8];
+    if (!EvaluateProjectiveReprojection(m, parameters[1], 0.0, 0.0, 1.0, u,
+                                        wants_camera ? du_dm : nullptr,
+                                        wants_point ? du_dP : nullptr)) {
+      return false;
+    }
+    const double k1 = parameters[2][0], k2 = parameters[2][1];
+    const double dx = u[0] - cx_, dy = u[1] - cy_;
+    const double rho2 = (dx * dx + dy * dy) * inverse_unit2_;
+    const double factor = 1.0 + rho2 * (k1 + k2 * rho2);
+    residuals[0] = (cx_ + dx * factor - x_) * inverse_scale_;
+    residuals[1] = (cy_ + dy * factor - y_) * inverse_scale_;
+    if (!std::isfinite(residuals[0]) || !std::isfinite(residuals[1])) return false;
+    if (jacobians == nullptr) return true;
+    // ∂x_d/∂u = f I + δ gᵀ with g = ∂f/∂u = 2 (k1 + 2 k2 ρ²) δ / unit², and
+    // the 1/s of the residual folded in.
+    const double slope = 2.0 * (k1 + 2.0 * k2 * rho2) * inverse_unit2_;
+    const double a = inverse_scale_ * factor;
+    const double J00 = a + inverse_scale_ * slope * dx * dx;
+    const double J01 = inverse_scale_ * slope * dx * dy;
+    const double J11 = a + inverse_scale_ * slope * dy * dy;
+    auto chain = [&](const double* d, int columns, double* out) {
+      for (int c = 0; c < columns; ++c) {
+        const double d0 = d[c], d1 = d[columns + c];
+        out[c] = J00 * d0 + J01 * d1;
+        out[columns + c] = J01 * d0 + J11 * d1;
+      }
+    };
+    if (wants_camera) {
+      if constexpr (K == 12) {
+        chain(du_dm, 12, jacobians[0]);
+      } else {
+        double dr_dm[24];
+        chain(du_dm, 12, dr_dm);
+        chart_->template Restrict<K>(dr_dm, jacobians[0]);
+      }
+    }
+    if (wants_point) chain(du_dP, 4, jacobians[1]);
+    if (jacobians[2] != nullptr) {
+      jacobians[2][0] = inverse_scale_ * dx * rho2;
+      jacobians[2][1] = inverse_scale_ * dx * rho2 * rho2;
+      jacobians[2][2] = inverse_scale_ * dy * rho2;
+      jacobians[2][3] = inverse_scale_ * dy * rho2 * rho2;
+    }
+    return true;
+  }
+
+ private:
+  double x_, y_;
+  double inverse_scale_;
+  double cx_, cy_, inverse_unit2_;
+  const AffineCameraChart* chart_;
+};
+
 // The same residual as a templated functor, for ceres::AutoDiffCostFunction<
 // ProjectiveReprojectionFunctor, 2, 12, 4>: the reference the analytic
 // Jacobians are tested against.

@@ -6,9 +6,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "psfm/core/lens.h"
 #include "psfm/core/span.h"
 #include "psfm/core/types.h"
 
@@ -26,6 +28,10 @@ struct FrameInfo {
   std::string name;         // image name where the input has one
   int width = 0;            // image size in pixels, 0 = unknown
   int height = 0;
+  // The lens the input describes (BAL's k1, k2 of each camera), in pixels of
+  // the tracks, whose observations are then as the lens saw them (distorted);
+  // none: the input says nothing about its lens.
+  std::optional<RadialDistortion> lens;
 };
 
 class Tracks {

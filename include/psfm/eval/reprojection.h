@@ -8,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "psfm/core/lens.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
@@ -37,6 +38,13 @@ Vec2 ReprojectionResidual(const Observation& observation, const Mat34& M, const 
 std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
                                        const Points4& points);
 
+// The same with frame f's projections distorted by lenses[f]
+// (geometry/radial_distortion.h) before they are compared with the
+// observations, which are then as the lens saw them; empty lenses: none.
+std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
+                                       const Points4& points,
+                                       const std::vector<RadialDistortion>& lenses);
+
 // The noise per image coordinate, robustly: the median of the finite errors
 // (as ReprojectionErrors gives them) / sqrt(2 ln 2), the median of the norm of
 // a 2D gaussian of σ per coordinate. 0 when no error is finite.
@@ -46,6 +54,8 @@ double RobustNoiseSigma(const std::vector<double>& errors);
 ErrorStats ComputeStats(const std::vector<double>& errors);
 
 ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points);
+ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points,
+                             const std::vector<RadialDistortion>& lenses);
 
 // Mahamud et al.'s protocol (2001, §5): the cameras are re-estimated by linear
 // resection (ResectFrames) from the method's points, then the reprojection

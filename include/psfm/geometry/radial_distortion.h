@@ -1,31 +1,22 @@
-// Radial lens distortion about a known centre, the model of issue "Real
-// lenses" (the one COLMAP's SIMPLE_RADIAL / RADIAL and BAL use, with the
-// radius in a unit of the caller's choice instead of the focal length, which
-// a projective camera does not have):
-//
-//   x_d = c + (x_u − c) (1 + k1 ρ² + k2 ρ⁴),   ρ = |x_u − c| / unit,
-//
-// x_u the pinhole (undistorted) image point, x_d the observed one, both in
-// pixels. With unit = f (pixels) and c the principal point, k1 and k2 are
-// COLMAP's and BAL's; with unit = the image half-diagonal they are
-// independent of the image size and of the zoom (`FocalNormalized` converts).
-// Header-only: the distortion is templated on the scalar (double, ceres::Jet).
+// Radial lens distortion (core/lens.h has the model and its data type): the
+// distortion, its Jacobians and inverse, where it folds, and the conversion of
+// k1, k2 between units of ρ. With unit = f (pixels) and c the principal point,
+// k1 and k2 are COLMAP's and BAL's; with unit = the image half-diagonal they
+// are independent of the image size and of the zoom (`FocalNormalized`
+// converts). Templated on the scalar (double, ceres::Jet) where solvers need it.
 #pragma once
 
 #include <cmath>
 #include <limits>
 
+#include <vector>
+
+#include "psfm/core/lens.h"
+#include "psfm/core/status.h"
+#include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
-
-struct RadialDistortion {
-  Vec2 centre = Vec2::Zero();  // pixels
-  double unit = 1.0;           // pixels per unit of ρ, > 0
-  double k1 = 0.0, k2 = 0.0;
-
-  bool IsIdentity() const { return k1 == 0.0 && k2 == 0.0; }
-};
 
 // The radial factor 1 + k1 ρ² + k2 ρ⁴ at ρ² = rho2.
 template <typename T>
@@ -78,5 +69,19 @@ bool Undistort(const RadialDistortion& d, const Vec2& distorted, Vec2* undistort
 void ToFocalNormalized(const RadialDistortion& d, double focal, double* k1, double* k2);
 RadialDistortion FromFocalNormalized(double k1, double k2, double focal, const Vec2& centre,
                                      double unit);
+
+// The tracks with every observation of frame f undistorted by lenses[f]
+// (empty: the tracks as they are). Failed, naming the frame and track, where
+// an observation lies beyond its lens's fold (no inverse).
+Result<Tracks> UndistortTracks(const Tracks& tracks, const std::vector<RadialDistortion>& lenses);
+
+// Whether some frame's FrameInfo carries a lens (the input described it).
+bool HasLens(const Tracks& tracks);
+
+// One lens per frame to start from: FrameInfo::lens where the input gave one;
+// else no distortion (k1 = k2 = 0) about the image centre with the
+// half-diagonal as unit when the frame's size is known, or about the centre of
+// the box around every observation (its half-diagonal as unit) when not.
+std::vector<RadialDistortion> StartingLenses(const Tracks& tracks);
 
 }  // namespace psfm

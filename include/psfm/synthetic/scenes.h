@@ -33,6 +33,20 @@ struct SyntheticScene {
   std::vector<std::pair<FrameIndex, TrackIndex>> outliers;
 };
 
+// The scene seen through real lenses, one per frame (core/lens.h): every
+// observation of `tracks` becomes its true projection distorted by the frame's
+// lens, plus fresh gaussian noise of noise_px drawn from `seed` (so that the
+// noise is noise_px in observed pixels, as a detector's), and each FrameInfo
+// records its lens. The cameras and points stay the pinhole truth. Test views
+// keep their pinhole observations. Scenes with outliers throw UsageError (their
+// observations are not projections).
+SyntheticScene WithLenses(SyntheticScene scene, const std::vector<RadialDistortion>& lenses,
+                          std::uint64_t seed);
+
+// One lens about the image centre, with the half-diagonal as unit (ρ = 1 at
+// the corners), for a width × height image.
+RadialDistortion ImageLens(int width, int height, double k1, double k2);
+
 // Mahamud et al. 2001, §5.1: points uniform in a ball, training cameras on a
 // spherical cap at camera_distance looking at the ball's centre (random roll),
 // test cameras anywhere on the sphere of that radius. Complete data; gaussian
