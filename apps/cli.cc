@@ -14,6 +14,7 @@
 #include "psfm/core/track_filter.h"
 #include "psfm/core/validation.h"
 #include "psfm/io/cameras_format.h"
+#include "psfm/io/lens_format.h"
 #include "psfm/io/colmap_writer.h"
 #include "psfm/io/json.h"
 #include "psfm/io/number_format.h"
@@ -260,6 +261,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddString("loss", &loss, "L", "bundle adjustment robust loss: none (default), huber or cauchy");
   parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
                    "scale of the robust loss, pixels of reprojection error (default 1)");
+  parser.AddString("distortion", &options.distortion, "M",
+                   "radial lens distortion fitted by bundle adjustment: auto (default: per-frame "
+                   "when the input describes its lenses, as BAL does, else none), none, shared "
+                   "(one k1, k2 for every frame) or per-frame; written to DIR/distortion.txt and "
+                   "report.json's distortion");
   parser.AddFlag("remove-outliers", &options.outliers.remove,
                  "find gross outliers (wrong matches, jumping tracks) from a robust fit "
                  "(--loss, cauchy when none), remove them and refine on the rest; report.json's "
@@ -556,6 +562,26 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     err << "psfm: " << s.message() << "\n";
     return kExitFailure;
   }
+  const std::string distortion_path = (std::filesystem::path(out_dir) / "distortion.txt").string();
+  if (!reconstruction.lenses.empty()) {
+    std::vector<io::LensEntry> lenses;
+    for (FrameIndex f = 0; f < loaded->tracks.num_frames(); ++f) {
+      lenses.push_back({loaded->tracks.frame_info(f).label, reconstruction.lenses[f]});
+    }
+    const std::string how =
+        summary.distortion.model == DistortionModel::kNone
+            ? "the input's lenses, not fitted (--distortion none)"
+            : std::string("fitted by bundle adjustment (--distortion ") +
+                  ToString(summary.distortion.model) + ")";
+    if (Status s = io::WriteLenses(distortion_path, lenses,
+                                   "psfm lenses of " + input_path + ": " + how +
+                                       "; cameras.txt projects to undistorted pixels, these "
+                                       "lenses distort them into the input's");
+        !s.ok()) {
+      err << "psfm: " << s.message() << "\n";
+      return kExitFailure;
+    }
+  }
   const std::string outliers_path = (std::filesystem::path(out_dir) / "outliers.txt").string();
   if (summary.has_outliers) {
     if (Status s = WriteRemovedObservations(outliers_path, loaded->tracks,
@@ -604,6 +630,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     for (const std::string& picture : pictures) out << ", " << picture;
     if (!colmap_note.empty()) out << ", " << colmap_note;
     if (summary.has_outliers) out << ", " << outliers_path;
+    if (!reconstruction.lenses.empty()) out << ", " << distortion_path;
     out << "\n";
     // A refusal is the warning printed above.
     if (summary.has_turntable && summary.turntable.success) {

@@ -26,6 +26,7 @@
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/core/validation.h"
 #include "psfm/geometry/camera.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/initialization/incremental_initialization.h"
 #include "psfm/io/track_io.h"
 #include "psfm/synthetic/scenes.h"
@@ -165,6 +166,7 @@ int main(int argc, char** argv) {
   psfm::Result<psfm::RawTracks> raw = psfm::io::ReadRawTracks(ladybug);
   if (raw.ok()) {
     psfm::Result<psfm::Tracks> tracks = psfm::ValidateTracks(*raw, {}, nullptr);
+    if (tracks.ok()) tracks = psfm::UndistortByTheirLenses(*tracks);
     if (tracks.ok()) {
       psfm::Cameras cameras;
       psfm::Points4 points;

@@ -14,6 +14,7 @@
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/core/validation.h"
 #include "psfm/eval/reprojection.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/initialization/incremental_initialization.h"
 #include "psfm/io/track_io.h"
 
@@ -38,6 +39,7 @@ int main(int argc, char** argv) {
       continue;
     }
     psfm::Result<psfm::Tracks> tracks = psfm::ValidateTracks(*raw, {}, nullptr);
+    if (tracks.ok()) tracks = psfm::UndistortByTheirLenses(*tracks);
     if (!tracks.ok()) continue;
     psfm::Cameras start_cameras;
     psfm::Points4 start_points;

@@ -27,6 +27,7 @@
 
 #include "psfm/core/validation.h"
 #include "psfm/eval/reprojection.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
 #include "psfm/io/matrix_format.h"
@@ -125,7 +126,9 @@ psfm::Result<psfm::Tracks> Load(const std::string& path, bool bal) {
   psfm::Result<psfm::RawTracks> raw =
       bal ? psfm::io::ReadRawTracks(path, psfm::io::TrackFormat::kBal) : psfm::io::ReadMatrix(path);
   if (!raw.ok()) return raw.status();
-  return psfm::ValidateTracks(*raw, {}, nullptr);
+  psfm::Result<psfm::Tracks> tracks = psfm::ValidateTracks(*raw, {}, nullptr);
+  if (!tracks.ok()) return tracks;
+  return psfm::UndistortByTheirLenses(*tracks);  // BAL's own lenses
 }
 
 }  // namespace

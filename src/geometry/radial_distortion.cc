@@ -119,9 +119,16 @@ Result<Tracks> UndistortTracks(const Tracks& tracks, const std::vector<RadialDis
     o.y = x.y();
   }
   Tracks undistorted(tracks.num_frames(), tracks.num_tracks(), std::move(observations));
-  undistorted.set_frame_infos(tracks.frame_infos());
+  std::vector<FrameInfo> infos = tracks.frame_infos();
+  for (FrameInfo& info : infos) info.lens.reset();
+  undistorted.set_frame_infos(std::move(infos));
   undistorted.set_track_labels(tracks.track_labels());
   return undistorted;
+}
+
+Result<Tracks> UndistortByTheirLenses(const Tracks& tracks) {
+  if (!HasLens(tracks)) return tracks;
+  return UndistortTracks(tracks, StartingLenses(tracks));
 }
 
 bool HasLens(const Tracks& tracks) {

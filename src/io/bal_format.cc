@@ -285,23 +285,27 @@ Result<RawTracks> ParseBal(std::string_view data, const std::string& source) {
   for (RawObservation& o : raw.observations) {
     const BalCamera& camera = cameras[o.frame];
     const double distorted_radius = std::hypot(o.x, o.y) / std::abs(camera.f);
-    // The ideal point is the observed one scaled by the ratio of the radii
-    // (f p = x_obs / (1 + k1 r^2 + k2 r^4)): exact when there is no distortion,
-    // and a NaN stays NaN for validation to report.
-    double scale = 1.0;
-    if (distorted_radius > 0.0 && std::isfinite(distorted_radius)) {
-      double radius = 0.0;
-      if (!UndistortRadius(distorted_radius, camera.k1, camera.k2, &radius)) {
-        return Status::InvalidInput(LocatedMessage(
-            source, o.line,
-            "cannot undistort: the radial distortion of camera " + std::to_string(o.frame) +
-                " (k1 at line " + std::to_string(camera.distortion_line) +
-                ") has no inverse at radius " + std::to_string(distorted_radius)));
-      }
-      scale = radius / distorted_radius;
+    // The pipeline undistorts with the current lens, which starts at the
+    // file's: an observation that lens cannot undistort is refused here,
+    // where its line is known. A NaN stays NaN for validation to report.
+    double radius = 0.0;
+    if (distorted_radius > 0.0 && std::isfinite(distorted_radius) &&
+        !UndistortRadius(distorted_radius, camera.k1, camera.k2, &radius)) {
+      return Status::InvalidInput(LocatedMessage(
+          source, o.line,
+          "cannot undistort: the radial distortion of camera " + std::to_string(o.frame) +
+              " (k1 at line " + std::to_string(camera.distortion_line) +
+              ") has no inverse at radius " + std::to_string(distorted_radius)));
     }
-    o.x = scale * o.x;
-    o.y = -scale * o.y;  // BAL's y is up
+    o.y = -o.y;  // BAL's y is up
+  }
+  for (std::int64_t c = 0; c < num_cameras; ++c) {
+    // ρ in focal lengths about the image centre, the origin of BAL's pixels.
+    RadialDistortion lens;
+    lens.unit = std::abs(cameras[c].f);
+    lens.k1 = cameras[c].k1;
+    lens.k2 = cameras[c].k2;
+    raw.frames[c].lens = lens;
   }
 
   raw.ground_truth.cameras.reserve(cameras.size());

@@ -11,6 +11,7 @@
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/initialization/blockwise_initialization.h"
 #include "psfm/initialization/incremental_initialization.h"
 #include "psfm/initialization/pose_initialization.h"
@@ -54,6 +55,10 @@ bool ReconstructionOptions::Check(std::string* why) const {
   if (!metric_upgrade.Check(&ba_why)) return fail(ba_why);
   if (motion != MotionModel::kGeneral && motion != MotionModel::kTurntable) return fail("unknown motion");
   if (!turntable.Check(&ba_why)) return fail(ba_why);
+  DistortionModel model;
+  if (distortion != "auto" && !ParseDistortionModel(distortion, &model)) {
+    return fail("unknown distortion '" + distortion + "' (auto, none, shared, per-frame)");
+  }
   if (initial_depths == InitialDepths::kGiven) {
     return fail("initial_depths kGiven needs depths: call the factorization directly");
   }
@@ -119,10 +124,35 @@ std::string GaugeDescription(const BundleAdjustmentOptions& b) {
   return text;
 }
 
-// Runs the stage `method` names and describes it in the common terms.
+// The lenses the pipeline fits (issue "Real lenses", docs/distortion.md).
+// Stages that know no lens work on the observations undistorted by the
+// current lenses; bundle adjustment fits the lenses to `observed` (the
+// observations as the lens saw them, the inliers once outliers are removed),
+// and errors are measured there.
+struct LensFit {
+  DistortionModel model = DistortionModel::kNone;  // kNone: no lens is fitted
+  const Tracks* observed = nullptr;
+  std::vector<RadialDistortion> lenses;  // one per frame
+
+  bool active() const { return model != DistortionModel::kNone; }
+};
+
+// Errors of the reconstruction: in the observed pixels when lenses are
+// fitted, else in those of `tracks`.
+ErrorStats StageStats(const Tracks& tracks, const Reconstruction& reconstruction,
+                      const LensFit* lens) {
+  if (lens != nullptr && lens->active()) {
+    return ReprojectionStats(*lens->observed, reconstruction.cameras, reconstruction.points,
+                             lens->lenses);
+  }
+  return ReprojectionStats(tracks, reconstruction.cameras, reconstruction.points);
+}
+
+// Runs the stage `method` names and describes it in the common terms. With
+// `lens` fitting lenses, bundle adjustment fits them too.
 StageSummary RunStage(const ReconstructionOptions& options, const std::string& method,
                       const Tracks& tracks, Reconstruction* reconstruction,
-                      std::vector<Warning>* warnings) {
+                      std::vector<Warning>* warnings, LensFit* lens = nullptr) {
   StageSummary stage;
   stage.method = method;
   auto take = [&](const auto& s) {
@@ -201,8 +231,12 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     b.num_threads = options.num_threads;
     b.deterministic = options.deterministic;
     b.callback = options.callback;
+    const bool fits_lenses = lens != nullptr && lens->active();
+    if (fits_lenses) b.distortion = lens->model;
     const BundleAdjustmentSummary s =
-        RunBundleAdjustment(b, tracks, &reconstruction->cameras, &reconstruction->points);
+        fits_lenses ? RunBundleAdjustment(b, *lens->observed, &reconstruction->cameras,
+                                          &reconstruction->points, &lens->lenses)
+                    : RunBundleAdjustment(b, tracks, &reconstruction->cameras, &reconstruction->points);
     take(s);
     if (stage.message.empty()) stage.message = s.ceres_message;
     stage.solver = ToString(s.linear_solver_used);
@@ -314,9 +348,15 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
 // ReconstructionOptions::outliers: detection on the current fit, removal, and
 // bundle adjustment of what is left ("inlier_refinement"), until a detection
 // finds nothing. *inliers becomes the tracks the result is fitted to.
+//
+// With lenses fitted, `tracks` are the observations undistorted by the current
+// lenses, `observed` (the input) the distorted ones: detection runs on the
+// former, refinement fits the lenses to the observed inliers
+// (*observed_inliers), and *inliers follows the new lenses.
 void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks& tracks,
                              Reconstruction* reconstruction, ReconstructionSummary* summary,
-                             Tracks* inliers) {
+                             Tracks* inliers, LensFit* lens, const Tracks* observed,
+                             Tracks* observed_inliers) {
   summary->has_outliers = true;
   OutlierSummary& out = summary->outliers;
   std::vector<std::int64_t>& removed = reconstruction->removed_observations;
@@ -378,18 +418,31 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
     out.observations_removed += static_cast<std::int64_t>(detection.observations.size());
     std::sort(removed.begin(), removed.end());
     *inliers = RemoveObservations(tracks, &removed);
+    if (lens != nullptr && lens->active()) {
+      *observed_inliers = RemoveObservations(*observed, &removed);
+      lens->observed = observed_inliers;
+    }
 
     // With the user's loss (least squares unless one was chosen), not the
     // robust one the outliers were found with.
-    StageSummary stage =
-        RunStage(options, "bundle_adjustment", *inliers, reconstruction, &summary->warnings);
+    StageSummary stage = RunStage(options, "bundle_adjustment", *inliers, reconstruction,
+                                  &summary->warnings, lens);
+    if (lens != nullptr && lens->active() && stage.termination != Termination::kFailed) {
+      Result<Tracks> undistorted = UndistortTracks(*observed_inliers, lens->lenses);
+      if (undistorted.ok()) {
+        *inliers = std::move(*undistorted);
+      } else {
+        stage.termination = Termination::kFailed;
+        stage.message = "the fitted lenses fold the image: " + undistorted.status().message();
+      }
+    }
     stage.name = "inlier_refinement";
     std::ostringstream what;
     what << detection.observations.size() << " outliers removed (error above " << std::fixed
          << std::setprecision(2) << detection.threshold_px << " px)";
     if (!stage.message.empty()) what << "; " << stage.message;
     stage.message = what.str();
-    stage.stats = ReprojectionStats(*inliers, reconstruction->cameras, reconstruction->points);
+    stage.stats = StageStats(*inliers, *reconstruction, lens);
     const bool stop = stage.termination == Termination::kUserStopped ||
                       stage.termination == Termination::kFailed;
     summary->stages.push_back(std::move(stage));
@@ -474,6 +527,13 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
     reconstruction->cameras[static_cast<std::size_t>(kept[i])] = part.cameras[i];
   }
   reconstruction->points = std::move(part.points);
+  if (!part.lenses.empty()) {
+    // The weak frames keep the lenses they started from.
+    reconstruction->lenses = StartingLenses(tracks);
+    for (std::size_t i = 0; i < kept.size() && i < part.lenses.size(); ++i) {
+      reconstruction->lenses[static_cast<std::size_t>(kept[i])] = part.lenses[i];
+    }
+  }
   reconstruction->is_metric = part.is_metric;
   reconstruction->metric = std::move(part.metric);
   // Per-frame values of the part, by the input's frames (NaN for the weak ones).
@@ -509,23 +569,51 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
 
 }  // namespace
 
-ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
+ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& input,
                                   Reconstruction* reconstruction) {
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(reconstruction != nullptr);
   {
     std::vector<FrameIndex> weak;
-    for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
-      if (tracks.frame_size(f) < kMinFrameObservations) weak.push_back(f);
+    for (FrameIndex f = 0; f < input.num_frames(); ++f) {
+      if (input.frame_size(f) < kMinFrameObservations) weak.push_back(f);
     }
-    if (!weak.empty() && static_cast<int>(weak.size()) < tracks.num_frames()) {
-      return ReconstructWithoutWeakFrames(options, tracks, weak, reconstruction);
+    if (!weak.empty() && static_cast<int>(weak.size()) < input.num_frames()) {
+      return ReconstructWithoutWeakFrames(options, input, weak, reconstruction);
     }
   }
   const auto start = std::chrono::steady_clock::now();
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();
+
+  // Lenses: every stage below works on `tracks`, the input undistorted by the
+  // current lenses (the input itself when there are none); bundle adjustment
+  // fits them to the input's pixels.
+  LensFit lens;
+  if (options.distortion == "auto") {
+    lens.model = HasLens(input) ? DistortionModel::kPerFrame : DistortionModel::kNone;
+  } else {
+    ParseDistortionModel(options.distortion, &lens.model);
+  }
+  const bool has_lenses = HasLens(input) || lens.active();
+  Tracks undistorted;
+  if (has_lenses) {
+    lens.lenses = StartingLenses(input);
+    lens.observed = &input;
+    Result<Tracks> u = UndistortTracks(input, lens.lenses);
+    if (!u.ok()) {
+      summary.message = u.status().message();
+      summary.total_time_s = Seconds(start);
+      return summary;
+    }
+    undistorted = std::move(*u);
+    summary.has_distortion = true;
+    summary.distortion.model = lens.model;
+    summary.distortion.from_input = HasLens(input);
+    summary.distortion.start = lens.lenses;
+  }
+  const Tracks& tracks = has_lenses ? undistorted : input;
 
   // "auto" initialization: the sequential one for video-like sequences (long,
   // with short-lived tracks), where the incremental one's sweeps are
@@ -618,6 +706,17 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
               << options.sequence_function_tolerance << " (sequence_function_tolerance)";
     summary.route += tolerance.str();
   }
+  if (lens.active()) {
+    summary.route += std::string(", radial distortion ") +
+                     (lens.model == DistortionModel::kShared ? "shared by every frame" : "per frame") +
+                     (options.distortion == "auto" ? " (distortion auto: the input describes its lenses)" : "") +
+                     ", started from " + (HasLens(input) ? "the input's lenses" : "none") +
+                     " and fitted by bundle adjustment in the observed pixels; the stages before it "
+                     "see the observations undistorted by the current lenses";
+  } else if (has_lenses) {
+    summary.route += ", the observations undistorted by the input's lenses (distortion none: not "
+                     "fitted; errors in undistorted pixels)";
+  }
   if (options.outliers.remove) {
     summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
                      " loss, then inlier refinement)";
@@ -646,15 +745,25 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
             {"nonfinite_repaired", "before " + method + ": " + repair.Describe(tracks)});
       }
     }
-    StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings);
+    StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
     stage.start = started_from;
+    if (lens.active() && method == "bundle_adjustment" && stage.termination != Termination::kFailed) {
+      // The stages after this one see the observations through the new lenses.
+      Result<Tracks> u = UndistortTracks(input, lens.lenses);
+      if (u.ok()) {
+        undistorted = std::move(*u);
+      } else {
+        stage.termination = Termination::kFailed;
+        stage.message = "the fitted lenses fold the image: " + u.status().message();
+      }
+    }
     if (stage.termination == Termination::kFailed) {
       summary.stages.push_back(stage);
       summary.message = stage.message;
       summary.total_time_s = Seconds(start);
       return summary;
     }
-    stage.stats = ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
+    stage.stats = StageStats(tracks, *reconstruction, &lens);
     if (stage.stats.normalized_cost_px < best_cost) {
       best_cost = stage.stats.normalized_cost_px;
       best = *reconstruction;
@@ -666,10 +775,11 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
 
   bool stopped = summary.stages.back().termination == Termination::kUserStopped;
   // The tracks the result is fitted to: all of them, or the inliers.
-  Tracks inlier_tracks;
+  Tracks inlier_tracks, observed_inliers;
   const Tracks* fitted = &tracks;
   if (options.outliers.remove && !stopped) {
-    RemoveOutliersAndRefine(options, tracks, reconstruction, &summary, &inlier_tracks);
+    RemoveOutliersAndRefine(options, tracks, reconstruction, &summary, &inlier_tracks, &lens,
+                            &input, &observed_inliers);
     fitted = &inlier_tracks;
     if (summary.stages.back().termination == Termination::kFailed) {
       summary.message = summary.stages.back().message;
@@ -697,7 +807,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       stage.message = summary.turntable.message;
       stage.time_s = summary.turntable.time_s;
       stage.history = summary.turntable.history;
-      stage.stats = ReprojectionStats(*fitted, reconstruction->cameras, reconstruction->points);
+      stage.stats = StageStats(*fitted, *reconstruction, &lens);
       summary.stages.push_back(stage);
       stopped = stage.termination == Termination::kUserStopped;
     } else {
@@ -734,11 +844,12 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       }
       reconstruction->metric = std::move(metric);
       reconstruction->is_metric = true;
-      stage.stats = ReprojectionStats(*fitted, reconstruction->cameras, reconstruction->points);
+      stage.stats = StageStats(*fitted, *reconstruction, &lens);
       summary.stages.push_back(stage);
     }
   }
 
+  if (has_lenses) reconstruction->lenses = lens.lenses;
   summary.final_stats = summary.stages.back().stats;
   Result<ErrorStats> resected = ResectedReprojectionStats(*fitted, reconstruction->points);
   if (resected.ok()) {

@@ -1,7 +1,10 @@
 #include "psfm/pipeline/report.h"
 
+#include <cmath>
 #include <map>
 #include <sstream>
+
+#include "psfm/geometry/radial_distortion.h"
 
 namespace psfm {
 
@@ -170,6 +173,41 @@ io::Json OutliersJson(const OutlierSummary& o) {
   return json;
 }
 
+io::Json DistortionJson(const DistortionSummary& d, const Reconstruction* reconstruction) {
+  io::Json json = io::Json::MakeObject();
+  json["model"] = ToString(d.model);
+  json["from_input"] = d.from_input;
+  io::Json frames = io::Json::MakeArray();
+  const std::vector<RadialDistortion>& fitted =
+      reconstruction != nullptr && !reconstruction->lenses.empty() ? reconstruction->lenses : d.start;
+  for (std::size_t f = 0; f < fitted.size(); ++f) {
+    const RadialDistortion& lens = fitted[f];
+    io::Json frame = io::Json::MakeObject();
+    frame["frame"] = static_cast<std::int64_t>(f);
+    io::Json centre = io::Json::MakeArray();
+    centre.push_back(lens.centre.x());
+    centre.push_back(lens.centre.y());
+    frame["centre_px"] = std::move(centre);
+    frame["unit_px"] = lens.unit;
+    frame["k1"] = lens.k1;
+    frame["k2"] = lens.k2;
+    // Where the radial map stops increasing (units of ρ; null: nowhere).
+    const double fold = MonotoneRadius(lens.k1, lens.k2);
+    if (std::isfinite(fold)) {
+      frame["fold_radius"] = fold;
+    } else {
+      frame["fold_radius"] = io::Json();
+    }
+    if (f < d.start.size()) {
+      frame["k1_start"] = d.start[f].k1;
+      frame["k2_start"] = d.start[f].k2;
+    }
+    frames.push_back(std::move(frame));
+  }
+  json["frames"] = std::move(frames);
+  return json;
+}
+
 }  // namespace
 
 io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
@@ -212,6 +250,9 @@ io::Json MakeReport(const io::Json& input, const ValidationSummary& validation,
   report["final"] = std::move(final_errors);
   if (summary.has_metric) report["metric"] = MetricJson(summary.metric, reconstruction);
   if (summary.has_outliers) report["outliers"] = OutliersJson(summary.outliers);
+  if (summary.has_distortion) {
+    report["distortion"] = DistortionJson(summary.distortion, reconstruction);
+  }
   if (summary.has_turntable) report["turntable"] = TurntableJson(summary.turntable, reconstruction);
   report["success"] = summary.success;
   if (!summary.success) report["message"] = summary.message;

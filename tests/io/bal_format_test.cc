@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include "psfm/core/validation.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/io/number_format.h"
 #include "psfm/io/text_input.h"
 #include "support/test_support.h"
@@ -88,6 +89,9 @@ TEST(BalFormat, ReadsLadybugBzip2) {
   // residual 4.2086 px through the ground-truth cameras (BAL's own residual
   // of the distorted model is 4.2086 px too: the distortion is tiny here).
   EXPECT_NEAR(MeanReprojectionError(*raw), 4.2086, 1e-3);
+  // Validation keeps each camera's lens.
+  ASSERT_TRUE(tracks->frame_info(48).lens.has_value());
+  EXPECT_EQ(tracks->frame_info(48).lens->k1, raw->frames[48].lens->k1);
 }
 
 TEST(BalFormat, CompressedAndPlainReadAlike) {
@@ -136,9 +140,10 @@ TEST(BalFormat, ReadsTheParameterBlockAsAStream) {
 }
 
 // A BAL problem made from known cameras and points with strong distortion:
-// the reader's ground truth must project the points onto its undistorted
-// observations, and those must be the ideal points in y-down pixels.
-TEST(BalFormat, GroundTruthReprojectsOntoUndistortedObservations) {
+// the reader keeps the observations as the file has them (y down) with each
+// camera's lens, which undistorts them onto the ideal points, where the
+// reader's ground truth projects the points.
+TEST(BalFormat, KeepsTheDistortedObservationsAndEachCamerasLens) {
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const int num_cameras = 5, num_points = 40;
   std::string obs_text, param_text;
@@ -182,12 +187,20 @@ TEST(BalFormat, GroundTruthReprojectsOntoUndistortedObservations) {
   for (std::size_t k = 0; k < ideal.size(); ++k) {
     const RawObservation& o = raw->observations[k];
     const double scale = focal[o.frame];
-    EXPECT_NEAR(o.x, ideal[k].u, 1e-9 * scale);
-    EXPECT_NEAR(o.y, ideal[k].v, 1e-9 * scale);
+    // As the file has it (y down), and through its camera's lens back to the ideal point.
+    const std::optional<RadialDistortion>& lens = raw->frames[o.frame].lens;
+    ASSERT_TRUE(lens.has_value());
+    EXPECT_EQ(lens->unit, scale);
+    EXPECT_EQ(lens->centre, Vec2::Zero());
+    Vec2 undistorted;
+    ASSERT_TRUE(Undistort(*lens, Vec2(o.x, o.y), &undistorted));
+    EXPECT_NEAR(undistorted.x(), ideal[k].u, 1e-9 * scale);
+    EXPECT_NEAR(undistorted.y(), ideal[k].v, 1e-9 * scale);
+    EXPECT_LT((Distort(*lens, undistorted) - Vec2(o.x, o.y)).norm(), 1e-9 * scale);
     const Vec3 x = raw->ground_truth.cameras[o.frame] *
                    raw->ground_truth.points.col(o.track).homogeneous();
     EXPECT_GT(x.z(), 0.0);  // in front of the camera, depth positive
-    worst = std::max(worst, (x.hnormalized() - Vec2(o.x, o.y)).norm() / scale);
+    worst = std::max(worst, (x.hnormalized() - undistorted).norm() / scale);
   }
   EXPECT_LT(worst, 1e-9);
 }

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "psfm/core/validation.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/io/track_io.h"
 
 namespace psfm::testing {
@@ -26,7 +27,10 @@ std::string SharedDataPath(const std::string& relative) {
 Result<Tracks> ReadSharedTracks(const std::string& relative) {
   Result<RawTracks> raw = io::ReadRawTracks(SharedDataPath(relative));
   if (!raw.ok()) return raw.status();
-  return ValidateTracks(*raw, {}, nullptr);
+  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
+  if (!tracks.ok()) return tracks;
+  // Pinhole tracks (BAL's undistorted by its own lenses): what the stages take.
+  return UndistortByTheirLenses(*tracks);
 }
 
 std::string BundledDataPath(const std::string& relative) {

@@ -71,9 +71,15 @@ RadialDistortion FromFocalNormalized(double k1, double k2, double focal, const V
                                      double unit);
 
 // The tracks with every observation of frame f undistorted by lenses[f]
-// (empty: the tracks as they are). Failed, naming the frame and track, where
-// an observation lies beyond its lens's fold (no inverse).
+// (empty: the tracks as they are), pinhole tracks: their FrameInfo::lens is
+// cleared. Failed, naming the frame and track, where an observation lies
+// beyond its lens's fold (no inverse).
 Result<Tracks> UndistortTracks(const Tracks& tracks, const std::vector<RadialDistortion>& lenses);
+
+// The tracks undistorted by the lenses their input described (FrameInfo::lens;
+// BAL's), for code that runs psfm's stages on them directly; the tracks as
+// they are when no frame has a lens.
+Result<Tracks> UndistortByTheirLenses(const Tracks& tracks);
 
 // Whether some frame's FrameInfo carries a lens (the input described it).
 bool HasLens(const Tracks& tracks);

@@ -9,14 +9,17 @@
 // BAL's camera looks down -z: P = R X + t, p = -P / P.z, and the observation is
 // f (1 + k1 |p|^2 + k2 |p|^4) p.
 //
-// What the reader hands over, so that it is projective and y is down:
-//  * each observation undistorted with its own camera's f, k1, k2 (the radial
-//    factor inverted by Newton's method on the radius), then (u, v) = (f p_x, -f p_y):
-//    pixels with the origin at the image centre (the image size is not in the
-//    file, so the top-left origin of psfm's other formats cannot be had), x to
-//    the right, y down;
+// What the reader hands over, so that y is down:
+//  * each observation as the file has it, distorted, with y negated: pixels
+//    with the origin at the image centre (the image size is not in the file,
+//    so the top-left origin of psfm's other formats cannot be had), x to the
+//    right, y down;
+//  * each camera's lens as its FrameInfo::lens: centre the origin, unit |f|,
+//    the file's k1, k2 (core/lens.h; the pipeline undistorts with it, or fits
+//    it, ReconstructionOptions::distortion). An observation it cannot
+//    undistort (beyond the radial map's fold) is refused with its line;
 //  * ground truth cameras P = diag(f, -f, -1) [R | t], which map the BAL points
-//    exactly onto those coordinates, with positive depth in front of the camera;
+//    onto those coordinates undistorted, with positive depth in front of the camera;
 //    and the points. Both are BAL's estimates: for "-pre" problems, the
 //    unoptimised starting values, not the truth.
 // Frame label = camera index (no names, no sizes), track label = point index.

@@ -92,6 +92,16 @@ struct ReconstructionOptions {
   // fits the rest, until a detection finds nothing (at most max_rounds). The
   // metric upgrade and the final errors use the inliers.
   OutlierOptions outliers;
+  // Radial lens distortion (issue "Real lenses", docs/distortion.md): "none",
+  // "shared" (one k1, k2 for every frame) or "per-frame", estimated by the
+  // bundle adjustment stages with the observations in their distorted pixels;
+  // the stages before see the observations undistorted by the current
+  // estimate. Each frame's lens starts from FrameInfo::lens (BAL's k1, k2),
+  // else from no distortion about the image centre (StartingLenses).
+  // "auto" (default): "per-frame" when the input describes its lenses, else
+  // "none". With "none" an input's own lenses still undistort its observations
+  // once, and errors are in those undistorted pixels.
+  std::string distortion = "auto";
   // Before any stage: degenerate input (planar scene, pure rotation, forward
   // motion, repeated frames; eval/degeneracies.h) is named in warnings.
   bool detect_degeneracies = true;
@@ -135,10 +145,21 @@ struct Reconstruction {
   // points are in its frame (NaN angles for frames without a camera).
   bool is_turntable = false;
   TurntableModel turntable;
+  // One per frame when lenses were fitted or the input described them
+  // (ReconstructionOptions::distortion): the projections of cameras and
+  // points are distorted by them into the input's pixels. Empty otherwise.
+  std::vector<RadialDistortion> lenses;
   // ReconstructionOptions::outliers: indices into the input's observations()
   // that were removed (ascending); RemoveObservations(tracks, &copy) gives the
   // tracks the result was fitted to.
   std::vector<std::int64_t> removed_observations;
+};
+
+// ReconstructionOptions::distortion: what was fitted, from where.
+struct DistortionSummary {
+  DistortionModel model = DistortionModel::kNone;  // what bundle adjustment estimated
+  bool from_input = false;  // the lenses started from the input's (FrameInfo::lens)
+  std::vector<RadialDistortion> start;  // per frame, before any stage
 };
 
 struct ReconstructionSummary {
@@ -157,6 +178,9 @@ struct ReconstructionSummary {
   // ReconstructionOptions::motion kTurntable: what the stage did (success or not).
   bool has_turntable = false;
   TurntableSummary turntable;
+  // Lenses fitted, or given by the input (Reconstruction::lenses).
+  bool has_distortion = false;
+  DistortionSummary distortion;
   // ReconstructionOptions::outliers.remove: what was removed.
   bool has_outliers = false;
   OutlierSummary outliers;

@@ -1,0 +1,140 @@
+// The pipeline with radial distortion (issue "Real lenses"): a ring seen
+// through known lenses reconstructed from tracks that say nothing about them
+// (--distortion per-frame and shared) reaches the noise level and finds the
+// lenses; "auto" fits per frame exactly when the input describes its lenses;
+// with "none" such an input is undistorted once, as before; on Ladybug (BAL,
+// read raw), the default beats the undistorted pinhole optimum.
+#include <cmath>
+
+#include "psfm/core/validation.h"
+#include "psfm/eval/reprojection.h"
+#include "psfm/geometry/camera.h"
+#include "psfm/geometry/radial_distortion.h"
+#include "psfm/io/track_io.h"
+#include "psfm/pipeline/reconstruct.h"
+#include "psfm/synthetic/scenes.h"
+#include "support/test_support.h"
+
+namespace psfm {
+namespace {
+
+using ::testing::HasSubstr;
+
+struct LensScene {
+  SyntheticScene scene;  // its tracks without lens information
+  std::vector<RadialDistortion> lenses;
+  double truth_px = 0;   // the true cameras, points and lenses
+};
+
+// 30 frames around a ball that fills most of the image, through one lens
+// with k1 = −0.25 (about 30 px at the edge of the points).
+LensScene MakeLensScene(std::uint64_t seed) {
+  RingSceneOptions ring;
+  ring.num_frames = 30;
+  ring.num_tracks = 600;
+  ring.visible_fraction = 0.35;
+  ring.ring_radius = 2.2;
+  ring.focal_px = 900;
+  ring.visibility = RingVisibility::kTrackerLifetime;
+  LensScene s;
+  s.lenses.assign(30, ImageLens(ring.image_size, ring.image_size, -0.25, 0.02));
+  s.scene = WithLenses(MakeRingScene(ring, seed), s.lenses, seed);
+  s.truth_px = ReprojectionStats(s.scene.tracks, s.scene.cameras, HomogeneousPoints(s.scene.points),
+                                 s.lenses)
+                   .normalized_cost_px;
+  std::vector<FrameInfo> infos = s.scene.tracks.frame_infos();
+  for (FrameInfo& info : infos) info.lens.reset();
+  s.scene.tracks.set_frame_infos(std::move(infos));
+  return s;
+}
+
+TEST(ReconstructWithDistortion, FindsTheLensesFromTracksThatDoNotDescribeThem) {
+  const LensScene s = MakeLensScene(31);
+  for (const char* model : {"per-frame", "shared"}) {
+    ReconstructionOptions options;
+    options.distortion = model;
+    Reconstruction result;
+    const ReconstructionSummary summary = Reconstruct(options, s.scene.tracks, &result);
+    ASSERT_TRUE(summary.success) << model << ": " << summary.message;
+    EXPECT_THAT(summary.route, HasSubstr("radial distortion")) << summary.route;
+    // At the noise level (below the truth: the fit has parameters to spend).
+    EXPECT_LT(summary.final_stats.normalized_cost_px, s.truth_px) << model;
+    ASSERT_EQ(result.lenses.size(), 30u);
+    for (const RadialDistortion& lens : result.lenses) {
+      EXPECT_NEAR(lens.k1, -0.25, 0.03) << model;
+      EXPECT_EQ(lens.centre, Vec2(499.5, 499.5)) << "about the image centre";
+    }
+    // The reported errors are in the observed pixels, through the lenses.
+    EXPECT_NEAR(summary.final_stats.normalized_cost_px,
+                ReprojectionStats(s.scene.tracks, result.cameras, result.points, result.lenses)
+                    .normalized_cost_px,
+                1e-9);
+    EXPECT_TRUE(summary.has_distortion);
+    EXPECT_FALSE(summary.distortion.from_input);
+  }
+  // The pinhole model on the same tracks cannot reach the noise.
+  Reconstruction pinhole;
+  const ReconstructionSummary none = Reconstruct({}, s.scene.tracks, &pinhole);
+  ASSERT_TRUE(none.success) << none.message;
+  EXPECT_GT(none.final_stats.normalized_cost_px, 2 * s.truth_px);
+  EXPECT_TRUE(pinhole.lenses.empty());
+  EXPECT_FALSE(none.has_distortion);
+}
+
+TEST(ReconstructWithDistortion, AutoFitsPerFrameWhenTheInputDescribesItsLenses) {
+  LensScene s = MakeLensScene(32);
+  // The input's lenses, a little off the truth: auto fits them per frame.
+  std::vector<FrameInfo> infos = s.scene.tracks.frame_infos();
+  for (FrameInfo& info : infos) info.lens = ImageLens(1000, 1000, -0.2, 0.0);
+  s.scene.tracks.set_frame_infos(infos);
+  Reconstruction fitted;
+  const ReconstructionSummary summary = Reconstruct({}, s.scene.tracks, &fitted);
+  ASSERT_TRUE(summary.success) << summary.message;
+  EXPECT_EQ(summary.distortion.model, DistortionModel::kPerFrame);
+  EXPECT_TRUE(summary.distortion.from_input);
+  EXPECT_EQ(summary.distortion.start[0].k1, -0.2);
+  EXPECT_LT(summary.final_stats.normalized_cost_px, s.truth_px);
+  EXPECT_NEAR(fitted.lenses[7].k1, -0.25, 0.03);
+
+  // "none": the input's lenses undistort the tracks once and stay.
+  ReconstructionOptions options;
+  options.distortion = "none";
+  Reconstruction held;
+  const ReconstructionSummary h = Reconstruct(options, s.scene.tracks, &held);
+  ASSERT_TRUE(h.success) << h.message;
+  EXPECT_EQ(h.distortion.model, DistortionModel::kNone);
+  EXPECT_EQ(held.lenses[7].k1, -0.2);
+  EXPECT_GT(h.final_stats.normalized_cost_px, summary.final_stats.normalized_cost_px);
+  EXPECT_THAT(h.route, HasSubstr("undistorted by the input's lenses"));
+}
+
+TEST(ReconstructWithDistortion, RefusesAnUnknownModel) {
+  ReconstructionOptions options;
+  options.distortion = "radial";
+  std::string why;
+  EXPECT_FALSE(options.Check(&why));
+  EXPECT_THAT(why, HasSubstr("unknown distortion 'radial'"));
+}
+
+TEST(ReconstructWithDistortion, LadybugByDefaultFitsEachCamerasLens) {
+  PSFM_REQUIRE_SHARED_DATA("bal_ladybug49/problem-49-7776-pre.txt.bz2");
+  Result<RawTracks> raw =
+      io::ReadRawTracks(testing::SharedDataPath("bal_ladybug49/problem-49-7776-pre.txt.bz2"));
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  Result<Tracks> tracks = ValidateTracks(*raw, {}, nullptr);
+  ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
+  Reconstruction result;
+  const ReconstructionSummary fitted = Reconstruct({}, *tracks, &result);
+  ASSERT_TRUE(fitted.success) << fitted.message;
+  // Measured: 0.539339 px per frame against 0.554324 with the file's lenses
+  // held (the optimum docs/benchmarks.md lists for the undistorted set).
+  EXPECT_NEAR(fitted.final_stats.normalized_cost_px, 0.539339, 1e-5);
+  ReconstructionOptions options;
+  options.distortion = "none";
+  const ReconstructionSummary held = Reconstruct(options, *tracks, &result);
+  ASSERT_TRUE(held.success) << held.message;
+  EXPECT_NEAR(held.final_stats.normalized_cost_px, 0.554324, 1e-6);
+}
+
+}  // namespace
+}  // namespace psfm
