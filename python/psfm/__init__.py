@@ -59,6 +59,11 @@ class Reconstruction:
     K, R, t: (F, 3, 3), (F, 3, 3), (F, 3) after a metric upgrade, else None.
     removed_observations: with remove_outliers, indices into the input's
         observations (in (frame, track) order) that were removed.
+    lenses: (F, 5) each frame's radial distortion, the columns of
+        distortion.txt (cx, cy, unit, k1, k2: x_d = c + (x_u - c)(1 + k1 rho^2
+        + k2 rho^4), rho = |x_u - c| / unit, pixels), when lenses were fitted
+        (distortion shared or per-frame) or given by the input (BAL); else None.
+        The cameras project to undistorted pixels.
     """
 
     cameras: np.ndarray
@@ -69,6 +74,7 @@ class Reconstruction:
     R: Optional[np.ndarray] = None
     t: Optional[np.ndarray] = None
     removed_observations: list = field(default_factory=list)
+    lenses: Optional[np.ndarray] = None
 
     @property
     def is_metric(self) -> bool:
@@ -102,7 +108,7 @@ def reconstruct(
         False stops the running stage with its best iterate and skips the rest.
         An exception raised in it stops the run and is raised again here.
     options: a ReconstructionOptions to start from; the keywords override it.
-    **kwargs: any other ReconstructionOptions field (initialization, seed, loss,
+    **kwargs: any other ReconstructionOptions field (initialization, distortion, seed, loss,
         loss_scale, linear_solver, preconditioner, ortho_chart, focal_length,
         metric_loss, metric_loss_scale, remove_outliers, outlier_threshold,
         deterministic, initial_depths, motion).
@@ -136,4 +142,5 @@ def reconstruct(
         R=run.R,
         t=run.t,
         removed_observations=list(run.removed_observations),
+        lenses=run.lenses,
     )

@@ -121,6 +121,7 @@ class ReconstructionOptions:
     """Options of psfm.reconstruct (pipeline/reconstruct.h)."""
     method: str
     initialization: str
+    distortion: str
     iterations: Optional[int]
     threads: int
     seed: int
@@ -152,6 +153,7 @@ class _RunResult:
     R: Optional[np.ndarray]
     t: Optional[np.ndarray]
     removed_observations: List[int]
+    lenses: Optional[np.ndarray]
 
 def _run(tracks: Tracks, options: ReconstructionOptions,
          callback: Optional[Callable[[IterationRecord], Any]] = None) -> _RunResult: ...

@@ -161,6 +161,9 @@ struct RunResult {
   bool is_metric = false;
   py::object K, R, t;
   std::vector<std::int64_t> removed_observations;
+  // (F, 5): cx, cy, unit, k1, k2 of each frame's lens (distortion.txt's
+  // columns), or None when no lens was fitted or given.
+  py::object lenses;
 };
 
 // Runs Reconstruct without the GIL. The iteration callback takes the GIL back
@@ -219,6 +222,17 @@ RunResult Run(const TrackSet& set, ReconstructionOptions options, const py::obje
     result.t = StackArray(t);
   }
   result.removed_observations = reconstruction.removed_observations;
+  result.lenses = py::none();
+  if (!reconstruction.lenses.empty()) {
+    py::array_t<double> lenses({static_cast<py::ssize_t>(reconstruction.lenses.size()), py::ssize_t{5}});
+    auto l = lenses.mutable_unchecked<2>();
+    for (std::size_t f = 0; f < reconstruction.lenses.size(); ++f) {
+      const RadialDistortion& lens = reconstruction.lenses[f];
+      const double row[5] = {lens.centre.x(), lens.centre.y(), lens.unit, lens.k1, lens.k2};
+      for (int c = 0; c < 5; ++c) l(static_cast<py::ssize_t>(f), c) = row[c];
+    }
+    result.lenses = std::move(lenses);
+  }
   result.summary = std::move(summary);
   return result;
 }
@@ -380,6 +394,7 @@ PYBIND11_MODULE(_psfm, m) {
   options.def(py::init<>())
       .def_readwrite("method", &ReconstructionOptions::method)
       .def_readwrite("initialization", &ReconstructionOptions::initialization)
+      .def_readwrite("distortion", &ReconstructionOptions::distortion)
       .def_property(
           "iterations",
           [](const ReconstructionOptions& o) -> py::object {
@@ -463,6 +478,7 @@ PYBIND11_MODULE(_psfm, m) {
       .def_readonly("K", &RunResult::K)
       .def_readonly("R", &RunResult::R)
       .def_readonly("t", &RunResult::t)
-      .def_readonly("removed_observations", &RunResult::removed_observations);
+      .def_readonly("removed_observations", &RunResult::removed_observations)
+      .def_readonly("lenses", &RunResult::lenses);
   m.def("_run", &Run, py::arg("tracks"), py::arg("options"), py::arg("callback") = py::none());
 }

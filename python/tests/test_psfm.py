@@ -54,7 +54,7 @@ def test_reconstruct_from_an_array_returns_numpy_and_the_report():
 @pytest.mark.skipif(not CLI, reason="PSFM_CLI (the psfm command line) not given")
 @pytest.mark.parametrize("extra", [[], ["--metric"], ["--remove-outliers", "--gauge", "free"],
                                    ["--metric", "--metric-loss", "cauchy", "--metric-loss-scale", "0.8"],
-                                   ["--motion", "turntable"]])
+                                   ["--motion", "turntable"], ["--distortion", "shared"]])
 def test_the_same_result_as_the_command_line_to_the_last_digit(tmp_path, extra):
     out = tmp_path / "out"
     subprocess.run([CLI, "reconstruct", str(SAMPLE), "--quiet", "--out", str(out), *extra], check=True)
@@ -70,8 +70,20 @@ def test_the_same_result_as_the_command_line_to_the_last_digit(tmp_path, extra):
         # Merton I's three views are no turntable: refused, the projective result kept.
         assert cli_report["turntable"]["success"] is False
         assert "turntable_failed" in [w["code"] for w in cli_report["warnings"]]
+    if "--distortion" in extra:
+        kwargs.update(distortion="shared")
     result = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)), **kwargs)
     assert without_times(result.report) == without_times(cli_report)
+    if "--distortion" in extra:
+        # distortion.txt's columns after the frame: cx cy unit k1 k2, one lens for all.
+        rows = [line.split() for line in (out / "distortion.txt").read_text().splitlines()
+                if line and not line.startswith("#")]
+        assert np.array_equal(result.lenses, np.array([[float(v) for v in r[1:]] for r in rows]))
+        assert np.all(result.lenses[:, 3] == result.lenses[0, 3]) and result.lenses[0, 3] != 0
+        assert cli_report["distortion"]["model"] == "shared"
+        assert cli_report["distortion"]["frames"][1]["k1"] == result.lenses[1, 3]
+    else:
+        assert result.lenses is None and not (out / "distortion.txt").exists()
     cli_cameras = psfm.read_cameras(str(out / "cameras.txt"))
     assert np.array_equal(result.cameras, cli_cameras)
     if "--metric" in extra:

@@ -1027,9 +1027,12 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     for (FrameIndex f = 0; f < F; ++f) {
       if (frame_terms[f] > 0) ordering->AddElementToGroup(camera_block(f), 1);
     }
+    // The lens blocks in a group of their own after the cameras': Ceres orders
+    // the blocks of a group by address, and two vectors' relative addresses
+    // vary with the heap (docs/determinism.md).
     for (std::array<double, 2>& k : state.k) {
       if (!problem.HasParameterBlock(k.data())) continue;
-      ordering->AddElementToGroup(k.data(), 1);
+      ordering->AddElementToGroup(k.data(), 2);
       if (options.distortion == DistortionModel::kNone) problem.SetParameterBlockConstant(k.data());
     }
   }

@@ -75,7 +75,7 @@ TEST(Determinism, OneAndTwoThreadsAndRepeatedRunsAgreeBitForBit) {
     const Tracks* tracks;
     ReconstructionOptions options;
   };
-  std::vector<Case> cases(4);
+  std::vector<Case> cases(6);
   cases[0] = {"missing data, outliers removed", &missing.tracks, {}};
   cases[0].options.outliers.remove = true;
   cases[1] = {"complete data, metric upgrade", &complete.tracks, {}};
@@ -86,6 +86,13 @@ TEST(Determinism, OneAndTwoThreadsAndRepeatedRunsAgreeBitForBit) {
   cases[3].options.method = "ba";
   cases[3].options.bundle_adjustment.gauge = Gauge::kFree;
   cases[3].options.bundle_adjustment.linear_solver = BundleLinearSolver::kIterativeSchur;
+  // Lens blocks beside the cameras (issue "Real lenses"): their relative
+  // addresses must not order the reduced system.
+  cases[4] = {"lenses per frame", &missing.tracks, {}};
+  cases[4].options.distortion = "per-frame";
+  cases[5] = {"one lens, outliers removed", &missing.tracks, {}};
+  cases[5].options.distortion = "shared";
+  cases[5].options.outliers.remove = true;
   for (const Case& c : cases) {
     SCOPED_TRACE(c.name);
     const Outcome one = Reconstructed(*c.tracks, c.options, 1);
