@@ -877,7 +877,8 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   const bool affine = options.gauge == Gauge::kOrtho && options.ortho_chart == OrthoChart::kAffine;
   const bool own_loop = solver == BundleLinearSolver::kIterativeSchur &&
                         options.iterative_preconditioner == IterativePreconditioner::kGaugeCoarse &&
-                        (options.gauge != Gauge::kOrtho || affine) && lenses == nullptr;
+                        (options.gauge != Gauge::kOrtho || affine) &&
+                        !(lenses != nullptr && options.distortion == DistortionModel::kShared);
   summary.preconditioner_used =
       solver != BundleLinearSolver::kIterativeSchur ? ""
       : own_loop ? ToString(IterativePreconditioner::kGaugeCoarse)
@@ -919,6 +920,14 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     own_problem.free_entries.resize(F);
     own_problem.loss = options.loss;
     own_problem.loss_scale = options.loss_scale_px;
+    if (lenses != nullptr) {
+      // One (k1, k2) block per frame (kShared runs Ceres'), two more entries
+      // of the camera's block when they move.
+      own_problem.lens_centre = state.lens_centre;
+      own_problem.lens_inverse_unit2 = state.lens_inverse_unit2;
+      own_problem.lens_k = &state.k;
+      own_problem.lens_free = options.distortion == DistortionModel::kPerFrame;
+    }
     if (options.gauge == Gauge::kNormalized) {
       own_problem.norm_weight.resize(F);
       for (FrameIndex f = 0; f < F; ++f) {
@@ -1059,6 +1068,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   for (TrackIndex t = 0; t < N; ++t) parameters += adjusted[t] ? 3 : 0;
   if (own_loop) {
     for (const std::vector<int>& free : own_problem.free_entries) parameters += static_cast<int>(free.size());
+    if (own_problem.lens_free) parameters += 2 * summary.num_adjusted_frames;
     summary.num_residuals = 2 * static_cast<std::int64_t>(state.terms.size()) +
                             (options.gauge == Gauge::kNormalized ? summary.num_adjusted_frames : 0);
   } else {

@@ -90,8 +90,19 @@ enum class CameraKind {
   kOther,     // more held (ORTHO's two-view camera): coarse rows summed explicitly
 };
 
-// The damped normal equations of one LM step, cameras padded to 12 slots.
+// The (k1, k2) of every frame.
+using LensBlocks = std::vector<std::array<double, 2>>;
+
+// The damped normal equations of one LM step, cameras padded to 12 slots,
+// then (B = 14) the two of their lens's k1, k2.
+template <int B>
 class SchurSystem {
+  static constexpr int kLensSlots = B - 12;  // at slots 12 and 13
+  using MatB = Eigen::Matrix<double, B, B>;
+  using VecB = Eigen::Matrix<double, B, 1>;
+  using Mat2xB = Eigen::Matrix<double, 2, B>;
+  using MatBx16 = Eigen::Matrix<double, B, 16>;
+
  public:
   explicit SchurSystem(const SchurLmProblem& problem)
       : problem_(problem),
@@ -119,7 +130,15 @@ class SchurSystem {
       has_held_entries_ = has_held_entries_ || K < 12;
     }
     moving_point_.assign(N_, 0);
-    for (const ReprojectionTerm& t : terms_) moving_point_[t.track] = 1;
+    observed_.assign(F_, 0);
+    for (const ReprojectionTerm& t : terms_) {
+      moving_point_[t.track] = 1;
+      observed_[t.frame] = 1;
+    }
+    if (kLensSlots > 0) {
+      PSFM_CHECK(problem.lens_k != nullptr && static_cast<int>(problem.lens_k->size()) == F_ &&
+                 static_cast<int>(problem.lens_centre.size()) == F_);
+    }
     if (!problem.coarse_segment.empty()) {
       PSFM_CHECK(static_cast<int>(problem.coarse_segment.size()) == F_);
       segments_ = 1 + *std::max_element(problem.coarse_segment.begin(), problem.coarse_segment.end());
@@ -127,14 +146,47 @@ class SchurSystem {
   }
 
   bool has_held_entries() const { return has_held_entries_; }
-  int size() const { return 12 * F_; }
+  int size() const { return B * F_; }
+
+  // The projection q of frame f seen through its lens (k), in place, with
+  // ∂x_d/∂x_u (symmetric: J00, J01, J11) and ∂x_d/∂k when asked. Pinhole
+  // problems leave q and give the identity.
+  struct LensJacobian {
+    double J00 = 1.0, J01 = 0.0, J11 = 1.0;
+    Eigen::Matrix2d dk = Eigen::Matrix2d::Zero();
+  };
+  void Distort(FrameIndex f, const LensBlocks* k, Projection* q, LensJacobian* J) const {
+    if (problem_.lens_centre.empty()) return;
+    const std::array<double, 2>& kf = (*k)[f];
+    const Vec2& c = problem_.lens_centre[f];
+    const double inverse_unit2 = problem_.lens_inverse_unit2[f];
+    const double dx = q->x - c.x(), dy = q->y - c.y();
+    const double rho2 = (dx * dx + dy * dy) * inverse_unit2;
+    const double factor = 1.0 + rho2 * (kf[0] + kf[1] * rho2);
+    q->x = c.x() + dx * factor;
+    q->y = c.y() + dy * factor;
+    if (J == nullptr) return;
+    const double slope = 2.0 * (kf[0] + 2.0 * kf[1] * rho2) * inverse_unit2;
+    J->J00 = factor + slope * dx * dx;
+    J->J01 = slope * dx * dy;
+    J->J11 = factor + slope * dy * dy;
+    J->dk << dx * rho2, dx * rho2 * rho2, dy * rho2, dy * rho2 * rho2;
+  }
+  template <int C>
+  static Eigen::Matrix<double, 2, C> Chain(const LensJacobian& J, const Eigen::Matrix<double, 2, C>& d) {
+    Eigen::Matrix<double, 2, C> out;
+    out.row(0) = J.J00 * d.row(0) + J.J01 * d.row(1);
+    out.row(1) = J.J01 * d.row(0) + J.J11 * d.row(1);
+    return out;
+  }
 
   // ½ Σ ρ(‖r‖²) + ½ Σ (norm residual)², false when not finite.
-  bool Cost(const CameraBlocks& m, const Points4& P, double* cost) const {
+  bool Cost(const CameraBlocks& m, const Points4& P, const LensBlocks* k, double* cost) const {
     const std::vector<double>& scale = *problem_.scale;
     double sum = 0.0;
     for (const ReprojectionTerm& t : terms_) {
-      const Projection q = Project(m[t.frame], P.col(t.track));
+      Projection q = Project(m[t.frame], P.col(t.track));
+      Distort(t.frame, k, &q, nullptr);
       const double dx = (q.x - t.x) / scale[t.frame], dy = (q.y - t.y) / scale[t.frame];
       sum += loss_.Rho(dx * dx + dy * dy);
     }
@@ -186,9 +238,12 @@ class SchurSystem {
       const Vec12& c = m[t.frame];
       const Vec4 p = P.col(t.track);
       const Projection q = Project(c, p);
+      Projection d = q;
+      LensJacobian lens;
+      Distort(t.frame, problem_.lens_k, &d, &lens);
       const double g = 1.0 / (q.w * scale[t.frame]);
       const double x = q.x, y = q.y;
-      Vec2 r((x - t.x) / scale[t.frame], (y - t.y) / scale[t.frame]);
+      Vec2 r((d.x - t.x) / scale[t.frame], (d.y - t.y) / scale[t.frame]);
       const double weight = std::sqrt(loss_.Derivative(r.squaredNorm()));
       r *= weight;
       const double gw = g * weight;
@@ -198,15 +253,22 @@ class SchurSystem {
       J_m.block<1, 4>(1, 4) = gw * p.transpose();
       J_m.block<1, 4>(1, 8) = -gw * y * p.transpose();
       JP[k] = PointJacobian(c, q, gw);
+      if (!problem_.lens_centre.empty()) {
+        J_m = Chain(lens, J_m);
+        JP[k] = Chain(lens, JP[k]);
+      }
       const std::vector<int>& free = problem_.free_entries[t.frame];
-      Mat2x12& Jc = Jc_[k];
+      Mat2xB& Jc = Jc_[k];
       Jc.setZero();
       for (std::size_t e = 0; e < free.size(); ++e) Jc.col(e) = J_m.col(free[e]);
+      if constexpr (kLensSlots > 0) {
+        Jc.template rightCols<2>() = (weight / scale[t.frame]) * lens.dk;
+      }
       Jp_[k] = JP[k] * B_[t.track];
       r_[k] = r;
     }
     if (!scaled_) {
-      camera_scale_.assign(F_, Vec12::Zero());
+      camera_scale_.assign(F_, VecB::Zero());
       point_scale_.assign(N_, Vec3::Zero());
       for (std::size_t k = 0; k < terms_.size(); ++k) {
         camera_scale_[terms_[k].frame] += Jc_[k].colwise().squaredNorm().transpose();
@@ -220,7 +282,7 @@ class SchurSystem {
             camera_scale_[f](static_cast<Eigen::Index>(e)) += j * j;
           }
         }
-        for (int e = 0; e < 12; ++e) {
+        for (int e = 0; e < B; ++e) {
           camera_scale_[f](e) = 1.0 / (1.0 + std::sqrt(camera_scale_[f](e)));
         }
       }
@@ -249,7 +311,7 @@ class SchurSystem {
       gp_[t].noalias() += Jp_[k].transpose() * r_[k];
       if (kind_[f] == CameraKind::kScaleHeld) G_[t].noalias() += JP[k].transpose() * JP[k];
     }
-    norm_jacobian_.assign(F_, Vec12::Zero());
+    norm_jacobian_.assign(F_, VecB::Zero());
     norm_residual_.assign(F_, 0.0);
     for (FrameIndex f = 0; f < F_; ++f) {
       const double w = NormWeight(f);
@@ -274,6 +336,9 @@ class SchurSystem {
         const auto i = static_cast<Eigen::Index>(e);
         g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
       }
+      if (observed_[f]) {
+        for (int i = 12; i < B; ++i) g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
+      }
     }
     for (TrackIndex t = 0; t < N_; ++t) {
       if (moving_point_[t]) g = std::max(g, (gp_[t].array() / point_scale_[t].array()).abs().maxCoeff());
@@ -287,10 +352,12 @@ class SchurSystem {
     U_damping_.resize(F_);
     for (FrameIndex f = 0; f < F_; ++f) {
       const int K = static_cast<int>(problem_.free_entries[f].size());
-      Mat12 U = U0_[f];
+      MatB U = U0_[f];
       U_damping_[f].setZero();
-      for (int e = 0; e < 12; ++e) {
-        if (e < K) {
+      for (int e = 0; e < B; ++e) {
+        // The camera's free entries, and its lens unless the camera is held
+        // (the first ORTHO or PARFREE one keeps its lens free too).
+        if (e < K || (e >= 12 && observed_[f])) {
           U_damping_[f](e) = lambda * std::clamp(U0_[f](e, e), kMinDiagonal, kMaxDiagonal);
           U(e, e) += U_damping_[f](e);
         } else {
@@ -300,9 +367,9 @@ class SchurSystem {
         }
       }
       U_[f] = U;  // kept for the product
-      Eigen::LLT<Mat12> llt(U);
-      U_inverse_[f] = llt.info() == Eigen::Success ? Mat12(llt.solve(Mat12::Identity()))
-                                                   : Mat12(Mat12::Identity());
+      Eigen::LLT<MatB> llt(U);
+      U_inverse_[f] = llt.info() == Eigen::Success ? MatB(llt.solve(MatB::Identity()))
+                                                   : MatB(MatB::Identity());
     }
     for (TrackIndex t = 0; t < N_; ++t) {
       if (!moving_point_[t]) continue;
@@ -315,28 +382,28 @@ class SchurSystem {
   // y = S x, S = U − W V⁻¹ Wᵀ.
   void Multiply(const VectorXd& x, VectorXd* y) const {
     y->resize(size());
-    for (FrameIndex f = 0; f < F_; ++f) y->segment<12>(12 * f).noalias() = U_[f] * x.segment<12>(12 * f);
+    for (FrameIndex f = 0; f < F_; ++f) y->template segment<B>(B * f).noalias() = U_[f] * x.template segment<B>(B * f);
     std::vector<Vec3>& s = scratch_;
     s.assign(N_, Vec3::Zero());
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      s[t.track].noalias() += Jp_[k].transpose() * (Jc_[k] * x.segment<12>(12 * t.frame));
+      s[t.track].noalias() += Jp_[k].transpose() * (Jc_[k] * x.template segment<B>(B * t.frame));
     }
     for (TrackIndex t = 0; t < N_; ++t) {
       if (moving_point_[t]) s[t] = V_inverse_[t] * s[t];
     }
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      y->segment<12>(12 * t.frame).noalias() -= Jc_[k].transpose() * (Jp_[k] * s[t.track]);
+      y->template segment<B>(B * t.frame).noalias() -= Jc_[k].transpose() * (Jp_[k] * s[t.track]);
     }
   }
 
   VectorXd Rhs() const {
     VectorXd b(size());
-    for (FrameIndex f = 0; f < F_; ++f) b.segment<12>(12 * f) = -gc_[f];
+    for (FrameIndex f = 0; f < F_; ++f) b.template segment<B>(B * f) = -gc_[f];
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      b.segment<12>(12 * t.frame).noalias() +=
+      b.template segment<B>(B * t.frame).noalias() +=
           Jc_[k].transpose() * (Jp_[k] * (V_inverse_[t.track] * gp_[t.track]));
     }
     return b;
@@ -348,7 +415,7 @@ class SchurSystem {
     for (TrackIndex t = 0; t < N_; ++t) (*dp)[t] = -gp_[t];
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      (*dp)[t.track].noalias() -= Jp_[k].transpose() * (Jc_[k] * dc.segment<12>(12 * t.frame));
+      (*dp)[t.track].noalias() -= Jp_[k].transpose() * (Jc_[k] * dc.template segment<B>(B * t.frame));
     }
     for (TrackIndex t = 0; t < N_; ++t) {
       (*dp)[t] = moving_point_[t] ? Vec3(V_inverse_[t] * (*dp)[t]) : Vec3::Zero();
@@ -359,14 +426,14 @@ class SchurSystem {
   double ModelCostChange(const VectorXd& dc, const std::vector<Vec3>& dp) const {
     double gd = 0.0, quadratic = 0.0;
     for (FrameIndex f = 0; f < F_; ++f) {
-      gd += gc_[f].dot(dc.segment<12>(12 * f));
-      const double n = norm_jacobian_[f].dot(dc.segment<12>(12 * f));
+      gd += gc_[f].dot(dc.template segment<B>(B * f));
+      const double n = norm_jacobian_[f].dot(dc.template segment<B>(B * f));
       quadratic += n * n;
     }
     for (TrackIndex t = 0; t < N_; ++t) gd += gp_[t].dot(dp[t]);
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      quadratic += (Jc_[k] * dc.segment<12>(12 * t.frame) + Jp_[k] * dp[t.track]).squaredNorm();
+      quadratic += (Jc_[k] * dc.template segment<B>(B * t.frame) + Jp_[k] * dp[t.track]).squaredNorm();
     }
     return -(gd + 0.5 * quadratic);
   }
@@ -391,14 +458,15 @@ class SchurSystem {
   // own cost. The joint step moves cameras and points to first order only;
   // along a long sequence's smooth bending that leaves the points far from
   // their best place for the new cameras.
-  void RefinePoints(const CameraBlocks& m, Points4* P, int iterations) const {
+  void RefinePoints(const CameraBlocks& m, const LensBlocks* k, Points4* P, int iterations) const {
     GroupTermsByPoint();
     const std::vector<double>& scale = *problem_.scale;
     auto point_cost = [&](TrackIndex track, const Vec4& X) {
       double sum = 0.0;
       for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
         const ReprojectionTerm& t = terms_[point_terms_[i]];
-        const Projection q = Project(m[t.frame], X);
+        Projection q = Project(m[t.frame], X);
+        Distort(t.frame, k, &q, nullptr);
         const double dx = (q.x - t.x) / scale[t.frame], dy = (q.y - t.y) / scale[t.frame];
         sum += loss_.Rho(dx * dx + dy * dy);
       }
@@ -409,16 +477,20 @@ class SchurSystem {
       Vec4 X = P->col(track);
       double cost = point_cost(track, X);
       for (int it = 0; it < iterations; ++it) {
-        const Mat4x3 B = TangentBasis(X);
+        const Mat4x3 basis = TangentBasis(X);
         Mat3 H = Mat3::Zero();
         Vec3 g = Vec3::Zero();
         for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
           const ReprojectionTerm& t = terms_[point_terms_[i]];
           const Vec12& c = m[t.frame];
           const Projection q = Project(c, X);
-          const Vec2 r((q.x - t.x) / scale[t.frame], (q.y - t.y) / scale[t.frame]);
+          Projection d = q;
+          LensJacobian lens;
+          Distort(t.frame, k, &d, &lens);
+          const Vec2 r((d.x - t.x) / scale[t.frame], (d.y - t.y) / scale[t.frame]);
           const double weight = std::sqrt(loss_.Derivative(r.squaredNorm()));
-          const Mat2x3 J = PointJacobian(c, q, (1.0 / (q.w * scale[t.frame])) * weight) * B;
+          const Mat2x3 J =
+              Chain(lens, PointJacobian(c, q, (1.0 / (q.w * scale[t.frame])) * weight)) * basis;
           H.noalias() += J.transpose() * J;
           g.noalias() += J.transpose() * (weight * r);
         }
@@ -426,7 +498,7 @@ class SchurSystem {
         if (ldlt.info() != Eigen::Success) break;
         const Vec3 d = -ldlt.solve(g);
         if (!d.allFinite()) break;
-        const Vec4 candidate = (X + B * d).normalized();
+        const Vec4 candidate = (X + basis * d).normalized();
         const double candidate_cost = point_cost(track, candidate);
         if (!(candidate_cost < cost)) break;
         X = candidate;
@@ -438,14 +510,19 @@ class SchurSystem {
 
   // The iterate moved by the (scaled) step; *step_norm is the unscaled norm.
   void Step(const VectorXd& dc, const std::vector<Vec3>& dp, CameraBlocks* m, Points4* P,
-            double* step_norm) const {
+            LensBlocks* k, double* step_norm) const {
     double squared = 0.0;
     for (FrameIndex f = 0; f < F_; ++f) {
       const std::vector<int>& free = problem_.free_entries[f];
       for (std::size_t e = 0; e < free.size(); ++e) {
         const auto i = static_cast<Eigen::Index>(e);
-        const double d = camera_scale_[f](i) * dc(12 * f + i);
+        const double d = camera_scale_[f](i) * dc(B * f + i);
         (*m)[f](free[e]) += d;
+        squared += d * d;
+      }
+      for (int i = 12; i < B && observed_[f]; ++i) {
+        const double d = camera_scale_[f](i) * dc(B * f + i);
+        (*k)[f][static_cast<std::size_t>(i - 12)] += d;
         squared += d * d;
       }
     }
@@ -464,6 +541,9 @@ class SchurSystem {
       if (!problem_.free_entries[f].empty()) squared += (*problem_.cameras)[f].squaredNorm();
     }
     for (TrackIndex t = 0; t < N_; ++t) squared += moving_point_[t] ? 1.0 : 0.0;
+    if (kLensSlots > 0) {
+      for (const std::array<double, 2>& k : *problem_.lens_k) squared += k[0] * k[0] + k[1] * k[1];
+    }
     return std::sqrt(squared);
   }
 
@@ -479,12 +559,12 @@ class SchurSystem {
     Z_.setZero(size(), 16);
     for (FrameIndex f = 0; f < F_; ++f) {
       if (kind_[f] == CameraKind::kConstant) continue;
-      Z_.block<12, 16>(12 * f, 0) = CameraCoarseRows(f, m[f]);
+      Z_.template block<B, 16>(B * f, 0) = CameraCoarseRows(f, m[f]);
     }
     Mat16 E = Mat16::Zero();
     for (FrameIndex f = 0; f < F_; ++f) {
       if (kind_[f] == CameraKind::kConstant) continue;
-      const Mat12x16 Zf = Z_.block<12, 16>(12 * f, 0);
+      const MatBx16 Zf = Z_.template block<B, 16>(B * f, 0);
       E.noalias() += Zf.transpose() * U_damping_[f].asDiagonal() * Zf;
       const Eigen::Matrix<double, 1, 16> n = norm_jacobian_[f].transpose() * Zf;
       E.noalias() += n.transpose() * n;
@@ -501,7 +581,7 @@ class SchurSystem {
         special_H.push_back(Mat16::Zero());
         special_A.push_back(Mat3x16::Zero());
       }
-      const Eigen::Matrix<double, 2, 16> JZ = Jc_[k] * Z_.block<12, 16>(12 * t.frame, 0);
+      const Eigen::Matrix<double, 2, 16> JZ = Jc_[k] * Z_.template block<B, 16>(B * t.frame, 0);
       special_H[special[t.track]].noalias() += JZ.transpose() * JZ;
       special_A[special[t.track]].noalias() += Jp_[k].transpose() * JZ;
     }
@@ -554,7 +634,7 @@ class SchurSystem {
     const Points4& P = *problem_.points;
     const std::vector<int>& segment = problem_.coarse_segment;
     const int S = segments_;
-    Zf_.assign(F_, Mat12x16::Zero());
+    Zf_.assign(F_, MatBx16::Zero());
     for (FrameIndex f = 0; f < F_; ++f) {
       if (kind_[f] != CameraKind::kConstant) Zf_[f] = CameraCoarseRows(f, m[f]);
     }
@@ -576,7 +656,7 @@ class SchurSystem {
     };
     for (FrameIndex f = 0; f < F_; ++f) {
       if (kind_[f] == CameraKind::kConstant) continue;
-      const Mat12x16& Z = Zf_[f];
+      const MatBx16& Z = Zf_[f];
       Mat16 block = Z.transpose() * U_damping_[f].asDiagonal() * Z;
       const Eigen::Matrix<double, 1, 16> n = norm_jacobian_[f].transpose() * Z;
       block.noalias() += n.transpose() * n;
@@ -667,16 +747,16 @@ class SchurSystem {
   // z = B⁻¹ r (+ Z (Zᵀ S Z)⁺ Zᵀ r with the coarse space).
   void Precondition(const VectorXd& r, VectorXd* z) const {
     z->resize(size());
-    for (FrameIndex f = 0; f < F_; ++f) z->segment<12>(12 * f).noalias() = U_inverse_[f] * r.segment<12>(12 * f);
+    for (FrameIndex f = 0; f < F_; ++f) z->template segment<B>(B * f).noalias() = U_inverse_[f] * r.template segment<B>(B * f);
     if (use_coarse_ && segments_ > 1) {
       const std::vector<int>& segment = problem_.coarse_segment;
       VectorXd c = VectorXd::Zero(16 * segments_);
       for (FrameIndex f = 0; f < F_; ++f) {
-        c.segment<16>(16 * segment[f]).noalias() += Zf_[f].transpose() * r.segment<12>(12 * f);
+        c.segment<16>(16 * segment[f]).noalias() += Zf_[f].transpose() * r.template segment<B>(B * f);
       }
       const VectorXd y = segmented_solver_.solve(c);
       for (FrameIndex f = 0; f < F_; ++f) {
-        z->segment<12>(12 * f).noalias() += Zf_[f] * y.segment<16>(16 * segment[f]);
+        z->template segment<B>(B * f).noalias() += Zf_[f] * y.segment<16>(16 * segment[f]);
       }
       return;
     }
@@ -691,7 +771,7 @@ class SchurSystem {
     if (segments_ == 1) return Z_;
     Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(size(), 16 * segments_);
     for (FrameIndex f = 0; f < F_; ++f) {
-      Z.block<12, 16>(12 * f, 16 * problem_.coarse_segment[f]) = Zf_[f];
+      Z.template block<B, 16>(B * f, 16 * problem_.coarse_segment[f]) = Zf_[f];
     }
     return Z;
   }
@@ -710,9 +790,10 @@ class SchurSystem {
   // Camera f's 12 x 16 block of Z: vec(M E_ab) with the camera's own scale
   // removed the way its chart fixes it, restricted to the free entries, in
   // scaled coordinates.
-  Mat12x16 CameraCoarseRows(FrameIndex f, const Vec12& m) const {
+  // The lens slots' rows are zero: the gauge does not move the lens.
+  MatBx16 CameraCoarseRows(FrameIndex f, const Vec12& m) const {
     const std::vector<int>& free = problem_.free_entries[f];
-    Mat12x16 rows = Mat12x16::Zero();
+    MatBx16 rows = MatBx16::Zero();
     for (int a = 0; a < 4; ++a) {
       for (int b = 0; b < 4; ++b) {
         Vec12 d = Vec12::Zero();
@@ -738,17 +819,18 @@ class SchurSystem {
   std::vector<int> held_;
   bool has_held_entries_ = false;
   std::vector<char> moving_point_;
+  std::vector<char> observed_;  // frames with terms: their lens moves (B = 14)
 
   bool scaled_ = false;
-  AlignedVector<Vec12> camera_scale_;
+  AlignedVector<VecB> camera_scale_;
   AlignedVector<Vec3> point_scale_;
 
-  AlignedVector<Mat2x12> Jc_;
+  AlignedVector<Mat2xB> Jc_;
   AlignedVector<Mat2x3> Jp_;
   AlignedVector<Mat2x4> JP_;  // unscaled, in the homogeneous point
   AlignedVector<Vec2> r_;
-  AlignedVector<Mat12> U0_, U_, U_inverse_;
-  AlignedVector<Vec12> gc_, U_damping_, norm_jacobian_;
+  AlignedVector<MatB> U0_, U_, U_inverse_;
+  AlignedVector<VecB> gc_, U_damping_, norm_jacobian_;
   std::vector<double> norm_residual_;
   AlignedVector<Mat3> V0_, V_inverse_;
   AlignedVector<Vec3> gp_;
@@ -756,7 +838,7 @@ class SchurSystem {
   AlignedVector<Mat4x3> B_;
 
   int segments_ = 1;
-  AlignedVector<Mat12x16> Zf_;  // segmented: each camera's 16 coarse columns
+  AlignedVector<MatBx16> Zf_;  // segmented: each camera's 16 coarse columns
   mutable std::vector<std::int64_t> point_terms_begin_, point_terms_;
   Eigen::SparseMatrix<double> segmented_coarse_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> segmented_solver_;
@@ -769,8 +851,9 @@ class SchurSystem {
 
 // Preconditioned CG on S x = b from x = 0, stopped by the Nash–Sofer test on
 // Q(x) = ½ xᵀ S x − bᵀ x. Returns the iterations.
-int ConjugateGradients(const SchurSystem& system, const VectorXd& b, double eta, int max_iterations,
-                       VectorXd* x) {
+template <int B>
+int ConjugateGradients(const SchurSystem<B>& system, const VectorXd& b, double eta,
+                       int max_iterations, VectorXd* x) {
   x->setZero(b.size());
   VectorXd r = b, z, p, q;
   system.Precondition(r, &z);
@@ -800,18 +883,21 @@ int ConjugateGradients(const SchurSystem& system, const VectorXd& b, double eta,
 
 }  // namespace
 
-SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, SchurLmProblem* problem) {
-  PSFM_CHECK(problem != nullptr && problem->cameras != nullptr && problem->points != nullptr &&
-             problem->terms != nullptr && problem->scale != nullptr);
-  PSFM_CHECK(problem->free_entries.size() == problem->cameras->size());
+namespace {
+
+template <int B>
+SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
   SchurLmSummary summary;
-  SchurSystem system(*problem);
+  SchurSystem<B> system(*problem);
   CameraBlocks& m = *problem->cameras;
   Points4& P = *problem->points;
+  // The lenses the residuals see (none for a pinhole problem); moved with B = 14.
+  LensBlocks no_lenses;
+  LensBlocks& k = problem->lens_k != nullptr ? *problem->lens_k : no_lenses;
 
   double cost = 0.0;
   auto timed = std::chrono::steady_clock::now();
-  if (!system.Cost(m, P, &cost)) {
+  if (!system.Cost(m, P, &k, &cost)) {
     summary.message = "the cost is not finite at the start";
     return summary;
   }
@@ -835,6 +921,7 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
   double decrease_factor = 2.0;
   CameraBlocks candidate_m;
   Points4 candidate_P;
+  LensBlocks candidate_k;
   VectorXd dc;
   std::vector<Vec3> dp;
   summary.termination = Termination::kMaxIterations;
@@ -853,8 +940,9 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
 
     candidate_m = m;
     candidate_P = P;
+    candidate_k = k;
     double step_norm = 0.0;
-    system.Step(dc, dp, &candidate_m, &candidate_P, &step_norm);
+    system.Step(dc, dp, &candidate_m, &candidate_P, &candidate_k, &step_norm);
     bool done = false;
     if (step_norm <= options.parameter_tolerance * (system.StateNorm() + options.parameter_tolerance)) {
       summary.termination = Termination::kConverged;
@@ -864,9 +952,9 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
       double candidate_cost = 0.0;
       timed = std::chrono::steady_clock::now();
       if (options.point_iterations > 0) {
-        system.RefinePoints(candidate_m, &candidate_P, options.point_iterations);
+        system.RefinePoints(candidate_m, &candidate_k, &candidate_P, options.point_iterations);
       }
-      const bool finite = system.Cost(candidate_m, candidate_P, &candidate_cost);
+      const bool finite = system.Cost(candidate_m, candidate_P, &candidate_k, &candidate_cost);
       summary.residual_time_s += Seconds(timed);
       const double rho = finite && model_change > 0.0 ? (cost - candidate_cost) / model_change
                                                       : -std::numeric_limits<double>::infinity();
@@ -875,6 +963,7 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
         const double decrease = cost - candidate_cost;
         std::swap(m, candidate_m);
         std::swap(P, candidate_P);
+        std::swap(k, candidate_k);
         const double previous = cost;
         cost = candidate_cost;
         radius = std::min(options.max_trust_region_radius,
@@ -923,13 +1012,9 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
   return summary;
 }
 
-bool EvaluateCost(const SchurLmProblem& problem, double* cost) {
-  return SchurSystem(problem).Cost(*problem.cameras, *problem.points, cost);
-}
-
-ReducedCameraSystemForTest BuildReducedCameraSystemForTest(const SchurLmProblem& problem,
-                                                           double lambda) {
-  SchurSystem system(problem);
+template <int B>
+ReducedCameraSystemForTest ReducedCameraSystem(const SchurLmProblem& problem, double lambda) {
+  SchurSystem<B> system(problem);
   system.Linearize();
   system.SetDamping(lambda);
   system.BuildCoarseSpace();
@@ -947,6 +1032,27 @@ ReducedCameraSystemForTest BuildReducedCameraSystemForTest(const SchurLmProblem&
   out.coarse = system.coarse();
   out.rhs = system.Rhs();
   return out;
+}
+
+}  // namespace
+
+// Cameras whose lens moves get two more entries in their block.
+SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, SchurLmProblem* problem) {
+  PSFM_CHECK(problem != nullptr && problem->cameras != nullptr && problem->points != nullptr &&
+             problem->terms != nullptr && problem->scale != nullptr);
+  PSFM_CHECK(problem->free_entries.size() == problem->cameras->size());
+  PSFM_CHECK(problem->lens_centre.empty() || problem->lens_k != nullptr);
+  return problem->lens_free ? Solve<14>(options, problem) : Solve<12>(options, problem);
+}
+
+bool EvaluateCost(const SchurLmProblem& problem, double* cost) {
+  return SchurSystem<12>(problem).Cost(*problem.cameras, *problem.points, problem.lens_k, cost);
+}
+
+ReducedCameraSystemForTest BuildReducedCameraSystemForTest(const SchurLmProblem& problem,
+                                                           double lambda) {
+  return problem.lens_free ? ReducedCameraSystem<14>(problem, lambda)
+                           : ReducedCameraSystem<12>(problem, lambda);
 }
 
 }  // namespace psfm::ba_internal

@@ -26,6 +26,7 @@
 // camera) are summed explicitly.
 #pragma once
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -60,6 +61,14 @@ struct SchurLmProblem {
   std::vector<double> norm_weight;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale = 1.0;  // pixels
+  // Radial distortion (core/lens.h), per frame in its normalized coordinates:
+  // the projections are distorted before they are compared with the terms.
+  // Empty: pinhole cameras. lens_k: each frame's (k1, k2), moved in place
+  // (two more entries in each camera's block) when lens_free, held otherwise.
+  std::vector<Vec2> lens_centre;
+  std::vector<double> lens_inverse_unit2;
+  std::vector<std::array<double, 2>>* lens_k = nullptr;
+  bool lens_free = false;
   // Per camera, its segment of the coarse space (0, 1, …): the 16 gauge
   // directions are repeated for each segment's cameras (a two-level
   // preconditioner for long sequences and loops). Empty: one segment.
@@ -116,7 +125,8 @@ SchurLmSummary SolveSchurLevenbergMarquardt(const SchurLmOptions& options, Schur
 // The reduced camera system at the problem's current iterate, for tests:
 // S (with damping λ on the Jacobi-scaled diagonal), its coarse basis Z and
 // Zᵀ S Z by the O(observations) formula. Cameras are padded to 12 slots each
-// (a held entry's slot is zero), so S is 12 F x 12 F.
+// (a held entry's slot is zero), plus 2 for the lens with lens_free, so S is
+// 12 F x 12 F (14 F x 14 F).
 struct ReducedCameraSystemForTest {
   Eigen::MatrixXd S;
   Eigen::MatrixXd Z;

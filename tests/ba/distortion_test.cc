@@ -217,6 +217,53 @@ TEST(BundleAdjustmentWithLenses, RecoversOneSharedLensAndHoldsAGivenOne) {
               ReprojectionStats(scene.tracks, cameras, points, lenses).normalized_cost_px, 1e-9);
 }
 
+TEST(BundleAdjustmentWithLenses, PsfmsOwnLoopReachesCeresOptimum) {
+  // psfm's Levenberg–Marquardt (iterative Schur, the gauge coarse space, the
+  // segmented one too) with the lens in each camera's block, against Ceres'
+  // dense Schur: one optimum, the same lenses.
+  std::vector<double> k1;
+  for (int f = 0; f < 24; ++f) k1.push_back(-0.25 + 0.2 * f / 23.0);
+  const SyntheticScene scene = LensRing(k1, 0.0, 24);
+  Cameras start_cameras;
+  Points4 start_points;
+  std::vector<RadialDistortion> start_lenses;
+  PinholeStart(scene, 1e-3, &start_cameras, &start_points, &start_lenses);
+  BundleAdjustmentOptions dense;
+  dense.distortion = DistortionModel::kPerFrame;
+  dense.linear_solver = BundleLinearSolver::kDenseSchur;
+  dense.function_tolerance = 1e-14;
+  dense.max_iterations = 100;
+  Cameras cameras = start_cameras;
+  Points4 points = start_points;
+  std::vector<RadialDistortion> lenses = start_lenses;
+  const BundleAdjustmentSummary reference =
+      RunBundleAdjustment(dense, scene.tracks, &cameras, &points, &lenses);
+  ASSERT_TRUE(reference.IsSolutionUsable()) << reference.message;
+  for (int segment_frames : {0, 8}) {
+    for (Gauge gauge : {Gauge::kOrtho, Gauge::kFree}) {
+      BundleAdjustmentOptions own = dense;
+      own.gauge = gauge;
+      own.linear_solver = BundleLinearSolver::kIterativeSchur;
+      own.iterative_preconditioner = IterativePreconditioner::kGaugeCoarse;
+      own.coarse_segment_frames = segment_frames;
+      own.embedded_point_iterations = 2;
+      Cameras c = start_cameras;
+      Points4 p = start_points;
+      std::vector<RadialDistortion> l = start_lenses;
+      const BundleAdjustmentSummary s = RunBundleAdjustment(own, scene.tracks, &c, &p, &l);
+      ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+      EXPECT_EQ(s.preconditioner_used, "gauge_coarse") << "psfm's own loop ran";
+      EXPECT_NEAR(s.final_normalized_cost_px, reference.final_normalized_cost_px,
+                  1e-6 * reference.final_normalized_cost_px)
+          << ToString(gauge) << ", segments of " << segment_frames;
+      EXPECT_EQ(s.num_parameters, reference.num_parameters + (gauge == Gauge::kFree ? 12 * 24 - (7 + 11 * 22) : 0));
+      for (FrameIndex f = 0; f < 24; ++f) {
+        EXPECT_NEAR(l[f].k1, lenses[f].k1, 1e-4) << "frame " << f;
+      }
+    }
+  }
+}
+
 TEST(BundleAdjustmentWithLenses, RefusesALensThatIsNotFinite) {
   const SyntheticScene scene = LensRing(std::vector<double>(10, -0.1), 0.0, 23);
   Cameras cameras;

@@ -303,9 +303,10 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
 // which are as the lens saw them, so that residuals, costs and statistics are
 // in observed pixels. lenses: one per frame, holding the start and receiving
 // k1, k2 as options.distortion estimated them (centre and unit stay). The lens
-// parameters are Ceres blocks beside the cameras: with lenses, psfm's own loop
-// (kGaugeCoarse) gives way to Ceres' iterative Schur with Jacobi. A null or
-// empty `lenses` is the pinhole call above.
+// parameters are Ceres blocks beside the cameras, and in psfm's own loop
+// (kGaugeCoarse) two more entries of each camera's block; kShared, one block
+// for every frame, runs Ceres' iterative Schur with Jacobi instead of psfm's
+// loop. A null or empty `lenses` is the pinhole call above.
 BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& options,
                                             const Tracks& tracks, Cameras* cameras,
                                             Points4* points,
