@@ -590,6 +590,9 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   for (FrameIndex f : options.reference_frames) {
     PSFM_CHECK_MSG(f < F, "reference frame " << f << " of " << F << " frames");
   }
+  for (FrameIndex f : options.held_lenses) {
+    PSFM_CHECK_MSG(f >= 0 && f < F, "held lens of frame " << f << " of " << F << " frames");
+  }
   if (lenses != nullptr) {
     PSFM_CHECK_MSG(static_cast<int>(lenses->size()) == F,
                    lenses->size() << " lenses for " << F << " frames");
@@ -927,6 +930,10 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       own_problem.lens_inverse_unit2 = state.lens_inverse_unit2;
       own_problem.lens_k = &state.k;
       own_problem.lens_free = options.distortion == DistortionModel::kPerFrame;
+      if (own_problem.lens_free && !options.held_lenses.empty()) {
+        own_problem.lens_held.assign(F, 0);
+        for (FrameIndex f : options.held_lenses) own_problem.lens_held[f] = 1;
+      }
     }
     if (options.gauge == Gauge::kNormalized) {
       own_problem.norm_weight.resize(F);
@@ -1044,6 +1051,12 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       ordering->AddElementToGroup(k.data(), 2);
       if (options.distortion == DistortionModel::kNone) problem.SetParameterBlockConstant(k.data());
     }
+    if (options.distortion == DistortionModel::kPerFrame) {
+      for (FrameIndex f : options.held_lenses) {
+        double* k = state.k[state.lens_block[f]].data();
+        if (problem.HasParameterBlock(k)) problem.SetParameterBlockConstant(k);
+      }
+    }
   }
 
   // Record 0.
@@ -1068,7 +1081,13 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   for (TrackIndex t = 0; t < N; ++t) parameters += adjusted[t] ? 3 : 0;
   if (own_loop) {
     for (const std::vector<int>& free : own_problem.free_entries) parameters += static_cast<int>(free.size());
-    if (own_problem.lens_free) parameters += 2 * summary.num_adjusted_frames;
+    if (own_problem.lens_free) {
+      for (FrameIndex f = 0; f < F; ++f) {
+        if (frame_terms[f] > 0 && (own_problem.lens_held.empty() || !own_problem.lens_held[f])) {
+          parameters += 2;
+        }
+      }
+    }
     summary.num_residuals = 2 * static_cast<std::int64_t>(state.terms.size()) +
                             (options.gauge == Gauge::kNormalized ? summary.num_adjusted_frames : 0);
   } else {

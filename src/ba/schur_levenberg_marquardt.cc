@@ -139,6 +139,10 @@ class SchurSystem {
       PSFM_CHECK(problem.lens_k != nullptr && static_cast<int>(problem.lens_k->size()) == F_ &&
                  static_cast<int>(problem.lens_centre.size()) == F_);
     }
+    lens_moves_.assign(F_, 0);
+    for (FrameIndex f = 0; f < F_ && kLensSlots > 0; ++f) {
+      lens_moves_[f] = observed_[f] && (problem.lens_held.empty() || !problem.lens_held[f]);
+    }
     if (!problem.coarse_segment.empty()) {
       PSFM_CHECK(static_cast<int>(problem.coarse_segment.size()) == F_);
       segments_ = 1 + *std::max_element(problem.coarse_segment.begin(), problem.coarse_segment.end());
@@ -336,7 +340,7 @@ class SchurSystem {
         const auto i = static_cast<Eigen::Index>(e);
         g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
       }
-      if (observed_[f]) {
+      if (lens_moves_[f]) {
         for (int i = 12; i < B; ++i) g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
       }
     }
@@ -357,7 +361,7 @@ class SchurSystem {
       for (int e = 0; e < B; ++e) {
         // The camera's free entries, and its lens unless the camera is held
         // (the first ORTHO or PARFREE one keeps its lens free too).
-        if (e < K || (e >= 12 && observed_[f])) {
+        if (e < K || (e >= 12 && lens_moves_[f])) {
           U_damping_[f](e) = lambda * std::clamp(U0_[f](e, e), kMinDiagonal, kMaxDiagonal);
           U(e, e) += U_damping_[f](e);
         } else {
@@ -520,7 +524,7 @@ class SchurSystem {
         (*m)[f](free[e]) += d;
         squared += d * d;
       }
-      for (int i = 12; i < B && observed_[f]; ++i) {
+      for (int i = 12; i < B && lens_moves_[f]; ++i) {
         const double d = camera_scale_[f](i) * dc(B * f + i);
         (*k)[f][static_cast<std::size_t>(i - 12)] += d;
         squared += d * d;
@@ -819,7 +823,8 @@ class SchurSystem {
   std::vector<int> held_;
   bool has_held_entries_ = false;
   std::vector<char> moving_point_;
-  std::vector<char> observed_;  // frames with terms: their lens moves (B = 14)
+  std::vector<char> observed_;    // frames with terms
+  std::vector<char> lens_moves_;  // frames whose lens slots move (B = 14, observed, not held)
 
   bool scaled_ = false;
   AlignedVector<VecB> camera_scale_;

@@ -69,6 +69,7 @@ struct SchurLmProblem {
   std::vector<double> lens_inverse_unit2;
   std::vector<std::array<double, 2>>* lens_k = nullptr;
   bool lens_free = false;
+  std::vector<char> lens_held;  // with lens_free: per frame, its lens stays (empty: none)
   // Per camera, its segment of the coarse space (0, 1, …): the 16 gauge
   // directions are repeated for each segment's cameras (a two-level
   // preconditioner for long sequences and loops). Empty: one segment.

@@ -3,6 +3,7 @@
 #include "psfm/core/check.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <string>
 
 namespace psfm {
@@ -129,6 +130,48 @@ Result<Tracks> UndistortTracks(const Tracks& tracks, const std::vector<RadialDis
 Result<Tracks> UndistortByTheirLenses(const Tracks& tracks) {
   if (!HasLens(tracks)) return tracks;
   return UndistortTracks(tracks, StartingLenses(tracks));
+}
+
+std::vector<UndeterminedLens> UndeterminedLenses(const Tracks& observed,
+                                                 const std::vector<RadialDistortion>& lenses) {
+  std::vector<UndeterminedLens> out;
+  std::vector<double> radii;
+  for (FrameIndex f = 0; f < observed.num_frames(); ++f) {
+    const RadialDistortion& lens = lenses[f];
+    radii.clear();
+    for (const Observation& o : observed.frame_observations(f)) {
+      radii.push_back((Vec2(o.x, o.y) - lens.centre).norm() / lens.unit);
+    }
+    if (static_cast<int>(radii.size()) < kMinLensObservations) {
+      out.push_back({f, std::to_string(radii.size()) + " observations"});
+      continue;
+    }
+    auto at = radii.begin() + static_cast<std::ptrdiff_t>(radii.size() * 9 / 10);
+    std::nth_element(radii.begin(), at, radii.end());
+    if (*at < kMinLensRadius) {
+      char text[64];
+      std::snprintf(text, sizeof text, "points within rho %.3f of the centre", *at);
+      out.push_back({f, text});
+    }
+  }
+  return out;
+}
+
+std::vector<FrameIndex> FoldingLenses(const Tracks& observed,
+                                      const std::vector<RadialDistortion>& lenses) {
+  std::vector<FrameIndex> out;
+  for (FrameIndex f = 0; f < observed.num_frames(); ++f) {
+    const RadialDistortion& lens = lenses[f];
+    const double fold = MonotoneRadius(lens.k1, lens.k2);
+    if (!std::isfinite(fold)) continue;
+    const double highest = fold * RadialFactor(lens.k1, lens.k2, fold * fold);
+    double extent = 0.0;
+    for (const Observation& o : observed.frame_observations(f)) {
+      extent = std::max(extent, (Vec2(o.x, o.y) - lens.centre).norm() / lens.unit);
+    }
+    if (extent >= highest) out.push_back(f);
+  }
+  return out;
 }
 
 bool HasLens(const Tracks& tracks) {

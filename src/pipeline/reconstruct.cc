@@ -133,9 +133,50 @@ struct LensFit {
   DistortionModel model = DistortionModel::kNone;  // kNone: no lens is fitted
   const Tracks* observed = nullptr;
   std::vector<RadialDistortion> lenses;  // one per frame
+  std::vector<RadialDistortion> start;   // where they started
+  std::vector<FrameIndex> held;          // per frame: lenses the data cannot determine, or that folded
 
   bool active() const { return model != DistortionModel::kNone; }
 };
+
+// Frame labels for a warning: the first ten, then how many more.
+std::string FrameList(const Tracks& tracks, const std::vector<FrameIndex>& frames) {
+  std::ostringstream out;
+  for (std::size_t k = 0; k < frames.size() && k < 10; ++k) {
+    out << (k ? ", " : "") << tracks.frame_info(frames[k]).label;
+  }
+  if (frames.size() > 10) out << " and " << frames.size() - 10 << " more";
+  return out.str();
+}
+
+// After bundle adjustment fitted the lenses: those that fold the image inside
+// their frame are refused, put back where they started and held; true when
+// some were (the stage must then run again).
+bool RefuseFoldingLenses(LensFit* lens, std::vector<Warning>* warnings) {
+  std::vector<FrameIndex> folded = FoldingLenses(*lens->observed, lens->lenses);
+  if (folded.empty()) return false;
+  std::ostringstream m;
+  m << "the lens fitted to frame(s) " << FrameList(*lens->observed, folded) << " (k1 "
+    << lens->lenses[folded[0]].k1 << ", k2 " << lens->lenses[folded[0]].k2
+    << " for the first) folds the image inside the frame: the radial map stops increasing "
+       "before its edge, which no lens does; ";
+  if (lens->model == DistortionModel::kShared) {
+    for (FrameIndex f = 0; f < static_cast<int>(lens->lenses.size()); ++f) lens->lenses[f] = lens->start[f];
+    lens->model = DistortionModel::kNone;
+    m << "the shared lens is held where it started instead";
+  } else {
+    for (FrameIndex f : folded) {
+      lens->lenses[f] = lens->start[f];
+      lens->held.push_back(f);
+    }
+    std::sort(lens->held.begin(), lens->held.end());
+    lens->held.erase(std::unique(lens->held.begin(), lens->held.end()), lens->held.end());
+    m << "they are held where they started instead (--distortion shared fits one lens to all "
+         "frames)";
+  }
+  warnings->push_back({"lens_folds", m.str()});
+  return true;
+}
 
 // Errors of the reconstruction: in the observed pixels when lenses are
 // fitted, else in those of `tracks`.
@@ -232,7 +273,10 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     b.deterministic = options.deterministic;
     b.callback = options.callback;
     const bool fits_lenses = lens != nullptr && lens->active();
-    if (fits_lenses) b.distortion = lens->model;
+    if (fits_lenses) {
+      b.distortion = lens->model;
+      b.held_lenses = lens->held;
+    }
     const BundleAdjustmentSummary s =
         fits_lenses ? RunBundleAdjustment(b, *lens->observed, &reconstruction->cameras,
                                           &reconstruction->points, &lens->lenses)
@@ -425,9 +469,16 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
 
     // With the user's loss (least squares unless one was chosen), not the
     // robust one the outliers were found with.
+    const bool fits_lenses = lens != nullptr && lens->active();
     StageSummary stage = RunStage(options, "bundle_adjustment", *inliers, reconstruction,
                                   &summary->warnings, lens);
-    if (lens != nullptr && lens->active() && stage.termination != Termination::kFailed) {
+    if (fits_lenses && stage.termination != Termination::kFailed &&
+        RefuseFoldingLenses(lens, &summary->warnings)) {
+      const double time_s = stage.time_s;
+      stage = RunStage(options, "bundle_adjustment", *inliers, reconstruction, &summary->warnings, lens);
+      stage.time_s += time_s;
+    }
+    if (fits_lenses && stage.termination != Termination::kFailed) {
       Result<Tracks> undistorted = UndistortTracks(*observed_inliers, lens->lenses);
       if (undistorted.ok()) {
         *inliers = std::move(*undistorted);
@@ -608,6 +659,32 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       return summary;
     }
     undistorted = std::move(*u);
+    lens.start = lens.lenses;
+    if (lens.active()) {
+      // Lenses the data cannot determine are held where they start.
+      const std::vector<UndeterminedLens> undetermined = UndeterminedLenses(input, lens.lenses);
+      if (!undetermined.empty()) {
+        std::vector<FrameIndex> frames;
+        for (const UndeterminedLens& u : undetermined) frames.push_back(u.frame);
+        std::ostringstream m;
+        m << "the observations of frame(s) " << FrameList(input, frames) << " ("
+          << undetermined[0].why << " for the first) cannot determine a lens (at least "
+          << kMinLensObservations << " observations, reaching rho " << kMinLensRadius
+          << " of the centre, are needed): ";
+        if (lens.model == DistortionModel::kShared &&
+            static_cast<int>(undetermined.size()) == input.num_frames()) {
+          lens.model = DistortionModel::kNone;
+          m << "the lens is held where it starts";
+        } else if (lens.model == DistortionModel::kPerFrame) {
+          lens.held = frames;
+          m << "their lenses are held where they start"
+            << (HasLens(input) ? " (the input's)" : " (no distortion)");
+        } else {
+          m << "the other frames determine the shared lens";
+        }
+        summary.warnings.push_back({"lens_undetermined", m.str()});
+      }
+    }
     summary.has_distortion = true;
     summary.distortion.model = lens.model;
     summary.distortion.from_input = HasLens(input);
@@ -747,7 +824,14 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     }
     StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
     stage.start = started_from;
-    if (lens.active() && method == "bundle_adjustment" && stage.termination != Termination::kFailed) {
+    if (lens.active() && method == "bundle_adjustment" && stage.termination != Termination::kFailed &&
+        RefuseFoldingLenses(&lens, &summary.warnings)) {
+      const double time_s = stage.time_s;
+      stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
+      stage.time_s += time_s;
+      stage.start = started_from;
+    }
+    if (has_lenses && method == "bundle_adjustment" && stage.termination != Termination::kFailed) {
       // The stages after this one see the observations through the new lenses.
       Result<Tracks> u = UndistortTracks(input, lens.lenses);
       if (u.ok()) {
@@ -849,7 +933,11 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     }
   }
 
-  if (has_lenses) reconstruction->lenses = lens.lenses;
+  if (has_lenses) {
+    reconstruction->lenses = lens.lenses;
+    summary.distortion.model = lens.model;
+    summary.distortion.held = lens.held;
+  }
   summary.final_stats = summary.stages.back().stats;
   Result<ErrorStats> resected = ResectedReprojectionStats(*fitted, reconstruction->points);
   if (resected.ok()) {

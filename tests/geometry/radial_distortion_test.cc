@@ -82,5 +82,67 @@ TEST(RadialDistortion, FocalNormalizedCoefficientsDescribeTheSameLens) {
   EXPECT_LT((Distort(d, x) - Distort(in_focals, x)).norm(), 1e-9);
 }
 
+// One frame of a 1000 × 1000 image with the given observations.
+Tracks OneFrame(const std::vector<Vec2>& points) {
+  std::vector<Observation> obs;
+  for (std::size_t j = 0; j < points.size(); ++j) {
+    obs.push_back({points[j].x(), points[j].y(), 0, static_cast<TrackIndex>(j)});
+  }
+  Tracks tracks(1, static_cast<int>(points.size()), obs);
+  std::vector<FrameInfo> infos(1);
+  infos[0].width = infos[0].height = 1000;
+  tracks.set_frame_infos(infos);
+  return tracks;
+}
+
+TEST(RadialDistortion, ALensFoldsWhereItCannotReachAnObservation) {
+  // k1 = −0.3 in half-diagonals reaches ρ 0.70 at most (ρ* = 1/√0.9, × 2/3).
+  RadialDistortion lens;
+  lens.centre = Vec2(499.5, 499.5);
+  lens.unit = std::hypot(500.0, 500.0);
+  lens.k1 = -0.3;
+  const double highest = 2.0 / 3.0 / std::sqrt(0.9);
+  const Tracks inside = OneFrame({lens.centre + Vec2(0.95 * highest * lens.unit, 0)});
+  const Tracks beyond = OneFrame({lens.centre + Vec2(1.05 * highest * lens.unit, 0)});
+  EXPECT_TRUE(FoldingLenses(inside, {lens}).empty());
+  EXPECT_EQ(FoldingLenses(beyond, {lens}), std::vector<FrameIndex>{0});
+  lens.k1 = 0.1;  // increasing everywhere
+  EXPECT_TRUE(FoldingLenses(beyond, {lens}).empty());
+  // A pipeline start beyond the fold is refused by name.
+  lens.k1 = -0.3;
+  Tracks with_lens = beyond;
+  std::vector<FrameInfo> infos = with_lens.frame_infos();
+  infos[0].label = 7;
+  infos[0].lens = lens;
+  with_lens.set_frame_infos(infos);
+  const Result<Tracks> undistorted = UndistortByTheirLenses(with_lens);
+  ASSERT_FALSE(undistorted.ok());
+  EXPECT_THAT(undistorted.status().message(), ::testing::HasSubstr("in frame 7"));
+  EXPECT_THAT(undistorted.status().message(), ::testing::HasSubstr("beyond the fold"));
+}
+
+TEST(RadialDistortion, ALensIsUndeterminedByFewOrCentralObservations) {
+  const RadialDistortion lens = [] {
+    RadialDistortion l;
+    l.centre = Vec2(499.5, 499.5);
+    l.unit = std::hypot(500.0, 500.0);
+    return l;
+  }();
+  std::vector<Vec2> central, spread;
+  for (int k = 0; k < 40; ++k) {
+    const double a = 0.3 * k;
+    central.push_back(lens.centre + 0.1 * lens.unit * Vec2(std::cos(a), std::sin(a)) * (k % 4 + 1) / 4.0);
+    spread.push_back(lens.centre + 0.6 * lens.unit * Vec2(std::cos(a), std::sin(a)) * (k % 4 + 1) / 4.0);
+  }
+  EXPECT_TRUE(UndeterminedLenses(OneFrame(spread), {lens}).empty());
+  const std::vector<UndeterminedLens> near = UndeterminedLenses(OneFrame(central), {lens});
+  ASSERT_EQ(near.size(), 1u);
+  EXPECT_THAT(near[0].why, ::testing::HasSubstr("within rho"));
+  spread.resize(kMinLensObservations - 1);
+  const std::vector<UndeterminedLens> few = UndeterminedLenses(OneFrame(spread), {lens});
+  ASSERT_EQ(few.size(), 1u);
+  EXPECT_EQ(few[0].why, "29 observations");
+}
+
 }  // namespace
 }  // namespace psfm

@@ -108,6 +108,36 @@ TEST(ReconstructWithDistortion, AutoFitsPerFrameWhenTheInputDescribesItsLenses) 
   EXPECT_THAT(h.route, HasSubstr("undistorted by the input's lenses"));
 }
 
+TEST(ReconstructWithDistortion, HoldsTheLensOfFramesThatCannotDetermineIt) {
+  // A long focal length puts every point near the image centre (ρ < 0.15):
+  // no lens can be told from the noise there, so it stays at none, with a
+  // warning that says why, and the result is the pinhole one.
+  RingSceneOptions ring;
+  ring.num_frames = 20;
+  ring.num_tracks = 400;
+  ring.visible_fraction = 0.35;
+  ring.focal_px = 150;
+  const SyntheticScene scene = MakeRingScene(ring, 33);
+  ReconstructionOptions options;
+  options.distortion = "per-frame";
+  Reconstruction result;
+  const ReconstructionSummary s = Reconstruct(options, scene.tracks, &result);
+  ASSERT_TRUE(s.success) << s.message;
+  bool warned = false;
+  for (const Warning& w : s.warnings) {
+    if (w.code != "lens_undetermined") continue;
+    warned = true;
+    EXPECT_THAT(w.message, HasSubstr("points within rho"));
+    EXPECT_THAT(w.message, HasSubstr("held where they start (no distortion)"));
+  }
+  EXPECT_TRUE(warned);
+  EXPECT_EQ(s.distortion.held.size(), 20u);
+  for (const RadialDistortion& lens : result.lenses) EXPECT_EQ(lens.k1, 0.0);
+  Reconstruction pinhole;
+  const ReconstructionSummary p = Reconstruct({}, scene.tracks, &pinhole);
+  EXPECT_NEAR(s.final_stats.normalized_cost_px, p.final_stats.normalized_cost_px, 1e-9);
+}
+
 TEST(ReconstructWithDistortion, RefusesAnUnknownModel) {
   ReconstructionOptions options;
   options.distortion = "radial";

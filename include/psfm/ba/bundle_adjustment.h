@@ -210,6 +210,9 @@ struct BundleAdjustmentOptions {
   // With lenses given to RunBundleAdjustment: which of their parameters move.
   // Ignored without lenses.
   DistortionModel distortion = DistortionModel::kNone;
+  // With kPerFrame: frames whose lens stays as given (the data cannot
+  // determine it, UndeterminedLenses in geometry/radial_distortion.h).
+  std::vector<FrameIndex> held_lenses;
 
   // Evaluate the normalized cost, mean and max error in pixels after every
   // iteration (O(observations) each); off: only the first and last records

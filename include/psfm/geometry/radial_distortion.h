@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 
 #include <vector>
 
@@ -80,6 +81,28 @@ Result<Tracks> UndistortTracks(const Tracks& tracks, const std::vector<RadialDis
 // BAL's), for code that runs psfm's stages on them directly; the tracks as
 // they are when no frame has a lens.
 Result<Tracks> UndistortByTheirLenses(const Tracks& tracks);
+
+// A frame whose observations cannot determine its lens: fewer than
+// kMinLensObservations, or 90 % of them within kMinLensRadius (in units of ρ)
+// of the centre, where even k1 = 0.1 moves a point by little more than the
+// noise (0.1 · 0.15³ half-diagonals: 0.24 px on a 1000 px image).
+inline constexpr int kMinLensObservations = 30;
+inline constexpr double kMinLensRadius = 0.15;
+struct UndeterminedLens {
+  FrameIndex frame = 0;
+  std::string why;  // "12 observations", "points within ρ 0.08 of the centre"
+};
+std::vector<UndeterminedLens> UndeterminedLenses(const Tracks& observed,
+                                                 const std::vector<RadialDistortion>& lenses);
+
+// The frames whose lens folds the image where it was observed: the largest
+// distorted radius the radial map reaches (at MonotoneRadius) is within that
+// of the frame's farthest observation, which the lens then cannot have seen
+// (or two points of the scene map to one). Not the image's corners: a strong
+// barrel lens with k1 = −0.3 (ρ in half-diagonals, k2 = 0) reaches only
+// ρ 0.70, and observations beyond it are what would refute it.
+std::vector<FrameIndex> FoldingLenses(const Tracks& observed,
+                                      const std::vector<RadialDistortion>& lenses);
 
 // Whether some frame's FrameInfo carries a lens (the input described it).
 bool HasLens(const Tracks& tracks);

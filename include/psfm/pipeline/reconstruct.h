@@ -160,6 +160,10 @@ struct DistortionSummary {
   DistortionModel model = DistortionModel::kNone;  // what bundle adjustment estimated
   bool from_input = false;  // the lenses started from the input's (FrameInfo::lens)
   std::vector<RadialDistortion> start;  // per frame, before any stage
+  // kPerFrame: frames whose lens stayed where it started, because their
+  // observations cannot determine it (warning lens_undetermined) or its fit
+  // folded the image (warning lens_folds).
+  std::vector<FrameIndex> held;
 };
 
 struct ReconstructionSummary {
