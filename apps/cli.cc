@@ -515,17 +515,26 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
         t.push_back(c.t);
       }
       io::ColmapWriteSummary written;
-      if (Status s = io::WriteColmapModel(colmap_dir, fitted, K, R, t,
-                                          reconstruction.metric.points, &written);
+      if (Status s = io::WriteColmapModel(
+              colmap_dir, fitted, K, R, t, reconstruction.metric.points, &written,
+              reconstruction.lenses.empty() ? nullptr : &reconstruction.lenses);
           !s.ok()) {
         err << "psfm: " << s.message() << "\n";
         return kExitFailure;
       }
       colmap_note = colmap_dir + " (COLMAP model: " + std::to_string(written.images) + " images, " +
                     std::to_string(written.points) + " points)";
+      if (written.max_lens_mismatch_px > 0.1) {
+        summary.warnings.push_back(
+            {"colmap_lens_approximated",
+             "COLMAP's RADIAL model has one focal length and its distortion about the principal "
+             "point: the cameras written to " + colmap_dir + " place the observations up to " +
+                 std::to_string(written.max_lens_mismatch_px) +
+                 " px from where psfm's lenses (about the image centre) put them"});
+      }
       if (written.max_relative_skew > 0) {
         summary.warnings.push_back(
-            {"colmap_skew_dropped", "COLMAP's PINHOLE model has no skew: a relative skew of up to " +
+            {"colmap_skew_dropped", "COLMAP's camera models have no skew: a relative skew of up to " +
                                         std::to_string(written.max_relative_skew) +
                                         " was left out of " + colmap_dir});
       }

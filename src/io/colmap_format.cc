@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <unordered_map>
 
 #include <Eigen/Geometry>
@@ -37,6 +38,9 @@ std::string SupportedModels() {
 }
 
 struct ColmapCamera {
+  // SIMPLE_RADIAL and RADIAL: the lens (core/lens.h: about the principal
+  // point, ρ in focal lengths), which the observations are seen through.
+  std::optional<RadialDistortion> lens;
   int width = 0, height = 0;
   Mat3 K;  // in psfm's pixel convention
 };
@@ -127,6 +131,16 @@ Status ParseCameras(std::string_view text, const std::string& source,
         0.0, params[model->fy], params[model->cy] - kPixelCentreShift,          //
         0.0, 0.0, 1.0;
     if (!camera.K.allFinite()) return Invalid(source, n, "camera parameters must be finite");
+    const std::string_view name = fields[1];
+    if (name == "SIMPLE_RADIAL" || name == "RADIAL") {
+      RadialDistortion lens;
+      lens.centre = Vec2(camera.K(0, 2), camera.K(1, 2));
+      lens.unit = std::abs(params[0]);
+      lens.k1 = params[3];
+      lens.k2 = name == "RADIAL" ? params[4] : 0.0;
+      if (!(lens.unit > 0.0)) return Invalid(source, n, "the focal length must not be 0");
+      if (!lens.IsIdentity()) camera.lens = lens;
+    }
     if (!cameras->emplace(id, camera).second) {
       return Invalid(source, n, "CAMERA_ID " + std::to_string(id) + " appears twice");
     }
@@ -280,6 +294,7 @@ Result<RawTracks> ParseColmap(std::string_view cameras_txt, std::string_view ima
     frame.name = image.name;
     frame.width = camera->second.width;
     frame.height = camera->second.height;
+    frame.lens = camera->second.lens;
     Mat34 Rt;
     Rt << image.R, image.t;
     raw.ground_truth.cameras.push_back(camera->second.K * Rt);

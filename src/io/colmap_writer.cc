@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 
 #include "psfm/core/check.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/io/number_format.h"
 #include "psfm/io/text_input.h"
 
@@ -38,8 +39,11 @@ int SizeFor(double max) {
 
 Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std::vector<Mat3>& K,
                         const std::vector<Mat3>& R, const std::vector<Vec3>& t,
-                        const Points3& points, ColmapWriteSummary* summary) {
+                        const Points3& points, ColmapWriteSummary* summary,
+                        const std::vector<RadialDistortion>* lenses) {
   const int F = tracks.num_frames();
+  PSFM_CHECK_MSG(lenses == nullptr || static_cast<int>(lenses->size()) == F,
+                 lenses->size() << " lenses for " << F << " frames");
   PSFM_CHECK_MSG(static_cast<int>(K.size()) == F && static_cast<int>(R.size()) == F &&
                      static_cast<int>(t.size()) == F,
                  K.size() << " K, " << R.size() << " R, " << t.size() << " t for " << F
@@ -89,6 +93,32 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
     }
   }
 
+  // Frames with a lens: COLMAP's RADIAL (SIMPLE_RADIAL when k2 = 0), f, cx,
+  // cy, k1, k2 with ρ in focal lengths about the principal point: one focal
+  // length, the geometric mean of fx and fy, and k1, k2 converted to it
+  // (ToFocalNormalized). Exact when fx = fy and the lens's centre is the
+  // principal point; max_lens_mismatch_px says how far from that the model is.
+  std::vector<RadialDistortion> radial(F);
+  std::vector<char> has_lens(F, 0);
+  for (FrameIndex f = 0; f < F && lenses != nullptr; ++f) {
+    const RadialDistortion& lens = (*lenses)[f];
+    if (lens.IsIdentity()) continue;
+    has_lens[f] = 1;
+    const double focal = std::sqrt(written_K[f](0, 0) * written_K[f](1, 1));
+    ToFocalNormalized(lens, focal, &radial[f].k1, &radial[f].k2);
+    radial[f].centre = Vec2(written_K[f](0, 2), written_K[f](1, 2));
+    radial[f].unit = focal;
+  }
+  // A point through camera f as written: COLMAP's projection.
+  auto project = [&](FrameIndex f, const Vec3& X) -> Vec2 {
+    const Vec3 x = written_K[f] * (R[f] * X + t[f]);
+    const Vec2 pinhole = x.head<2>() / x(2);
+    if (!has_lens[f]) return pinhole;
+    const Vec3 c = R[f] * X + t[f];
+    const double focal = radial[f].unit;
+    return Distort(radial[f], radial[f].centre + focal * c.head<2>() / c(2));
+  };
+
   std::string cameras_txt =
       "# Camera list with one line of data per camera:\n"
       "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
@@ -110,9 +140,21 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
       if (width <= 0) width = SizeFor(max_x);
       if (height <= 0) height = SizeFor(max_y);
     }
-    cameras_txt += std::to_string(f + 1) + " PINHOLE " + std::to_string(width) + " " +
+    std::vector<double> params = {k(0, 0), k(1, 1), k(0, 2) + kPixelCentreShift,
+                                  k(1, 2) + kPixelCentreShift};
+    const char* model = "PINHOLE";
+    if (has_lens[f]) {
+      params = {radial[f].unit, k(0, 2) + kPixelCentreShift, k(1, 2) + kPixelCentreShift, radial[f].k1};
+      model = "SIMPLE_RADIAL";
+      if (radial[f].k2 != 0.0) {
+        params.push_back(radial[f].k2);
+        model = "RADIAL";
+      }
+      ++s.radial_cameras;
+    }
+    cameras_txt += std::to_string(f + 1) + " " + model + " " + std::to_string(width) + " " +
                    std::to_string(height);
-    for (double v : {k(0, 0), k(1, 1), k(0, 2) + kPixelCentreShift, k(1, 2) + kPixelCentreShift}) {
+    for (double v : params) {
       cameras_txt += ' ';
       Append(&cameras_txt, v);
     }
@@ -165,8 +207,14 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
     double sum = 0.0;
     for (std::int32_t k : tracks.track_observations(j)) {
       const Observation& o = tracks.observation(k);
-      const Vec3 x = written_K[o.frame] * (R[o.frame] * X + t[o.frame]);
-      sum += (x.head<2>() / x(2) - Vec2(o.x, o.y)).norm();
+      const Vec2 x = project(o.frame, X);
+      sum += (x - Vec2(o.x, o.y)).norm();
+      if (has_lens[o.frame]) {
+        // psfm's model of the same observation: its lens on its pinhole image.
+        const Vec3 u = K[o.frame] * (R[o.frame] * X + t[o.frame]);
+        const double mismatch = (Distort((*lenses)[o.frame], u.head<2>() / u(2)) - x).norm();
+        if (std::isfinite(mismatch)) s.max_lens_mismatch_px = std::max(s.max_lens_mismatch_px, mismatch);
+      }
     }
     const double error = sum / std::max(1, tracks.track_length(j));
     points_txt += std::to_string(j + 1);

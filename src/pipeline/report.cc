@@ -177,6 +177,9 @@ io::Json DistortionJson(const DistortionSummary& d, const Reconstruction* recons
   io::Json json = io::Json::MakeObject();
   json["model"] = ToString(d.model);
   json["from_input"] = d.from_input;
+  io::Json held = io::Json::MakeArray();
+  for (FrameIndex f : d.held) held.push_back(static_cast<std::int64_t>(f));
+  json["held"] = std::move(held);
   io::Json frames = io::Json::MakeArray();
   const std::vector<RadialDistortion>& fitted =
       reconstruction != nullptr && !reconstruction->lenses.empty() ? reconstruction->lenses : d.start;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "psfm/core/validation.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/io/colmap_format.h"
 #include "psfm/io/text_input.h"
 #include "support/test_support.h"
@@ -23,10 +24,14 @@ struct MetricScene {
   std::vector<Vec3> t;
   Points3 points;
   Tracks tracks;
+  std::vector<RadialDistortion> lenses;  // with_lenses: one per frame
 };
 constexpr int kFrames = 5, kTracks = 40, kUntriangulated = 2;
 
-MetricScene MakeMetricScene() {
+// with_lenses: frames 1 and 3 see through a lens about their principal point
+// (k1 −0.15, k2 0.02, and k1 0.05 alone; ρ in half-diagonals of 640 × 480),
+// with square pixels, so that COLMAP's RADIAL and SIMPLE_RADIAL hold them.
+MetricScene MakeMetricScene(bool with_lenses = false) {
   std::uniform_real_distribution<double> u(-1, 1);
   MetricScene s;
   for (int f = 0; f < kFrames; ++f) {
@@ -39,6 +44,15 @@ MetricScene MakeMetricScene() {
     R << x.transpose(), y.transpose(), z.transpose();
     Mat3 K;
     K << 700 + 10 * f, 0, 319.5 + f, 0, 690 + 10 * f, 239.5 - f, 0, 0, 1;
+    RadialDistortion lens;
+    if (with_lenses && (f == 1 || f == 3)) {
+      K(1, 1) = K(0, 0);
+      lens.centre = Vec2(K(0, 2), K(1, 2));
+      lens.unit = 400;
+      lens.k1 = f == 1 ? -0.15 : 0.05;
+      lens.k2 = f == 1 ? 0.02 : 0.0;
+    }
+    if (with_lenses) s.lenses.push_back(lens);
     s.K.push_back(K);
     s.R.push_back(R);
     s.t.push_back(-R * centre);
@@ -52,7 +66,9 @@ MetricScene MakeMetricScene() {
     for (int j = 0; j < kTracks; ++j) {
       if (j % 3 == 0 && j % kFrames == f) continue;
       const Vec3 x = s.K[f] * (s.R[f] * s.points.col(j) + s.t[f]);
-      obs.push_back({x(0) / x(2), x(1) / x(2), f, j});
+      Vec2 seen = x.head<2>() / x(2);
+      if (with_lenses) seen = Distort(s.lenses[f], seen);
+      obs.push_back({seen.x(), seen.y(), f, j});
     }
   }
   s.tracks = Tracks(kFrames, kTracks, obs);
@@ -83,8 +99,11 @@ std::vector<std::string> ContentLines(const std::string& path) {
 
 void ExpectRoundTrip(const MetricScene& s, const std::string& dir) {
   ColmapWriteSummary summary;
-  const Status written = WriteColmapModel(dir, s.tracks, s.K, s.R, s.t, s.points, &summary);
+  const Status written = WriteColmapModel(dir, s.tracks, s.K, s.R, s.t, s.points, &summary,
+                                          s.lenses.empty() ? nullptr : &s.lenses);
   ASSERT_TRUE(written.ok()) << written.ToString();
+  EXPECT_EQ(summary.radial_cameras, s.lenses.empty() ? 0 : 2);
+  EXPECT_LT(summary.max_lens_mismatch_px, 1e-9);
   EXPECT_EQ(summary.images, kFrames);
   EXPECT_EQ(summary.points, kTracks - kUntriangulated);
   EXPECT_EQ(summary.observations, s.tracks.num_observations());
@@ -129,6 +148,22 @@ void ExpectRoundTrip(const MetricScene& s, const std::string& dir) {
   }
   EXPECT_EQ(static_cast<std::int64_t>(raw->observations.size()), expected);
 
+  // The lenses come back as each frame's: the same distortion everywhere.
+  for (int f = 0; f < kFrames; ++f) {
+    const bool lens = !s.lenses.empty() && !s.lenses[f].IsIdentity();
+    ASSERT_EQ(raw->frames[f].lens.has_value(), lens) << f;
+    if (!lens) continue;
+    for (const Vec2& x : {Vec2(10, 20), Vec2(600, 400), Vec2(320, 100)}) {
+      EXPECT_LT((Distort(*raw->frames[f].lens, x) - Distort(s.lenses[f], x)).norm(), 1e-9) << f;
+    }
+  }
+  if (!s.lenses.empty()) {
+    const std::vector<std::string> cameras = ContentLines(dir + "/cameras.txt");
+    EXPECT_EQ(cameras[1].substr(0, 9), "2 RADIAL ");
+    EXPECT_EQ(cameras[3].substr(0, 16), "4 SIMPLE_RADIAL ");
+    EXPECT_EQ(cameras[0].substr(0, 10), "1 PINHOLE ");
+  }
+
   // Ground truth: K [R | t], the 0.5 shift undone by the reader.
   ASSERT_EQ(raw->ground_truth.cameras.size(), static_cast<std::size_t>(kFrames));
   for (int f = 0; f < kFrames; ++f) {
@@ -153,7 +188,7 @@ TEST(ColmapWriter, RoundTripsThroughTheReader) {
 // (tests/io/pycolmap_open.py) into $PSFM_COLMAP_MODEL_DIR, when set.
 TEST(ColmapWriter, WritesAModelForPycolmap) {
   const char* dir = std::getenv("PSFM_COLMAP_MODEL_DIR");
-  const MetricScene s = MakeMetricScene();
+  const MetricScene s = MakeMetricScene(/*with_lenses=*/true);
   ExpectRoundTrip(s, dir ? std::string(dir) : testing::TempDir("pycolmap_model"));
 }
 

@@ -18,9 +18,12 @@
 // Ground truth: P = K [R | t] per image, R from the world-to-camera quaternion
 // (QW QX QY QZ), K from the camera's focal length(s) and principal point; and
 // the 3D points. Models: SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL,
-// OPENCV, FULL_OPENCV. Their distortion parameters are not applied: the 2D
-// points are taken as given, so for a distorting camera P is only the pinhole
-// part of the model. Other models (fisheye, FOV, ...) are refused as Unsupported.
+// OPENCV, FULL_OPENCV. The 2D points are taken as given, so for a distorting
+// camera P is only the pinhole part of the model. A SIMPLE_RADIAL or RADIAL
+// camera's distortion is the frame's FrameInfo::lens (about the principal
+// point, ρ in focal lengths), which psfm reconstruct then fits per frame;
+// OPENCV's and FULL_OPENCV's (tangential, thin prism) are not read. Other
+// models (fisheye, FOV, ...) are refused as Unsupported.
 #pragma once
 
 #include <string>

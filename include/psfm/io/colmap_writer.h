@@ -1,7 +1,12 @@
 // A metric reconstruction as a COLMAP sparse text model (docs/formats.md;
 // read back by io/colmap_format.h, opened by COLMAP and pycolmap):
-//   cameras.txt    one PINHOLE camera per frame: CAMERA_ID = f + 1, WIDTH HEIGHT,
-//                  fx fy cx cy
+//   cameras.txt    one camera per frame: CAMERA_ID = f + 1, WIDTH HEIGHT, and
+//                  PINHOLE fx fy cx cy, or for a frame with a lens (core/lens.h)
+//                  RADIAL f cx cy k1 k2 (SIMPLE_RADIAL f cx cy k when k2 = 0):
+//                  one focal length f = √(fx fy), k1, k2 converted to ρ in units
+//                  of f about the principal point. That is the lens exactly when
+//                  fx = fy and the lens is about the principal point; the summary
+//                  gives the largest difference between the two models' images.
 //   images.txt     IMAGE_ID = f + 1, the world-to-camera quaternion QW QX QY QZ of
 //                  R, TX TY TZ = t, CAMERA_ID = f + 1, NAME; then POINTS2D: every
 //                  observation of the frame, in track order, as X Y POINT3D_ID
@@ -33,6 +38,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/lens.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
@@ -46,6 +52,10 @@ struct ColmapWriteSummary {
   std::int64_t untriangulated_observations = 0;  // of them, with POINT3D_ID -1
   double max_relative_skew = 0.0;  // max |K(0,1)| / K(0,0) dropped
   int renamed_images = 0;          // names whose blanks became '_'
+  int radial_cameras = 0;          // frames written as RADIAL or SIMPLE_RADIAL
+  // Over the observations of those frames with a point: |psfm's lens on the
+  // pinhole image − COLMAP's model as written|, pixels.
+  double max_lens_mismatch_px = 0.0;
 };
 
 // Writes `dir`/cameras.txt, images.txt, points3D.txt, creating `dir` (and its
@@ -57,6 +67,7 @@ struct ColmapWriteSummary {
 // when the folder or a file cannot be written.
 Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std::vector<Mat3>& K,
                         const std::vector<Mat3>& R, const std::vector<Vec3>& t,
-                        const Points3& points, ColmapWriteSummary* summary = nullptr);
+                        const Points3& points, ColmapWriteSummary* summary = nullptr,
+                        const std::vector<RadialDistortion>* lenses = nullptr);
 
 }  // namespace psfm::io
