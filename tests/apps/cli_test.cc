@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "psfm/io/cameras_format.h"
+#include "psfm/io/lens_format.h"
 #include "psfm/io/colmap_format.h"
 #include "psfm/io/json.h"
 #include "psfm/io/psfm_format.h"
@@ -267,6 +268,43 @@ TEST(Cli, RemoveOutliersReportsAndListsWhatItRemoved) {
 
 // A frame that sees almost nothing does not stop the rest: reconstruct drops
 // it, names it in a warning, and writes no NaN anywhere.
+TEST(Cli, DistortionFitsLensesAndWritesThem) {
+  // The bundled sample (Merton I) with one lens for its three frames: a lower
+  // cost, distortion.txt, report.json's distortion, distortion.svg.
+  const std::string dir = testing::TempDir("distortion");
+  const Output r = RunCli({"reconstruct", "--distortion", "shared", "--out", dir});
+  ASSERT_EQ(r.code, kExitOk) << r.err;
+  EXPECT_THAT(r.out, HasSubstr(dir + "/distortion.txt"));
+  EXPECT_THAT(r.out, HasSubstr(dir + "/distortion.svg"));
+  const io::Json report = ReadJson(dir + "/report.json");
+  // Measured: 0.112701 px against 0.118450 without a lens.
+  EXPECT_LT(report.at("final").at("normalized_cost_px").as_number(), 0.1135);
+  const io::Json& d = report.at("distortion");
+  EXPECT_EQ(d.at("model").as_string(), "shared");
+  EXPECT_FALSE(d.at("from_input").as_bool());
+  ASSERT_EQ(d.at("frames").size(), 3u);
+  const double k1 = d.at("frames")[0].at("k1").as_number();
+  EXPECT_LT(k1, 0.0);
+  EXPECT_EQ(d.at("frames")[2].at("k1").as_number(), k1);
+  EXPECT_EQ(d.at("frames")[0].at("k1_start").as_number(), 0.0);
+  Result<std::vector<io::LensEntry>> lenses = io::ReadLenses(dir + "/distortion.txt");
+  ASSERT_TRUE(lenses.ok()) << lenses.status().ToString();
+  ASSERT_EQ(lenses->size(), 3u);
+  EXPECT_EQ((*lenses)[1].lens.k1, k1);
+  EXPECT_THAT(report.at("route").as_string(), HasSubstr("radial distortion shared by every frame"));
+  EXPECT_THAT(*io::ReadFileToString(dir + "/distortion.svg"), HasSubstr("with the lenses"));
+
+  // Without --distortion the sample has no lens: no distortion output.
+  const std::string plain = testing::TempDir("no_distortion");
+  ASSERT_EQ(RunCli({"reconstruct", "--out", plain}).code, kExitOk);
+  EXPECT_FALSE(testing::PathExists(plain + "/distortion.txt"));
+  EXPECT_FALSE(ReadJson(plain + "/report.json").contains("distortion"));
+
+  const Output bad = RunCli({"reconstruct", "--distortion", "fisheye", "--out", dir});
+  EXPECT_EQ(bad.code, kExitUsage);
+  EXPECT_THAT(bad.err, HasSubstr("unknown distortion 'fisheye'"));
+}
+
 TEST(Cli, AFrameThatSeesAlmostNothingIsDroppedWithAWarning) {
   const std::string dir = testing::TempDir("weak_frame");
   const SyntheticScene scene = MakeMahamudScene({}, 6);
