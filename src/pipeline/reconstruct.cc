@@ -135,6 +135,9 @@ struct LensFit {
   std::vector<RadialDistortion> lenses;  // one per frame
   std::vector<RadialDistortion> start;   // where they started
   std::vector<FrameIndex> held;          // per frame: lenses the data cannot determine, or that folded
+  // Errors in the observed pixels: set when lenses are to be fitted, and kept
+  // should a refusal hold them all later, so that every stage is measured alike.
+  bool measure_observed = false;
 
   bool active() const { return model != DistortionModel::kNone; }
 };
@@ -182,7 +185,7 @@ bool RefuseFoldingLenses(LensFit* lens, std::vector<Warning>* warnings) {
 // fitted, else in those of `tracks`.
 ErrorStats StageStats(const Tracks& tracks, const Reconstruction& reconstruction,
                       const LensFit* lens) {
-  if (lens != nullptr && lens->active()) {
+  if (lens != nullptr && lens->measure_observed) {
     return ReprojectionStats(*lens->observed, reconstruction.cameras, reconstruction.points,
                              lens->lenses);
   }
@@ -462,7 +465,7 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
     out.observations_removed += static_cast<std::int64_t>(detection.observations.size());
     std::sort(removed.begin(), removed.end());
     *inliers = RemoveObservations(tracks, &removed);
-    if (lens != nullptr && lens->active()) {
+    if (lens != nullptr && lens->measure_observed) {
       *observed_inliers = RemoveObservations(*observed, &removed);
       lens->observed = observed_inliers;
     }
@@ -579,11 +582,18 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
   }
   reconstruction->points = std::move(part.points);
   if (!part.lenses.empty()) {
-    // The weak frames keep the lenses they started from.
+    // The weak frames keep the lenses they started from; the summary's frames
+    // become the input's.
     reconstruction->lenses = StartingLenses(tracks);
+    std::vector<RadialDistortion> start = reconstruction->lenses;
     for (std::size_t i = 0; i < kept.size() && i < part.lenses.size(); ++i) {
       reconstruction->lenses[static_cast<std::size_t>(kept[i])] = part.lenses[i];
+      if (i < summary.distortion.start.size()) {
+        start[static_cast<std::size_t>(kept[i])] = summary.distortion.start[i];
+      }
     }
+    summary.distortion.start = std::move(start);
+    for (FrameIndex& f : summary.distortion.held) f = kept[static_cast<std::size_t>(f)];
   }
   reconstruction->is_metric = part.is_metric;
   reconstruction->metric = std::move(part.metric);
@@ -660,6 +670,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     }
     undistorted = std::move(*u);
     lens.start = lens.lenses;
+    lens.measure_observed = lens.active();
     if (lens.active()) {
       // Lenses the data cannot determine are held where they start.
       const std::vector<UndeterminedLens> undetermined = UndeterminedLenses(input, lens.lenses);
