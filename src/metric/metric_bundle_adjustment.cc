@@ -12,6 +12,8 @@
 
 #include "metric_internal.h"
 #include "psfm/ba/ceres_loss.h"
+#include "psfm/core/check.h"
+#include "psfm/geometry/radial_distortion.h"
 
 namespace psfm::metric_internal {
 namespace {
@@ -19,9 +21,10 @@ namespace {
 // K = [f, f sk, u; 0, f a, v; 0, 0, 1], intrinsics = (a, sk, u, v).
 struct ReprojectionResidual {
   ReprojectionResidual(double x, double y) : x(x), y(y) {}
+  // The pinhole image of the point, in pixels.
   template <typename T>
-  bool operator()(const T* focal, const T* intr, const T* rotation, const T* translation,
-                  const T* point, T* r) const {
+  static void Image(const T* focal, const T* intr, const T* rotation, const T* translation,
+                    const T* point, T* u) {
     T p[3];
     ceres::AngleAxisRotatePoint(rotation, point, p);
     p[0] += translation[0];
@@ -29,11 +32,38 @@ struct ReprojectionResidual {
     p[2] += translation[2];
     const T xn = p[0] / p[2], yn = p[1] / p[2];
     const T f = focal[0];
-    r[0] = f * xn + f * intr[1] * yn + intr[2] - T(x);
-    r[1] = f * intr[0] * yn + intr[3] - T(y);
+    u[0] = f * xn + f * intr[1] * yn + intr[2];
+    u[1] = f * intr[0] * yn + intr[3];
+  }
+  template <typename T>
+  bool operator()(const T* focal, const T* intr, const T* rotation, const T* translation,
+                  const T* point, T* r) const {
+    T u[2];
+    Image(focal, intr, rotation, translation, point, u);
+    r[0] = u[0] - T(x);
+    r[1] = u[1] - T(y);
     return true;
   }
   double x, y;
+};
+
+// The same image seen through a lens (core/lens.h) whose (k1, k2) is a block.
+struct DistortedReprojectionResidual {
+  DistortedReprojectionResidual(double x, double y, const RadialDistortion& lens)
+      : x(x), y(y), centre{lens.centre.x(), lens.centre.y()}, unit(lens.unit) {}
+  template <typename T>
+  bool operator()(const T* focal, const T* intr, const T* rotation, const T* translation,
+                  const T* point, const T* k, T* r) const {
+    T u[2], d[2];
+    ReprojectionResidual::Image(focal, intr, rotation, translation, point, u);
+    DistortPoint(k, centre, unit, u, d);
+    r[0] = d[0] - T(x);
+    r[1] = d[1] - T(y);
+    return true;
+  }
+  double x, y;
+  double centre[2];
+  double unit;
 };
 
 struct IntrinsicsPrior {
@@ -60,6 +90,7 @@ struct CameraBlocks {
   std::array<double, 4> intr;  // a, sk, u, v
   std::array<double, 3> rotation, translation;
   double focal = 0;  // frame 0's is the shared one
+  std::array<double, 2> k{};  // the lens's k1, k2; frame 0's is the shared one
 };
 
 struct State {
@@ -67,17 +98,27 @@ struct State {
   std::vector<std::array<double, 3>> point;  // per track
   std::vector<char> adjusted;                // per track
   bool shared = false;
+  const std::vector<RadialDistortion>* lenses = nullptr;  // null: pinhole
+  bool shared_lens = false;
   double* focal(int i) { return shared ? &camera[0].focal : &camera[i].focal; }
   double f(int i) const { return shared ? camera[0].focal : camera[i].focal; }
+  double* k(int i) { return shared_lens ? camera[0].k.data() : camera[i].k.data(); }
+  const double* k(int i) const { return shared_lens ? camera[0].k.data() : camera[i].k.data(); }
 };
 
 Vec2 Residual(const State& s, const Observation& o) {
-  ReprojectionResidual res(o.x, o.y);
   double r[2];
   const int i = o.frame;
   const double f = s.f(i);
-  res(&f, s.camera[i].intr.data(), s.camera[i].rotation.data(), s.camera[i].translation.data(),
-      s.point[o.track].data(), r);
+  const CameraBlocks& c = s.camera[i];
+  if (s.lenses != nullptr) {
+    DistortedReprojectionResidual res(o.x, o.y, (*s.lenses)[i]);
+    res(&f, c.intr.data(), c.rotation.data(), c.translation.data(), s.point[o.track].data(),
+        s.k(i), r);
+  } else {
+    ReprojectionResidual res(o.x, o.y);
+    res(&f, c.intr.data(), c.rotation.data(), c.translation.data(), s.point[o.track].data(), r);
+  }
   return Vec2(r[0], r[1]);
 }
 
@@ -171,6 +212,12 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   State s;
   s.shared = shared;
   s.camera.resize(F);
+  if (settings.lenses != nullptr && !settings.lenses->empty()) {
+    PSFM_CHECK(static_cast<int>(settings.lenses->size()) == F);
+    s.lenses = settings.lenses;
+    s.shared_lens = settings.distortion == DistortionModel::kShared;
+    for (int i = 0; i < F; ++i) s.camera[i].k = {(*s.lenses)[i].k1, (*s.lenses)[i].k2};
+  }
   std::vector<double> focals(F);
   for (int i = 0; i < F; ++i) {
     const MetricCamera& c = (*cameras)[i];
@@ -212,11 +259,19 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   for (const Observation& o : tracks.observations()) {
     if (!s.adjusted[o.track]) continue;
     const int i = o.frame;
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 1, 4, 3, 3, 3>(
-            new ReprojectionResidual(o.x, o.y)),
-        loss.get(), s.focal(i), s.camera[i].intr.data(), s.camera[i].rotation.data(),
-        s.camera[i].translation.data(), s.point[o.track].data());
+    if (s.lenses != nullptr) {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<DistortedReprojectionResidual, 2, 1, 4, 3, 3, 3, 2>(
+              new DistortedReprojectionResidual(o.x, o.y, (*s.lenses)[i])),
+          loss.get(), s.focal(i), s.camera[i].intr.data(), s.camera[i].rotation.data(),
+          s.camera[i].translation.data(), s.point[o.track].data(), s.k(i));
+    } else {
+      problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 1, 4, 3, 3, 3>(
+              new ReprojectionResidual(o.x, o.y)),
+          loss.get(), s.focal(i), s.camera[i].intr.data(), s.camera[i].rotation.data(),
+          s.camera[i].translation.data(), s.point[o.track].data());
+    }
     ++result.num_observations;
   }
   for (int i = 0; i < F; ++i) {
@@ -246,6 +301,20 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     ordering->AddElementToGroup(s.camera[i].rotation.data(), 1);
     ordering->AddElementToGroup(s.camera[i].translation.data(), 1);
     if (!shared || i == 0) ordering->AddElementToGroup(s.focal(i), 1);
+    if (s.lenses != nullptr && (!s.shared_lens || i == 0) && problem.HasParameterBlock(s.k(i))) {
+      ordering->AddElementToGroup(s.k(i), 1);
+    }
+  }
+  if (s.lenses != nullptr) {
+    // Held: every lens (kNone), or those the data cannot determine.
+    for (int i = 0; i < F; ++i) {
+      if (!problem.HasParameterBlock(s.k(i))) continue;
+      const bool held = settings.distortion == DistortionModel::kNone ||
+                        (settings.distortion == DistortionModel::kPerFrame &&
+                         std::find(settings.held_lenses.begin(), settings.held_lenses.end(), i) !=
+                             settings.held_lenses.end());
+      if (held) problem.SetParameterBlockConstant(s.k(i));
+    }
   }
 
   ceres::Solver::Options options;
@@ -302,6 +371,13 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   }
   for (int j = 0; j < N; ++j) {
     if (s.adjusted[j]) (*points).col(j) = Vec3(s.point[j][0], s.point[j][1], s.point[j][2]);
+  }
+  if (s.lenses != nullptr) {
+    result.lenses = *s.lenses;
+    for (int i = 0; i < F; ++i) {
+      result.lenses[i].k1 = s.k(i)[0];
+      result.lenses[i].k2 = s.k(i)[1];
+    }
   }
   result.ok = true;
   return result;

@@ -66,6 +66,7 @@ struct MetricBundleResult {
   std::vector<IterationRecord> history;
   int iterations = 0;
   bool stopped = false;  // the callback asked to stop
+  std::vector<RadialDistortion> lenses;  // with settings.lenses: as fitted
 };
 
 struct MetricBundleSettings {
@@ -75,6 +76,11 @@ struct MetricBundleSettings {
   double loss_scale_px = 1.0;
   int max_iterations = 100;
   int num_threads = 1;
+  // Lenses the tracks were seen through (null: pinhole), and which of their
+  // parameters move (MetricUpgradeOptions::distortion, held_lenses).
+  const std::vector<RadialDistortion>* lenses = nullptr;
+  DistortionModel distortion = DistortionModel::kNone;
+  std::vector<FrameIndex> held_lenses;
 };
 
 // Adjusts cameras (K, R, t) and points (finite columns seen in >= 2 frames)

@@ -16,6 +16,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/linalg/svd.h"
 
 namespace psfm {
@@ -284,7 +285,7 @@ void Fail(MetricUpgradeSummary* summary, MetricReconstruction* result, const std
 
 }  // namespace
 
-MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const Tracks& tracks,
+MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const Tracks& observed,
                                      const Cameras& cameras, const Points4& points,
                                      MetricReconstruction* result) {
   std::string why;
@@ -295,13 +296,25 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
   MetricUpgradeSummary summary;
-  const int F = tracks.num_frames();
-  const int N = tracks.num_tracks();
+  const int F = observed.num_frames();
+  const int N = observed.num_tracks();
   auto fail = [&](const std::string& m) {
     Fail(&summary, result, m);
     summary.time_s = elapsed();
     return summary;
   };
+  // With lenses, `observed` is as they saw it: everything but the metric
+  // bundle adjustment and the errors works on `tracks`, undistorted.
+  const std::vector<RadialDistortion>& lenses = options.lenses;
+  PSFM_CHECK_MSG(lenses.empty() || static_cast<int>(lenses.size()) == F,
+                 lenses.size() << " lenses for " << F << " frames");
+  Tracks undistorted;
+  if (!lenses.empty()) {
+    Result<Tracks> u = UndistortTracks(observed, lenses);
+    if (!u.ok()) return fail(u.status().message());
+    undistorted = std::move(*u);
+  }
+  const Tracks& tracks = lenses.empty() ? observed : undistorted;
   if (static_cast<int>(cameras.size()) != F) {
     return fail("got " + std::to_string(cameras.size()) + " cameras for " + std::to_string(F) +
                 " frames");
@@ -409,7 +422,7 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   settings.loss_scale_px = options.loss_scale_px;
   // The projective input's errors: its noise sets the loss scale, and the
   // cost-growth check below compares the metric result with them.
-  const std::vector<double> errors_before = ReprojectionErrors(tracks, cameras, points);
+  const std::vector<double> errors_before = ReprojectionErrors(observed, cameras, points, lenses);
   if (options.loss != RobustLoss::kNone && settings.loss_scale_px == 0) {
     // The projective optimum's noise: the metric frame moves it little (at
     // most max_cost_growth), and gross errors are not yet pulled into it.
@@ -420,11 +433,14 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   summary.loss_scale_px = options.loss == RobustLoss::kNone ? 0.0 : settings.loss_scale_px;
   settings.max_iterations = options.max_iterations;
   settings.num_threads = CeresThreads(options.num_threads, options.deterministic);
+  settings.lenses = lenses.empty() ? nullptr : &lenses;
+  settings.distortion = options.distortion;
+  settings.held_lenses = options.held_lenses;
   auto run = [&](const Factor& A, bool shared) {
     Candidate c = BuildCandidate(tracks, canonical, nominal, T, canonical_points, A);
     if (!c.ok) return c;
     settings.shared = shared;
-    c.ba = metric_internal::MetricBundleAdjust(tracks, nominal, settings, options.callback,
+    c.ba = metric_internal::MetricBundleAdjust(observed, nominal, settings, options.callback,
                                                &c.cameras, &c.points);
     summary.user_stopped = summary.user_stopped || c.ba.stopped;
     if (!c.ba.ok) {
@@ -484,6 +500,7 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
 
   result->cameras = chosen->cameras;
   result->points = chosen->points;
+  result->lenses = lenses.empty() ? lenses : chosen->ba.lenses;
   for (int j = 0; j < N; ++j) {
     if (!canonical_points.col(j).allFinite()) {
       result->points.col(j).setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -537,8 +554,8 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   {
     Cameras adjusted;
     for (const MetricCamera& c : result->cameras) adjusted.push_back(c.P());
-    const std::vector<double> errors_after =
-        ReprojectionErrors(tracks, adjusted, HomogeneousPoints(result->points));
+    const std::vector<double> errors_after = ReprojectionErrors(
+        observed, adjusted, HomogeneousPoints(result->points), result->lenses);
     summary.initial_normalized_cost_px = ComputeStats(errors_before).normalized_cost_px;
     summary.final_normalized_cost_px = ComputeStats(errors_after).normalized_cost_px;
     // Under the loss: the robust fit lets gross errors grow, which is not the

@@ -916,8 +916,29 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     m.num_threads = options.num_threads;
     m.deterministic = options.deterministic;
     m.callback = options.callback;
+    // Fitted lenses: the metric bundle adjustment fits them too, on the
+    // observations as they saw them.
+    const bool metric_lenses = lens.measure_observed;
+    if (metric_lenses) {
+      m.lenses = lens.lenses;
+      m.distortion = lens.model;
+      m.held_lenses = lens.held;
+    }
     MetricReconstruction metric;
-    summary.metric = UpgradeToMetric(m, *fitted, reconstruction->cameras, reconstruction->points, &metric);
+    summary.metric = UpgradeToMetric(m, metric_lenses ? *lens.observed : *fitted,
+                                     reconstruction->cameras, reconstruction->points, &metric);
+    if (metric_lenses && summary.metric.success && !metric.lenses.empty()) {
+      lens.lenses = metric.lenses;
+      // The undistorted tracks follow (for the resected errors).
+      Result<Tracks> u = UndistortTracks(*lens.observed, lens.lenses);
+      if (u.ok()) {
+        if (fitted == &inlier_tracks) {
+          inlier_tracks = std::move(*u);
+        } else {
+          undistorted = std::move(*u);
+        }
+      }
+    }
     summary.has_metric = true;
     summary.warnings.insert(summary.warnings.end(), summary.metric.warnings.begin(),
                             summary.metric.warnings.end());

@@ -138,6 +138,29 @@ TEST(ReconstructWithDistortion, HoldsTheLensOfFramesThatCannotDetermineIt) {
   EXPECT_NEAR(s.final_stats.normalized_cost_px, p.final_stats.normalized_cost_px, 1e-9);
 }
 
+TEST(ReconstructWithDistortion, TheMetricUpgradeFitsTheLensesToo) {
+  // The metric bundle adjustment moves the lens with K, R, t: the result is
+  // metric, at the noise level in the observed pixels, with the lens found.
+  const LensScene s = MakeLensScene(34);
+  ReconstructionOptions options;
+  options.distortion = "shared";
+  options.metric = true;
+  Reconstruction result;
+  const ReconstructionSummary summary = Reconstruct(options, s.scene.tracks, &result);
+  ASSERT_TRUE(summary.success) << summary.message;
+  ASSERT_TRUE(result.is_metric) << summary.metric.message;
+  ASSERT_EQ(summary.stages.back().name, "metric_upgrade");
+  EXPECT_LT(summary.final_stats.normalized_cost_px, 1.02 * s.truth_px);
+  ASSERT_EQ(result.metric.lenses.size(), 30u);
+  EXPECT_EQ(result.lenses[3].k1, result.metric.lenses[3].k1) << "the result's lenses are the metric ones";
+  EXPECT_NEAR(result.lenses[3].k1, -0.25, 0.01);
+  // The errors the summary gives are those of the metric cameras through these lenses.
+  EXPECT_NEAR(summary.final_stats.normalized_cost_px,
+              ReprojectionStats(s.scene.tracks, result.cameras, result.points, result.lenses)
+                  .normalized_cost_px,
+              1e-9);
+}
+
 TEST(ReconstructWithDistortion, RefusesAnUnknownModel) {
   ReconstructionOptions options;
   options.distortion = "radial";

@@ -108,6 +108,17 @@ struct MetricUpgradeOptions {
   double min_points_in_front = 0.9;
   double max_cost_growth = 1.25;
 
+  // Lenses (issue "Real lenses", docs/distortion.md): one per frame, which the
+  // tracks given to UpgradeToMetric were seen through; empty: pinhole cameras.
+  // The self-calibration and the candidates then work on the tracks
+  // undistorted by them, and the metric bundle adjustment fits `distortion`'s
+  // parameters of them (kNone: held; kShared: one k1, k2) to the tracks as
+  // given, except the lenses of held_lenses. Errors are in the given pixels;
+  // MetricReconstruction::lenses has the result.
+  std::vector<RadialDistortion> lenses;
+  DistortionModel distortion = DistortionModel::kNone;
+  std::vector<FrameIndex> held_lenses;
+
   bool Check(std::string* why) const;
 };
 
@@ -131,6 +142,9 @@ struct MetricReconstruction {
   // (before the metric bundle adjustment, and before its similarity gauge:
   // cameras and points after the adjustment are not exactly P H, H⁻¹ X).
   Mat4 H = Mat4::Identity();
+  // With MetricUpgradeOptions::lenses: the lenses as the metric bundle
+  // adjustment left them.
+  std::vector<RadialDistortion> lenses;
 };
 
 struct MetricUpgradeSummary {
