@@ -14,6 +14,7 @@
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "psfm/linalg/svd.h"
 
 namespace psfm {
@@ -64,6 +65,32 @@ double BestPencilScale(const Mat34& P, const Mat34& Q) {
   }
   return best_sign * std::exp((lo + hi) / 2);
 }
+
+// The same through a lens, in the conditioned frame (its centre and unit
+// moved there); k = (k1, k2) a block.
+struct DistortedTurntableResidual {
+  double x, y;
+  double px_per_unit;
+  double centre[2];
+  double unit;
+  template <typename T>
+  bool operator()(const T* A, const T* theta, const T* X, const T* k, T* r) const {
+    using std::cos;
+    using std::sin;
+    const T c = cos(theta[0]), s = sin(theta[0]);
+    const T Xr[4] = {c * X[0] - s * X[1], s * X[0] + c * X[1], X[2], X[3]};
+    T p[3];
+    for (int i = 0; i < 3; ++i) {
+      p[i] = A[4 * i] * Xr[0] + A[4 * i + 1] * Xr[1] + A[4 * i + 2] * Xr[2] + A[4 * i + 3] * Xr[3];
+    }
+    const T u[2] = {p[0] / p[2], p[1] / p[2]};
+    T d[2];
+    DistortPoint(k, centre, unit, u, d);
+    r[0] = (d[0] - x) * px_per_unit;
+    r[1] = (d[1] - y) * px_per_unit;
+    return true;
+  }
+};
 
 struct TurntableResidual {
   double x, y;       // the observation, conditioned
@@ -348,8 +375,40 @@ Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks&
   return fit;
 }
 
-TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& tracks,
+TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& observed,
                                  Cameras* cameras, Points4* points, TurntableModel* model_out) {
+  // With lenses, `observed` is as they saw it: the fit works on `tracks`,
+  // undistorted, the adjustment and the errors on `observed`.
+  const std::vector<RadialDistortion>& lenses_in = options.lenses;
+  PSFM_CHECK_MSG(lenses_in.empty() || static_cast<int>(lenses_in.size()) == observed.num_frames(),
+                 lenses_in.size() << " lenses for " << observed.num_frames() << " frames");
+  Tracks undistorted;
+  if (!lenses_in.empty()) {
+    Result<Tracks> u = UndistortTracks(observed, lenses_in);
+    if (!u.ok()) {
+      TurntableSummary refused;
+      refused.message = u.status().message();
+      return refused;
+    }
+    undistorted = std::move(*u);
+  }
+  const Tracks& tracks = lenses_in.empty() ? observed : undistorted;
+  std::vector<std::array<double, 2>> lens_k(static_cast<std::size_t>(observed.num_frames()));
+  for (std::size_t f = 0; f < lenses_in.size(); ++f) lens_k[f] = {lenses_in[f].k1, lenses_in[f].k2};
+  const bool shared_lens = options.distortion == DistortionModel::kShared;
+  auto lens_block = [&](FrameIndex f) {
+    return lens_k[shared_lens ? 0 : static_cast<std::size_t>(f)].data();
+  };
+  // The lenses with the current k.
+  auto lenses_now = [&] {
+    std::vector<RadialDistortion> out = lenses_in;
+    for (std::size_t f = 0; f < out.size(); ++f) {
+      const double* kf = lens_block(static_cast<FrameIndex>(f));
+      out[f].k1 = kf[0];
+      out[f].k2 = kf[1];
+    }
+    return out;
+  };
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
@@ -365,7 +424,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     summary.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return summary;
   };
-  summary.input_stats = ReprojectionStats(tracks, *cameras, *points);
+  summary.input_stats = ReprojectionStats(observed, *cameras, *points, lenses_in);
   Result<TurntableFit> fitted = FitTurntable(options, tracks, *cameras, *points);
   if (!fitted.ok()) return failed(fitted.status().message());
   summary.fit = *fitted;
@@ -376,7 +435,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     const double norm = X.col(j).norm();
     if (norm > 0 && std::isfinite(norm)) X.col(j) /= norm;
   }
-  summary.initial_stats = ReprojectionStats(tracks, model.cameras(), X);
+  summary.initial_stats = ReprojectionStats(observed, model.cameras(), X, lenses_in);
 
   // Bundle adjustment in one conditioned image frame, residuals in pixels.
   const Mat3 T = CommonImageConditioning(tracks);
@@ -406,10 +465,23 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
       const Observation& o = tracks.observation(k);
       double* th = &theta[static_cast<std::size_t>(o.frame)];
       if (!std::isfinite(*th)) continue;
-      const Vec3 x = T * Vec3(o.x, o.y, 1.0);
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TurntableResidual, 2, 12, 1, 4>(
-                                   new TurntableResidual{x(0), x(1), px_per_unit}),
-                               loss.get(), a.data(), th, X.col(t).data());
+      if (!lenses_in.empty()) {
+        // The observation as the lens saw it, and the lens, in the conditioned frame.
+        const Observation& seen = observed.observation(k);
+        const Vec3 x = T * Vec3(seen.x, seen.y, 1.0);
+        const RadialDistortion& lens = lenses_in[static_cast<std::size_t>(o.frame)];
+        const Vec3 c = T * Vec3(lens.centre.x(), lens.centre.y(), 1.0);
+        problem.AddResidualBlock(
+            new ceres::AutoDiffCostFunction<DistortedTurntableResidual, 2, 12, 1, 4, 2>(
+                new DistortedTurntableResidual{x(0), x(1), px_per_unit, {c(0), c(1)},
+                                               lens.unit * T(0, 0)}),
+            loss.get(), a.data(), th, X.col(t).data(), lens_block(o.frame));
+      } else {
+        const Vec3 x = T * Vec3(o.x, o.y, 1.0);
+        problem.AddResidualBlock(new ceres::AutoDiffCostFunction<TurntableResidual, 2, 12, 1, 4>(
+                                     new TurntableResidual{x(0), x(1), px_per_unit}),
+                                 loss.get(), a.data(), th, X.col(t).data());
+      }
       ++adjusted;
     }
     problem.SetManifold(X.col(t).data(), &point_sphere);
@@ -417,6 +489,15 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   if (adjusted == 0) return failed("no track is seen by two cameras of the turntable");
   problem.SetManifold(a.data(), &camera_sphere);
   problem.SetParameterBlockConstant(&theta[static_cast<std::size_t>(model.reference_frame)]);
+  for (FrameIndex f = 0; f < static_cast<FrameIndex>(lenses_in.size()); ++f) {
+    double* kf = lens_block(f);
+    if (!problem.HasParameterBlock(kf)) continue;
+    const bool held = options.distortion == DistortionModel::kNone ||
+                      (options.distortion == DistortionModel::kPerFrame &&
+                       std::find(options.held_lenses.begin(), options.held_lenses.end(), f) !=
+                           options.held_lenses.end());
+    if (held) problem.SetParameterBlockConstant(kf);
+  }
 
   ceres::Solver::Options solver;
   solver.linear_solver_type = ceres::DENSE_SCHUR;
@@ -456,7 +537,8 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   }
   model.angles_rad = theta;
   const Cameras result = model.cameras();
-  summary.final_stats = ReprojectionStats(tracks, result, X);
+  if (!lenses_in.empty()) summary.lenses = lenses_now();
+  summary.final_stats = ReprojectionStats(observed, result, X, summary.lenses);
   if (!summary.history.empty()) {
     summary.history.back().normalized_cost_px = summary.final_stats.normalized_cost_px;
     summary.history.back().mean_error_px = summary.final_stats.mean_px;

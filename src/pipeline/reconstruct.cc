@@ -142,6 +142,14 @@ struct LensFit {
   bool active() const { return model != DistortionModel::kNone; }
 };
 
+// A later stage (turntable, metric upgrade) refitted the lenses: they become
+// the current ones, and *pinhole, the fitted tracks undistorted, follows them.
+void FollowLenses(const std::vector<RadialDistortion>& refitted, LensFit* lens, Tracks* pinhole) {
+  lens->lenses = refitted;
+  Result<Tracks> u = UndistortTracks(*lens->observed, lens->lenses);
+  if (u.ok()) *pinhole = std::move(*u);
+}
+
 // Frame labels for a warning: the first ten, then how many more.
 std::string FrameList(const Tracks& tracks, const std::vector<FrameIndex>& frames) {
   std::ostringstream out;
@@ -889,9 +897,19 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     t.num_threads = options.num_threads;
     t.deterministic = options.deterministic;
     t.callback = options.callback;
-    summary.turntable = RefineTurntable(t, *fitted, &reconstruction->cameras, &reconstruction->points,
-                                        &reconstruction->turntable);
+    // Fitted lenses: the turntable's bundle adjustment fits them too.
+    if (lens.measure_observed) {
+      t.lenses = lens.lenses;
+      t.distortion = lens.model;
+      t.held_lenses = lens.held;
+    }
+    summary.turntable =
+        RefineTurntable(t, lens.measure_observed ? *lens.observed : *fitted,
+                        &reconstruction->cameras, &reconstruction->points, &reconstruction->turntable);
     summary.has_turntable = true;
+    if (lens.measure_observed && summary.turntable.success && !summary.turntable.lenses.empty()) {
+      FollowLenses(summary.turntable.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted);
+    }
     if (summary.turntable.success) {
       reconstruction->is_turntable = true;
       StageSummary stage;
@@ -928,16 +946,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     summary.metric = UpgradeToMetric(m, metric_lenses ? *lens.observed : *fitted,
                                      reconstruction->cameras, reconstruction->points, &metric);
     if (metric_lenses && summary.metric.success && !metric.lenses.empty()) {
-      lens.lenses = metric.lenses;
-      // The undistorted tracks follow (for the resected errors).
-      Result<Tracks> u = UndistortTracks(*lens.observed, lens.lenses);
-      if (u.ok()) {
-        if (fitted == &inlier_tracks) {
-          inlier_tracks = std::move(*u);
-        } else {
-          undistorted = std::move(*u);
-        }
-      }
+      FollowLenses(metric.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted);
     }
     summary.has_metric = true;
     summary.warnings.insert(summary.warnings.end(), summary.metric.warnings.begin(),

@@ -209,5 +209,39 @@ TEST(ReconstructTurntable, StageAndWeakFrames) {
   }
 }
 
+TEST(ReconstructTurntable, FitsTheLensWithTheCircularMotion) {
+  // A turntable seen through one lens (k1 −0.2 in half-diagonals), tracks
+  // without lens information: with --distortion shared the turntable's bundle
+  // adjustment moves the lens with A and the angles, at the noise level in
+  // the observed pixels; the same without the lens cannot get there.
+  SyntheticScene scene = Turntable(12, 0.3, 900, 4.0, 10);
+  const int size = scene.image_width;
+  std::vector<RadialDistortion> lenses(12, ImageLens(size, scene.image_height, -0.2, 0.0));
+  scene = WithLenses(std::move(scene), lenses, 10);
+  std::vector<FrameInfo> infos = scene.tracks.frame_infos();
+  for (FrameInfo& info : infos) info.lens.reset();
+  scene.tracks.set_frame_infos(infos);
+  const double truth = ReprojectionStats(scene.tracks, scene.cameras, Homogeneous(scene.points), lenses)
+                           .normalized_cost_px;
+  ReconstructionOptions options;
+  options.motion = MotionModel::kTurntable;
+  options.distortion = "shared";
+  Reconstruction r;
+  const ReconstructionSummary s = Reconstruct(options, scene.tracks, &r);
+  ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
+  ASSERT_TRUE(r.is_turntable) << s.turntable.message;
+  ASSERT_EQ(s.turntable.lenses.size(), 12u);
+  EXPECT_EQ(r.lenses[5].k1, s.turntable.lenses[5].k1);
+  EXPECT_NEAR(r.lenses[5].k1, -0.2, 0.02);
+  EXPECT_LT(s.final_stats.normalized_cost_px, 1.05 * truth);
+  EXPECT_NEAR(s.final_stats.normalized_cost_px,
+              ReprojectionStats(scene.tracks, r.cameras, r.points, r.lenses).normalized_cost_px, 1e-9);
+  options.distortion = "none";
+  Reconstruction pinhole;
+  const ReconstructionSummary p = Reconstruct(options, scene.tracks, &pinhole);
+  ASSERT_TRUE(p.IsSolutionUsable()) << p.message;
+  EXPECT_GT(p.final_stats.normalized_cost_px, 1.5 * s.final_stats.normalized_cost_px);
+}
+
 }  // namespace
 }  // namespace psfm

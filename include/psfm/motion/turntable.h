@@ -93,6 +93,15 @@ struct TurntableOptions {
   // the input's: the sequence is not a turntable (or its intrinsics change).
   double max_cost_growth = 1.5;
   IterationCallback callback;
+  // Lenses (issue "Real lenses", docs/distortion.md): one per frame, which the
+  // tracks given to RefineTurntable were seen through; empty: pinhole. The
+  // fit then works on the tracks undistorted by them, and the bundle
+  // adjustment fits `distortion`'s parameters of them (kNone: held; kShared:
+  // one k1, k2), except held_lenses, on the tracks as given; errors are in
+  // those pixels, and TurntableSummary::lenses has the result.
+  std::vector<RadialDistortion> lenses;
+  DistortionModel distortion = DistortionModel::kNone;
+  std::vector<FrameIndex> held_lenses;
 
   bool Check(std::string* why) const;
 };
@@ -109,6 +118,7 @@ struct TurntableSummary {
   std::vector<double> angles_deg;  // refined, per frame (reference frame 0); NaN where no camera
   std::vector<IterationRecord> history;
   double time_s = 0.0;
+  std::vector<RadialDistortion> lenses;  // with TurntableOptions::lenses: as adjusted
 
   std::string BriefReport() const;
 };
