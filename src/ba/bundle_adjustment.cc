@@ -23,6 +23,7 @@
 #include "psfm/core/parallel.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/radial_distortion.h"
 #include "schur_levenberg_marquardt.h"
 
 namespace psfm {
@@ -313,22 +314,21 @@ struct State {
   Points4 P;                     // unit points (adjusted columns)
   std::vector<double> scale;     // per frame: normalized = scale · pixels + t
   std::vector<Term> terms;
-  // With lenses: per frame the lens's centre and 1 / unit² in normalized
+  // With lenses: per frame the lens's centre and unit in normalized
   // coordinates, and which block of k (k1, k2) it uses; empty without.
   std::vector<Vec2> lens_centre;
-  std::vector<double> lens_inverse_unit2;
+  std::vector<double> lens_unit;
   std::vector<int> lens_block;
   std::vector<std::array<double, 2>> k;
 
   // The projection (x, y) of frame f distorted by its lens, in place.
   void Distort(FrameIndex f, double* x, double* y) const {
     if (lens_block.empty()) return;
-    const std::array<double, 2>& kf = k[lens_block[f]];
-    const double dx = *x - lens_centre[f].x(), dy = *y - lens_centre[f].y();
-    const double rho2 = (dx * dx + dy * dy) * lens_inverse_unit2[f];
-    const double factor = 1.0 + rho2 * (kf[0] + kf[1] * rho2);
-    *x = lens_centre[f].x() + dx * factor;
-    *y = lens_centre[f].y() + dy * factor;
+    const double u[2] = {*x, *y};
+    double d[2];
+    DistortPoint(k[lens_block[f]].data(), lens_centre[f].data(), lens_unit[f], u, d);
+    *x = d[0];
+    *y = d[1];
   }
 
   // Normalized cost, mean and max over the adjusted observations, in pixels;
@@ -684,13 +684,12 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     // (k1, k2): one per frame, or one for all (kShared, from the first frame
     // with adjusted observations).
     state.lens_centre.resize(F);
-    state.lens_inverse_unit2.resize(F);
+    state.lens_unit.resize(F);
     state.lens_block.assign(F, 0);
     for (FrameIndex f = 0; f < F; ++f) {
       const RadialDistortion& lens = lenses_in[f];
       state.lens_centre[f] = normalization.NormalizePoint(f, lens.centre);
-      const double unit = lens.unit * state.scale[f];
-      state.lens_inverse_unit2[f] = 1.0 / (unit * unit);
+      state.lens_unit[f] = lens.unit * state.scale[f];
     }
     if (options.distortion == DistortionModel::kShared) {
       FrameIndex first = 0;
@@ -927,7 +926,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       // One (k1, k2) block per frame (kShared runs Ceres'), two more entries
       // of the camera's block when they move.
       own_problem.lens_centre = state.lens_centre;
-      own_problem.lens_inverse_unit2 = state.lens_inverse_unit2;
+      for (double unit : state.lens_unit) own_problem.lens_inverse_unit2.push_back(1.0 / (unit * unit));
       own_problem.lens_k = &state.k;
       own_problem.lens_free = options.distortion == DistortionModel::kPerFrame;
       if (own_problem.lens_free && !options.held_lenses.empty()) {
@@ -973,7 +972,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       ceres::CostFunction* cost = nullptr;
       if (lenses != nullptr) {
         const Vec2& c = state.lens_centre[t.frame];
-        const double unit = 1.0 / std::sqrt(state.lens_inverse_unit2[t.frame]);
+        const double unit = state.lens_unit[t.frame];
         const double scale = state.scale[t.frame];
         if (!charted(t.frame)) {
           cost = new DistortedReprojectionError<12>(t.x, t.y, scale, c, unit, nullptr);

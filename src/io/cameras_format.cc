@@ -156,15 +156,7 @@ Result<std::vector<std::string>> ReadCameraNames(const std::string& path) {
 
 std::string FormatCameras(const Cameras& cameras, const std::string& comment) {
   std::string out;
-  if (!comment.empty()) {
-    LineCursor cursor(comment);
-    std::string_view line;
-    while (cursor.Next(&line)) {
-      out += "# ";
-      out += line;
-      out += '\n';
-    }
-  }
+  AppendCommentLines(&out, comment);
   out += "# " + std::to_string(cameras.size()) +
          " cameras: one 3x4 matrix per frame, frames in order, 3 rows of 4 numbers\n";
   for (std::size_t i = 0; i < cameras.size(); ++i) {

@@ -9,15 +9,7 @@ namespace psfm::io {
 
 std::string FormatLenses(const std::vector<LensEntry>& lenses, const std::string& comment) {
   std::string out;
-  if (!comment.empty()) {
-    LineCursor cursor(comment);
-    std::string_view line;
-    while (cursor.Next(&line)) {
-      out += "# ";
-      out += line;
-      out += '\n';
-    }
-  }
+  AppendCommentLines(&out, comment);
   out += "# " + std::to_string(lenses.size()) +
          " lenses, one per frame: x_d = c + (x_u - c) (1 + k1 rho^2 + k2 rho^4), "
          "rho = |x_u - c| / unit, pixels\n";

@@ -187,4 +187,14 @@ std::string Quote(std::string_view token) {
   return out + "'";
 }
 
+void AppendCommentLines(std::string* out, std::string_view comment) {
+  LineCursor cursor(comment);
+  std::string_view line;
+  while (cursor.Next(&line)) {
+    *out += "# ";
+    *out += line;
+    *out += '\n';
+  }
+}
+
 }  // namespace psfm::io

@@ -66,8 +66,23 @@ double BestPencilScale(const Mat34& P, const Mat34& Q) {
   return best_sign * std::exp((lo + hi) / 2);
 }
 
-// The same through a lens, in the conditioned frame (its centre and unit
-// moved there); k = (k1, k2) a block.
+// The image of X turned by theta about z, through A (conditioned frame).
+template <typename T>
+void TurntableImage(const T* A, const T* theta, const T* X, T* u) {
+  using std::cos;
+  using std::sin;
+  const T c = cos(theta[0]), s = sin(theta[0]);
+  const T Xr[4] = {c * X[0] - s * X[1], s * X[0] + c * X[1], X[2], X[3]};
+  T p[3];
+  for (int i = 0; i < 3; ++i) {
+    p[i] = A[4 * i] * Xr[0] + A[4 * i + 1] * Xr[1] + A[4 * i + 2] * Xr[2] + A[4 * i + 3] * Xr[3];
+  }
+  u[0] = p[0] / p[2];
+  u[1] = p[1] / p[2];
+}
+
+// TurntableResidual (below) through a lens, in the conditioned frame (its
+// centre and unit moved there); k = (k1, k2) a block.
 struct DistortedTurntableResidual {
   double x, y;
   double px_per_unit;
@@ -75,16 +90,8 @@ struct DistortedTurntableResidual {
   double unit;
   template <typename T>
   bool operator()(const T* A, const T* theta, const T* X, const T* k, T* r) const {
-    using std::cos;
-    using std::sin;
-    const T c = cos(theta[0]), s = sin(theta[0]);
-    const T Xr[4] = {c * X[0] - s * X[1], s * X[0] + c * X[1], X[2], X[3]};
-    T p[3];
-    for (int i = 0; i < 3; ++i) {
-      p[i] = A[4 * i] * Xr[0] + A[4 * i + 1] * Xr[1] + A[4 * i + 2] * Xr[2] + A[4 * i + 3] * Xr[3];
-    }
-    const T u[2] = {p[0] / p[2], p[1] / p[2]};
-    T d[2];
+    T u[2], d[2];
+    TurntableImage(A, theta, X, u);
     DistortPoint(k, centre, unit, u, d);
     r[0] = (d[0] - x) * px_per_unit;
     r[1] = (d[1] - y) * px_per_unit;
@@ -97,16 +104,10 @@ struct TurntableResidual {
   double px_per_unit;  // back to pixels
   template <typename T>
   bool operator()(const T* A, const T* theta, const T* X, T* r) const {
-    using std::cos;
-    using std::sin;
-    const T c = cos(theta[0]), s = sin(theta[0]);
-    const T Xr[4] = {c * X[0] - s * X[1], s * X[0] + c * X[1], X[2], X[3]};
-    T p[3];
-    for (int i = 0; i < 3; ++i) {
-      p[i] = A[4 * i] * Xr[0] + A[4 * i + 1] * Xr[1] + A[4 * i + 2] * Xr[2] + A[4 * i + 3] * Xr[3];
-    }
-    r[0] = (p[0] / p[2] - x) * px_per_unit;
-    r[1] = (p[1] / p[2] - y) * px_per_unit;
+    T u[2];
+    TurntableImage(A, theta, X, u);
+    r[0] = (u[0] - x) * px_per_unit;
+    r[1] = (u[1] - y) * px_per_unit;
     return true;
   }
 };

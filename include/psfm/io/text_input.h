@@ -48,6 +48,9 @@ bool ParseDouble(std::string_view token, double* value);
 bool ParseInt64(std::string_view token, std::int64_t* value);
 bool ParseInt(std::string_view token, int* value);
 
+// Each line of `comment` behind "# ", as the writers put a header comment.
+void AppendCommentLines(std::string* out, std::string_view comment);
+
 // A short quotation of a token for messages ("'abc'", cut at 20 characters).
 std::string Quote(std::string_view token);
 
