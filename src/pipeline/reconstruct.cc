@@ -143,11 +143,20 @@ struct LensFit {
 };
 
 // A later stage (turntable, metric upgrade) refitted the lenses: they become
-// the current ones, and *pinhole, the fitted tracks undistorted, follows them.
-void FollowLenses(const std::vector<RadialDistortion>& refitted, LensFit* lens, Tracks* pinhole) {
+// the current ones, and *pinhole, the fitted tracks undistorted, follows them
+// (when the new lenses cannot undistort an observation, it keeps the old
+// lenses' undistortion, with a warning: only the resected errors use it).
+void FollowLenses(const std::vector<RadialDistortion>& refitted, LensFit* lens, Tracks* pinhole,
+                  std::vector<Warning>* warnings) {
   lens->lenses = refitted;
   Result<Tracks> u = UndistortTracks(*lens->observed, lens->lenses);
-  if (u.ok()) *pinhole = std::move(*u);
+  if (u.ok()) {
+    *pinhole = std::move(*u);
+  } else {
+    warnings->push_back({"lens_folds", "the lenses refitted after bundle adjustment fold the "
+                                       "image: " + u.status().message() +
+                                       "; the resected errors use the earlier lenses"});
+  }
 }
 
 // Frame labels for a warning: the first ten, then how many more.
@@ -908,7 +917,8 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
                         &reconstruction->cameras, &reconstruction->points, &reconstruction->turntable);
     summary.has_turntable = true;
     if (lens.measure_observed && summary.turntable.success && !summary.turntable.lenses.empty()) {
-      FollowLenses(summary.turntable.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted);
+      FollowLenses(summary.turntable.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted,
+                   &summary.warnings);
     }
     if (summary.turntable.success) {
       reconstruction->is_turntable = true;
@@ -946,7 +956,8 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     summary.metric = UpgradeToMetric(m, metric_lenses ? *lens.observed : *fitted,
                                      reconstruction->cameras, reconstruction->points, &metric);
     if (metric_lenses && summary.metric.success && !metric.lenses.empty()) {
-      FollowLenses(metric.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted);
+      FollowLenses(metric.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted,
+                   &summary.warnings);
     }
     summary.has_metric = true;
     summary.warnings.insert(summary.warnings.end(), summary.metric.warnings.begin(),
