@@ -41,6 +41,7 @@ set(PSFM_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)
 find_package(BZip2 REQUIRED)
+find_package(SQLite3 REQUIRED)  # COLMAP databases (apt-get install libsqlite3-dev)
 find_package(Threads REQUIRED)
 
 include(GNUInstallDirs)
@@ -55,7 +56,7 @@ target_include_directories(psfm PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(psfm PUBLIC cxx_std_17)
 target_link_libraries(psfm PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
-                           PRIVATE BZip2::BZip2)
+                           PRIVATE BZip2::BZip2 SQLite::SQLite3)
 set_target_properties(psfm PROPERTIES POSITION_INDEPENDENT_CODE ON
                                       VERSION ${PROJECT_VERSION} SOVERSION 0)
 psfm_target_warnings(psfm)

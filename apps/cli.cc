@@ -53,10 +53,19 @@ struct InputOptions {
   // reconstruct: frames too weak to resect go (warning dropped_frames), so
   // that they do not stop the rest; info only reports them.
   bool drop_weak_frames = false;
+  // colmap-db: which matches make the tracks, and what a conflict does.
+  std::string matches = "verified";
+  std::string track_conflicts = "split";
 
   void Register(ArgParser* parser) {
     parser->AddString("format", &format, "F",
-                      "input format: auto, matrix, oxford, bal, blender, colmap, psfm (default auto)");
+                      "input format: " + io::TrackFormatNames() + " (default auto)");
+    parser->AddString("matches", &matches, "M",
+                      "colmap-db: verified (two_view_geometries' inliers) or raw (every "
+                      "match; default verified)");
+    parser->AddString("track-conflicts", &track_conflicts, "C",
+                      "colmap-db: a track that reaches two keypoints of one image is split "
+                      "(its strongest image pairs joined first) or dropped (default split)");
     parser->AddFlag("drop-invalid", &drop_invalid,
                     "drop non-finite and duplicate observations (counted) instead of failing");
     parser->AddInt("min-track-length", &min_track_length, "K",
@@ -68,8 +77,16 @@ std::optional<LoadedInput> Load(const std::string& path, const InputOptions& opt
                                 std::ostream& err, int* exit_code) {
   io::TrackFormat format;
   if (!io::ParseTrackFormat(options.format, &format)) {
-    err << "psfm: unknown format '" << options.format
-        << "' (formats: auto, matrix, oxford, bal, blender, colmap, psfm)\n";
+    err << "psfm: unknown format '" << options.format << "' (formats: " << io::TrackFormatNames()
+        << ")\n";
+    *exit_code = kExitUsage;
+    return std::nullopt;
+  }
+  io::TrackReadOptions read_options;
+  if (!io::ParseColmapMatches(options.matches, &read_options.colmap_database.matches) ||
+      !io::ParseColmapConflicts(options.track_conflicts,
+                                &read_options.colmap_database.conflicts)) {
+    err << "psfm: --matches takes verified or raw, --track-conflicts split or drop\n";
     *exit_code = kExitUsage;
     return std::nullopt;
   }
@@ -86,7 +103,7 @@ std::optional<LoadedInput> Load(const std::string& path, const InputOptions& opt
     *exit_code = kExitUsage;
     return std::nullopt;
   }
-  Result<RawTracks> raw = io::ReadRawTracks(path, format);
+  Result<RawTracks> raw = io::ReadRawTracks(path, format, read_options);
   if (!raw.ok()) {
     err << "psfm: " << raw.status().message() << "\n";
     *exit_code = kExitFailure;

@@ -5,7 +5,7 @@
 #  * in any build with tests: fuzz_<name>_replay, the same entry point under a
 #    plain main that replays fuzz/corpus/<name> and fuzz/regressions/<name>, as
 #    the ctest fuzz_<name>_replay.
-set(PSFM_FUZZ_TARGETS matrix psfm blender bal colmap oxford cameras json)
+set(PSFM_FUZZ_TARGETS matrix psfm blender bal colmap colmap_db oxford cameras json)
 
 if(PSFM_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -13,7 +13,8 @@ if(PSFM_BUILD_FUZZERS)
   endif()
   set(psfm_reader_sources)
   foreach(f text_input number_format matrix_format psfm_format blender_format bal_format
-            colmap_format oxford_format cameras_format json track_io)
+            colmap_cameras colmap_format colmap_database oxford_format cameras_format json
+            track_io)
     list(APPEND psfm_reader_sources ${PROJECT_SOURCE_DIR}/src/io/${f}.cc)
   endforeach()
   file(GLOB psfm_core_sources ${PROJECT_SOURCE_DIR}/src/core/*.cc)
@@ -23,7 +24,8 @@ if(PSFM_BUILD_FUZZERS)
                       -fno-omit-frame-pointer -g)
   add_library(psfm_fuzz_readers STATIC ${psfm_reader_sources} ${psfm_core_sources})
   target_include_directories(psfm_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/include)
-  target_link_libraries(psfm_fuzz_readers PUBLIC Eigen3::Eigen Threads::Threads PRIVATE BZip2::BZip2)
+  target_link_libraries(psfm_fuzz_readers PUBLIC Eigen3::Eigen Threads::Threads PRIVATE BZip2::BZip2
+                        SQLite::SQLite3)
   target_compile_options(psfm_fuzz_readers PUBLIC ${psfm_fuzz_flags} -fsanitize=fuzzer-no-link)
   add_custom_target(psfm_fuzzers)
   foreach(name ${PSFM_FUZZ_TARGETS})

@@ -128,3 +128,43 @@ write("cameras", "middlebury.txt", "\n".join(mid) + "\n")
 # json: what report.json looks like, in small
 write("json", "report.json", '{"route": "auto", "stages": [{"name": "refinement", "iterations": 3, '
       '"cost": 1.25e-3, "ok": true, "start": null}], "warnings": [], "text": "a\\u00e9\\n"}\n')
+
+# colmap_db: a COLMAP database (io/colmap_database.h) with the tables psfm
+# reads: a keypoint per observation, every two frames' common points matched.
+import sqlite3
+import struct
+
+db_path = os.path.join("fuzz", "corpus", "colmap_db", "seed.db")
+os.makedirs(os.path.dirname(db_path), exist_ok=True)
+if os.path.exists(db_path):
+    os.remove(db_path)
+db = sqlite3.connect(db_path)
+db.executescript("""
+CREATE TABLE cameras (camera_id INTEGER PRIMARY KEY, model INTEGER, width INTEGER, height INTEGER,
+                      params BLOB, prior_focal_length INTEGER);
+CREATE TABLE images (image_id INTEGER PRIMARY KEY, name TEXT, camera_id INTEGER);
+CREATE TABLE keypoints (image_id INTEGER PRIMARY KEY, rows INTEGER, cols INTEGER, data BLOB);
+CREATE TABLE matches (pair_id INTEGER PRIMARY KEY, rows INTEGER, cols INTEGER, data BLOB);
+CREATE TABLE two_view_geometries (pair_id INTEGER PRIMARY KEY, rows INTEGER, cols INTEGER,
+                                  data BLOB, config INTEGER);
+""")
+db.execute("INSERT INTO cameras VALUES (1, 0, 640, 480, ?, 0)", (struct.pack("3d", 500, 320, 240),))
+db.execute("INSERT INTO cameras VALUES (2, 3, 640, 480, ?, 1)",
+           (struct.pack("5d", 510, 320, 240, -0.05, 0.01),))
+index = []
+for i in range(F):
+    db.execute("INSERT INTO images VALUES (?, ?, ?)", (i + 1, "img%02d.png" % i, 1 + i % 2))
+    kp = [j for j in range(N) if seen[i][j]]
+    index.append({j: k for k, j in enumerate(kp)})
+    data = b"".join(struct.pack("2f", obs[i][j][0] + 0.5, obs[i][j][1] + 0.5) for j in kp)
+    db.execute("INSERT INTO keypoints VALUES (?, ?, 2, ?)", (i + 1, len(kp), data))
+for a in range(F):
+    for b in range(a + 1, F):
+        common = [j for j in range(N) if seen[a][j] and seen[b][j]]
+        data = b"".join(struct.pack("2I", index[a][j], index[b][j]) for j in common)
+        pair_id = (a + 1) * 2147483647 + b + 1
+        db.execute("INSERT INTO matches VALUES (?, ?, 2, ?)", (pair_id, len(common), data))
+        db.execute("INSERT INTO two_view_geometries VALUES (?, ?, 2, ?, 2)",
+                   (pair_id, len(common), data))
+db.commit()
+db.close()

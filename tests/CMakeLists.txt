@@ -6,7 +6,8 @@ add_library(psfm_test_support STATIC support/test_main.cc support/test_support.c
             support/degenerate_scenes.cc)
 # src/ for the tests of internal pieces (src/<module>/*.h).
 target_include_directories(psfm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(psfm_test_support PUBLIC psfm::psfm GTest::gmock GTest::gtest)
+# SQLite: the COLMAP database tests break databases on purpose.
+target_link_libraries(psfm_test_support PUBLIC psfm::psfm GTest::gmock GTest::gtest SQLite::SQLite3)
 target_compile_definitions(psfm_test_support PUBLIC
   PSFM_SHARED_DATA_DIR="${PSFM_SHARED_DATA_DIR}"
   PSFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

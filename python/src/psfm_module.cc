@@ -83,15 +83,23 @@ TrackSet Validated(const RawTracks& raw, bool drop_invalid, int min_track_length
 }
 
 TrackSet ReadTracks(const std::string& path, const std::string& format, bool drop_invalid,
-                    int min_track_length) {
+                    int min_track_length, const std::string& matches,
+                    const std::string& track_conflicts) {
   io::TrackFormat f;
   if (!io::ParseTrackFormat(format, &f)) {
     throw py::value_error("unknown format '" + format + "' (formats: " + io::TrackFormatNames() + ")");
   }
+  io::TrackReadOptions options;
+  if (!io::ParseColmapMatches(matches, &options.colmap_database.matches)) {
+    throw py::value_error("matches must be 'verified' or 'raw', not '" + matches + "'");
+  }
+  if (!io::ParseColmapConflicts(track_conflicts, &options.colmap_database.conflicts)) {
+    throw py::value_error("track_conflicts must be 'split' or 'drop', not '" + track_conflicts + "'");
+  }
   RawTracks raw;
   {
     py::gil_scoped_release release;
-    Result<RawTracks> read = io::ReadRawTracks(path, f);
+    Result<RawTracks> read = io::ReadRawTracks(path, f, options);
     if (!read.ok()) {
       py::gil_scoped_acquire acquire;
       Raise(read.status());
@@ -384,7 +392,8 @@ PYBIND11_MODULE(_psfm, m) {
       });
 
   m.def("read_tracks", &ReadTracks, py::arg("path"), py::arg("format") = "auto",
-        py::arg("drop_invalid") = false, py::arg("min_track_length") = 2);
+        py::arg("drop_invalid") = false, py::arg("min_track_length") = 2,
+        py::arg("matches") = "verified", py::arg("track_conflicts") = "split");
   m.def("read_cameras", [](const std::string& path) { return CamerasArray(Take(io::ReadCameras(path))); },
         py::arg("path"));
   m.def("track_formats", [] { return io::TrackFormatNames(); });

@@ -77,6 +77,7 @@ Result<Tracks> ValidateTracks(const RawTracks& raw, const ValidationOptions& opt
   const std::int32_t num_raw_frames = static_cast<std::int32_t>(raw.frames.size());
   summary.input_frames = num_raw_frames;
   summary.input_observations = num_raw;
+  summary.reader_counts = raw.reader_counts;
   if (num_raw >= std::numeric_limits<std::int32_t>::max()) {
     return Status::InvalidInput(LocatedMessage(raw.source, 0, "more than 2^31 observations"));
   }

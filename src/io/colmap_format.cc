@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "colmap_cameras.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm::io {
@@ -15,35 +16,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// COLMAP's pixel centres are at half-integers, psfm's at integers.
-constexpr double kPixelCentreShift = 0.5;
-
-struct CameraModel {
-  const char* name;
-  int num_params;
-  // Positions of fx, fy, cx, cy in PARAMS; fx == fy for one focal length.
-  int fx, fy, cx, cy;
-};
-
-constexpr CameraModel kCameraModels[] = {
-    {"SIMPLE_PINHOLE", 3, 0, 0, 1, 2}, {"PINHOLE", 4, 0, 1, 2, 3},
-    {"SIMPLE_RADIAL", 4, 0, 0, 1, 2},  {"RADIAL", 5, 0, 0, 1, 2},
-    {"OPENCV", 8, 0, 1, 2, 3},         {"FULL_OPENCV", 12, 0, 1, 2, 3},
-};
-
-std::string SupportedModels() {
-  std::string out;
-  for (const CameraModel& m : kCameraModels) out += (out.empty() ? "" : ", ") + std::string(m.name);
-  return out;
-}
-
-struct ColmapCamera {
-  // SIMPLE_RADIAL and RADIAL: the lens (core/lens.h: about the principal
-  // point, ρ in focal lengths), which the observations are seen through.
-  std::optional<RadialDistortion> lens;
-  int width = 0, height = 0;
-  Mat3 K;  // in psfm's pixel convention
-};
+using colmap::kPixelCentreShift;
+using ColmapCamera = colmap::Camera;
 
 struct ColmapPoint2D {
   double x = 0.0, y = 0.0;
@@ -105,18 +79,15 @@ Status ParseCameras(std::string_view text, const std::string& source,
     }
     std::int64_t id = 0;
     if (Status s = ParseId(fields[0], source, n, "CAMERA_ID", &id); !s.ok()) return s;
-    const CameraModel* model = nullptr;
-    for (const CameraModel& m : kCameraModels) {
-      if (fields[1] == m.name) model = &m;
-    }
+    const colmap::CameraModel* model = colmap::FindCameraModel(std::string(fields[1]));
     if (!model) {
       return Status::Unsupported(LocatedMessage(
           source, n, "camera model " + Quote(fields[1]) + " is not supported (supported: " +
-                         SupportedModels() + ")"));
+                         colmap::SupportedModels() + ")"));
     }
-    ColmapCamera camera;
-    if (!ParseInt(fields[2], &camera.width) || !ParseInt(fields[3], &camera.height) ||
-        camera.width <= 0 || camera.height <= 0) {
+    int width = 0, height = 0;
+    if (!ParseInt(fields[2], &width) || !ParseInt(fields[3], &height) || width <= 0 ||
+        height <= 0) {
       return Invalid(source, n, "expected a positive integer WIDTH and HEIGHT, found " +
                                     Quote(fields[2]) + " " + Quote(fields[3]));
     }
@@ -127,21 +98,9 @@ Status ParseCameras(std::string_view text, const std::string& source,
     }
     double params[12];
     if (Status s = ParseNumbers(fields, 4, fields.size(), source, n, params); !s.ok()) return s;
-    camera.K << params[model->fx], 0.0, params[model->cx] - kPixelCentreShift,  //
-        0.0, params[model->fy], params[model->cy] - kPixelCentreShift,          //
-        0.0, 0.0, 1.0;
-    if (!camera.K.allFinite()) return Invalid(source, n, "camera parameters must be finite");
-    const std::string_view name = fields[1];
-    if (name == "SIMPLE_RADIAL" || name == "RADIAL") {
-      RadialDistortion lens;
-      lens.centre = Vec2(camera.K(0, 2), camera.K(1, 2));
-      lens.unit = std::abs(params[0]);
-      lens.k1 = params[3];
-      lens.k2 = name == "RADIAL" ? params[4] : 0.0;
-      if (!(lens.unit > 0.0)) return Invalid(source, n, "the focal length must not be 0");
-      if (!lens.IsIdentity()) camera.lens = lens;
-    }
-    if (!cameras->emplace(id, camera).second) {
+    Result<ColmapCamera> camera = colmap::MakeCamera(*model, width, height, params);
+    if (!camera.ok()) return Invalid(source, n, camera.status().message());
+    if (!cameras->emplace(id, *camera).second) {
       return Invalid(source, n, "CAMERA_ID " + std::to_string(id) + " appears twice");
     }
   }
@@ -295,6 +254,7 @@ Result<RawTracks> ParseColmap(std::string_view cameras_txt, std::string_view ima
     frame.width = camera->second.width;
     frame.height = camera->second.height;
     frame.lens = camera->second.lens;
+    frame.camera_id = image.camera_id;
     Mat34 Rt;
     Rt << image.R, image.t;
     raw.ground_truth.cameras.push_back(camera->second.K * Rt);

@@ -34,6 +34,20 @@ Result<std::string> ReadFileToString(const std::string& path) {
   return data;
 }
 
+Result<std::string> ReadFilePrefix(const std::string& path, std::size_t bytes) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) {
+    return Status::IoError(LocatedMessage(path, 0, std::string("cannot open: ") + std::strerror(errno)));
+  }
+  if (S_ISDIR(st.st_mode)) return Status::IoError(LocatedMessage(path, 0, "is a folder, not a file"));
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::IoError(LocatedMessage(path, 0, std::string("cannot open: ") + std::strerror(errno)));
+  std::string data(bytes, '\0');
+  in.read(data.data(), static_cast<std::streamsize>(bytes));
+  data.resize(static_cast<std::size_t>(in.gcount()));
+  return data;
+}
+
 Status WriteStringToFile(const std::string& path, const std::string& contents) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out) return Status::IoError(LocatedMessage(path, 0, std::string("cannot write: ") + std::strerror(errno)));

@@ -8,6 +8,7 @@
 
 #include "psfm/io/bal_format.h"
 #include "psfm/io/blender_format.h"
+#include "psfm/io/colmap_database.h"
 #include "psfm/io/colmap_format.h"
 #include "psfm/io/matrix_format.h"
 #include "psfm/io/oxford_format.h"
@@ -22,7 +23,7 @@ namespace fs = std::filesystem;
 constexpr TrackFormat kAllFormats[] = {TrackFormat::kAuto,    TrackFormat::kMatrix,
                                        TrackFormat::kOxford,  TrackFormat::kBal,
                                        TrackFormat::kBlender, TrackFormat::kColmap,
-                                       TrackFormat::kPsfm};
+                                       TrackFormat::kColmapDb, TrackFormat::kPsfm};
 
 // Enough to see every format's shape without reading a large file whole.
 constexpr std::size_t kSniffBytes = std::size_t{1} << 20;
@@ -38,13 +39,9 @@ struct Sample {
 
 // Fills `sample` in place: its rows point into its head.
 Status ReadSample(const std::string& path, Sample* sample) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    return Status::IoError(LocatedMessage(path, 0, std::string("cannot open: ") + std::strerror(errno)));
-  }
-  sample->head.resize(kSniffBytes + 1);
-  in.read(sample->head.data(), static_cast<std::streamsize>(sample->head.size()));
-  sample->head.resize(static_cast<std::size_t>(in.gcount()));
+  Result<std::string> head = ReadFilePrefix(path, kSniffBytes + 1);
+  if (!head.ok()) return head.status();
+  sample->head = std::move(*head);
   sample->whole_file = sample->head.size() <= kSniffBytes;
   std::string_view text = sample->head;
   if (!sample->whole_file) text = text.substr(0, text.find_last_of("\r\n") + 1);
@@ -160,6 +157,7 @@ const char* ToString(TrackFormat format) {
     case TrackFormat::kBal: return "bal";
     case TrackFormat::kBlender: return "blender";
     case TrackFormat::kColmap: return "colmap";
+    case TrackFormat::kColmapDb: return "colmap-db";
     case TrackFormat::kPsfm: return "psfm";
   }
   return "unknown";
@@ -196,6 +194,7 @@ Result<TrackFormat> DetectTrackFormat(const std::string& path) {
   }
   Sample sample;
   if (Status s = ReadSample(path, &sample); !s.ok()) return s;
+  if (LooksLikeSqlite(sample.head)) return TrackFormat::kColmapDb;
   if (LooksLikeBzip2(sample.head)) return TrackFormat::kBal;
   if (LooksLikePsfm(sample)) return TrackFormat::kPsfm;
 
@@ -225,13 +224,14 @@ Result<TrackFormat> DetectTrackFormat(const std::string& path) {
   }
   return Status::InvalidInput(LocatedMessage(
       path, 0,
-      "cannot tell the track format: not a COLMAP folder, not bzip2, no 'psfm-tracks' line, "
+      "cannot tell the track format: not a COLMAP folder, not SQLite (colmap-db), not bzip2, no 'psfm-tracks' line, "
       "not 'ncams npoints nobs' + 'cam pt x y' (bal), not 'F N' + rows of N numbers (matrix), "
       "not corner indices with .corners files beside (oxford), not rows of 'x y' pairs "
       "(blender)" + pass));
 }
 
-Result<RawTracks> ReadRawTracks(const std::string& path, TrackFormat format) {
+Result<RawTracks> ReadRawTracks(const std::string& path, TrackFormat format,
+                                const TrackReadOptions& options) {
   if (format == TrackFormat::kAuto) {
     Result<TrackFormat> detected = DetectTrackFormat(path);
     if (!detected.ok()) return detected.status();
@@ -243,6 +243,7 @@ Result<RawTracks> ReadRawTracks(const std::string& path, TrackFormat format) {
     case TrackFormat::kBal: return ReadBal(path);
     case TrackFormat::kBlender: return ReadBlender(path);
     case TrackFormat::kColmap: return ReadColmap(path);
+    case TrackFormat::kColmapDb: return ReadColmapDatabase(path, options.colmap_database);
     case TrackFormat::kPsfm: return ReadPsfm(path);
     case TrackFormat::kAuto: break;
   }

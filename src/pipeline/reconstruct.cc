@@ -937,6 +937,26 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       summary.warnings.push_back({"turntable_failed", "the projective result is kept: " +
                                                           summary.turntable.message});
     }
+  } else if (!stopped) {
+    // A sequence that turns about one axis (a turntable) has a model with
+    // fewer parameters; the axis test alone tells it from general motion.
+    const Result<TurntableFit> circular =
+        FitTurntable(options.turntable, *fitted, reconstruction->cameras, reconstruction->points);
+    if (circular.ok()) {
+      std::ostringstream m;
+      m << "the cameras turn about one axis (axis residual " << circular->axis_residual
+        << ", at most " << options.turntable.max_axis_residual
+        << "), as on a turntable; if the object turned in front of one camera, --motion "
+           "turntable fits that model, one angle a frame (docs/turntable.md)";
+      summary.warnings.push_back({"circular_motion", m.str()});
+    }
+  }
+  if (!options.outliers.remove) {
+    for (Warning& w : summary.warnings) {
+      if (w.code == "outliers") {
+        w.message += "; --remove-outliers finds and removes gross outliers before the final fit";
+      }
+    }
   }
   if (options.metric && !stopped) {
     if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");

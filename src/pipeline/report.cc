@@ -40,6 +40,11 @@ io::Json MakeInputReport(const Tracks& tracks, const ValidationSummary& validati
     histogram.push_back(std::move(bin));
   }
   input["track_length_histogram"] = std::move(histogram);
+  if (!validation.reader_counts.empty()) {
+    io::Json reader = io::Json::MakeObject();
+    for (const auto& [name, count] : validation.reader_counts) reader[name] = count;
+    input["reader"] = std::move(reader);
+  }
   io::Json notes = io::Json::MakeArray();
   for (const std::string& n : validation.notes) notes.push_back(n);
   input["validation_notes"] = std::move(notes);

@@ -27,7 +27,7 @@ bool EndsWith(const std::string& s, const std::string& suffix) {
 }
 
 TEST(TrackIo, FormatNamesRoundTrip) {
-  for (const char* name : {"auto", "matrix", "oxford", "bal", "blender", "colmap", "psfm"}) {
+  for (const char* name : {"auto", "matrix", "oxford", "bal", "blender", "colmap", "colmap-db", "psfm"}) {
     TrackFormat format = TrackFormat::kAuto;
     ASSERT_TRUE(ParseTrackFormat(name, &format)) << name;
     EXPECT_STREQ(ToString(format), name);
@@ -36,7 +36,7 @@ TEST(TrackIo, FormatNamesRoundTrip) {
   EXPECT_FALSE(ParseTrackFormat("Matrix", &format));
   EXPECT_FALSE(ParseTrackFormat("", &format));
   EXPECT_EQ(format, TrackFormat::kBal);  // untouched
-  EXPECT_EQ(TrackFormatNames(), "auto, matrix, oxford, bal, blender, colmap, psfm");
+  EXPECT_EQ(TrackFormatNames(), "auto, matrix, oxford, bal, blender, colmap, colmap-db, psfm");
 }
 
 // Every track file of the shared data, by the format its name says it has.

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "psfm/core/tracks.h"
@@ -37,6 +38,9 @@ struct RawTracks {
   std::vector<FrameInfo> frames;
   std::vector<RawObservation> observations;
   GroundTruth ground_truth;
+  // What the reader did beyond reading, counted (a database's tracks built
+  // from matches: conflicts, splits); report.json carries them as input.reader.
+  std::vector<std::pair<std::string, std::int64_t>> reader_counts;
 };
 
 }  // namespace psfm

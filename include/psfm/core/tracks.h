@@ -32,6 +32,12 @@ struct FrameInfo {
   // the tracks, whose observations are then as the lens saw them (distorted);
   // none: the input says nothing about its lens.
   std::optional<RadialDistortion> lens;
+  // The input's camera (COLMAP's camera_id): frames with one id were taken
+  // with the same intrinsics; -1 = unknown, the frame's own.
+  std::int64_t camera_id = -1;
+  // The focal length, in pixels, that the input knows (COLMAP's
+  // prior_focal_length: from EXIF, not guessed); 0 = unknown.
+  double focal_prior = 0.0;
 };
 
 class Tracks {

@@ -51,6 +51,8 @@ struct ValidationSummary {
 
   // Frames (indices of the output) with fewer than min_points_per_frame points.
   std::vector<FrameIndex> weak_frames;
+  // The reader's own counts (RawTracks::reader_counts), passed on.
+  std::vector<std::pair<std::string, std::int64_t>> reader_counts;
   // "house.txt:14: duplicate observation of track 7 in frame 2 (first at line 9)", …
   std::vector<std::string> notes;
 

@@ -17,6 +17,8 @@ namespace psfm::io {
 inline constexpr std::uint64_t kMaxInputBytes = std::uint64_t{16} << 30;
 
 Result<std::string> ReadFileToString(const std::string& path);
+// The first `bytes` bytes (fewer when the file is shorter).
+Result<std::string> ReadFilePrefix(const std::string& path, std::size_t bytes);
 Status WriteStringToFile(const std::string& path, const std::string& contents);
 bool FileExists(const std::string& path);
 

@@ -8,20 +8,22 @@
 #include "psfm/core/raw_tracks.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
+#include "psfm/io/colmap_database.h"
 
 namespace psfm::io {
 
-enum class TrackFormat { kAuto, kMatrix, kOxford, kBal, kBlender, kColmap, kPsfm };
+enum class TrackFormat { kAuto, kMatrix, kOxford, kBal, kBlender, kColmap, kColmapDb, kPsfm };
 
-// "auto", "matrix", "oxford", "bal", "blender", "colmap", "psfm".
+// "auto", "matrix", "oxford", "bal", "blender", "colmap", "colmap-db", "psfm".
 const char* ToString(TrackFormat format);
 // The inverse of ToString; false (and *format untouched) for any other name.
 bool ParseTrackFormat(std::string_view name, TrackFormat* format);
-// "auto, matrix, oxford, bal, blender, colmap, psfm", for usage messages.
+// "auto, matrix, oxford, bal, blender, colmap, colmap-db, psfm", for usage messages.
 std::string TrackFormatNames();
 
 // Looks at the content (the first MiB of a file, or a folder's files):
 //   a folder holding images.txt, or one of COLMAP's three files   -> colmap
+//   SQLite's header "SQLite format 3"                             -> colmap-db
 //   bzip2 magic "BZh", or a line "ncams npoints nobs" then "cam pt x y" lines -> bal
 //   first line "psfm-tracks ..."                                  -> psfm
 //   a line "F N", then rows of N numbers (2F of them)             -> matrix
@@ -33,7 +35,13 @@ std::string TrackFormatNames();
 // content fits none or more than one.
 Result<TrackFormat> DetectTrackFormat(const std::string& path);
 
-Result<RawTracks> ReadRawTracks(const std::string& path, TrackFormat format = TrackFormat::kAuto);
+// What some readers can be told; the others ignore it.
+struct TrackReadOptions {
+  ColmapDatabaseOptions colmap_database;
+};
+
+Result<RawTracks> ReadRawTracks(const std::string& path, TrackFormat format = TrackFormat::kAuto,
+                                const TrackReadOptions& options = {});
 
 // matrix, blender and psfm can be written; any other format gives Unsupported.
 Status WriteTracks(const std::string& path, const Tracks& tracks, TrackFormat format);
