@@ -286,7 +286,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddFlag("remove-outliers", &options.outliers.remove,
                  "find gross outliers (wrong matches, jumping tracks) from a robust fit "
                  "(--loss, cauchy when none), remove them and refine on the rest; report.json's "
-                 "outliers says what went");
+                 "outliers says what went (the default for colmap-db input)");
+  bool keep_outliers = false;
+  parser.AddFlag("keep-outliers", &keep_outliers,
+                 "keep every observation, also for input that removes outliers by default "
+                 "(colmap-db)");
   parser.AddDouble("outlier-threshold", &options.outliers.threshold_px, "PX",
                    "with --remove-outliers: reprojection error above which an observation is an "
                    "outlier (default 0: 4 times the noise level estimated from the errors, at "
@@ -324,8 +328,9 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
                  "principal point near the image centre); cameras become K [R | t]");
   std::string focal_length = ToString(options.metric_upgrade.focal_length);
   parser.AddString("focal-length", &focal_length, "M",
-                   "focal length model of --metric: auto (default: shared unless the data "
-                   "say otherwise), shared or per-frame");
+                   "focal length model of --metric: auto (default: shared, or per camera when "
+                   "the input's camera ids group the frames, unless the data say per frame), "
+                   "shared, per-frame or per-camera (frames of one input camera id share one)");
   std::string metric_loss = ToString(options.metric_upgrade.loss);
   parser.AddString("metric-loss", &metric_loss, "L",
                    "robust loss of --metric's bundle adjustment: huber (default), cauchy or none");
@@ -407,7 +412,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitUsage;
   }
   if (!ParseFocalLengthModel(focal_length, &options.metric_upgrade.focal_length)) {
-    err << "psfm reconstruct: --focal-length must be auto, shared or per-frame, not '"
+    err << "psfm reconstruct: --focal-length must be auto, shared, per-frame or per-camera, not '"
         << focal_length << "'\n";
     return kExitUsage;
   }
@@ -436,6 +441,11 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   int code = kExitOk;
   std::optional<LoadedInput> loaded = Load(input_path, input_options, err, &code);
   if (!loaded) return code;
+  if (keep_outliers && options.outliers.remove) {
+    err << "psfm reconstruct: --keep-outliers and --remove-outliers contradict each other\n";
+    return kExitUsage;
+  }
+  if (!keep_outliers && OutliersExpectedIn(loaded->raw.format)) options.outliers.remove = true;
   if (drop_last != 0) {
     TrackFilterOptions filter;
     filter.drop_last_observations = drop_last;

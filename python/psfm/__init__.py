@@ -110,7 +110,8 @@ def reconstruct(
     options: a ReconstructionOptions to start from; the keywords override it.
     **kwargs: any other ReconstructionOptions field (initialization, distortion, seed, loss,
         loss_scale, linear_solver, preconditioner, ortho_chart, focal_length,
-        metric_loss, metric_loss_scale, remove_outliers, outlier_threshold,
+        metric_loss, metric_loss_scale, remove_outliers (default: True for
+        colmap-db input, else False), outlier_threshold,
         deterministic, initial_depths, motion).
 
     The solve runs without the GIL; Ctrl-C stops it (KeyboardInterrupt).
@@ -123,6 +124,11 @@ def reconstruct(
     settings = dict(kwargs, method=method, gauge=gauge, iterations=iterations, metric=metric)
     if threads is not None:
         settings["threads"] = threads
+    # Input that comes with gross outliers as a rule (matched features of a
+    # COLMAP database) has them removed unless remove_outliers says otherwise.
+    if (options is None and "remove_outliers" not in kwargs and isinstance(W, Tracks)
+            and _psfm._outliers_expected(tracks.format)):
+        opts.remove_outliers = True
     for name, value in settings.items():
         if not hasattr(opts, name) or name.startswith("_"):
             raise TypeError(f"reconstruct() got an unknown option '{name}'")

@@ -397,6 +397,7 @@ PYBIND11_MODULE(_psfm, m) {
   m.def("read_cameras", [](const std::string& path) { return CamerasArray(Take(io::ReadCameras(path))); },
         py::arg("path"));
   m.def("track_formats", [] { return io::TrackFormatNames(); });
+  m.def("_outliers_expected", &OutliersExpectedIn, py::arg("format"));
 
   py::class_<ReconstructionOptions> options(m, "ReconstructionOptions",
                                             "Options of psfm.reconstruct (pipeline/reconstruct.h).");

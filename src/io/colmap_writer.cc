@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include <Eigen/Geometry>
@@ -119,10 +120,8 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
     return Distort(radial[f], radial[f].centre + focal * c.head<2>() / c(2));
   };
 
-  std::string cameras_txt =
-      "# Camera list with one line of data per camera:\n"
-      "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
-      "# Number of cameras: " + std::to_string(F) + "\n";
+  // The model, size and parameters of each frame's camera, as written.
+  std::vector<std::string> camera_line(F);
   for (FrameIndex f = 0; f < F; ++f) {
     const Mat3& k = written_K[f];
     const FrameInfo& info = tracks.frame_info(f);
@@ -152,13 +151,59 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
       }
       ++s.radial_cameras;
     }
-    cameras_txt += std::to_string(f + 1) + " " + model + " " + std::to_string(width) + " " +
-                   std::to_string(height);
+    camera_line[f] = std::string(model) + " " + std::to_string(width) + " " + std::to_string(height);
     for (double v : params) {
-      cameras_txt += ' ';
-      Append(&cameras_txt, v);
+      camera_line[f] += ' ';
+      Append(&camera_line[f], v);
     }
-    cameras_txt += '\n';
+  }
+
+  // Ids: the input's, where it had them (a COLMAP model or database), so that
+  // the model lines up with the images and the database it came from.
+  // IMAGE_ID is the frame's label when every label is positive and distinct,
+  // else f + 1. Frames of one input camera (FrameInfo::camera_id) whose
+  // cameras came out identical are one CAMERA_ID, that camera's; any other
+  // frame gets a camera of its own, numbered after the input's.
+  std::vector<std::int64_t> image_id(F);
+  {
+    std::set<std::int64_t> labels;
+    bool use_labels = true;
+    for (FrameIndex f = 0; f < F; ++f) {
+      const std::int64_t label = tracks.frame_info(f).label;
+      use_labels = use_labels && label >= 1 && label < 2147483647 && labels.insert(label).second;
+    }
+    for (FrameIndex f = 0; f < F; ++f) image_id[f] = use_labels ? tracks.frame_info(f).label : f + 1;
+  }
+  std::vector<std::int64_t> camera_id(F, -1);
+  {
+    std::map<std::int64_t, std::vector<FrameIndex>> by_input_camera;
+    std::int64_t next = 1;
+    for (FrameIndex f = 0; f < F; ++f) {
+      const std::int64_t id = tracks.frame_info(f).camera_id;
+      if (id >= 1) {
+        by_input_camera[id].push_back(f);
+        next = std::max(next, id + 1);
+      }
+    }
+    for (const auto& [id, frames] : by_input_camera) {
+      bool identical = true;
+      for (FrameIndex f : frames) identical = identical && camera_line[f] == camera_line[frames[0]];
+      if (!identical) continue;
+      for (FrameIndex f : frames) camera_id[f] = id;
+    }
+    for (FrameIndex f = 0; f < F; ++f) {
+      if (camera_id[f] < 0) camera_id[f] = next++;
+    }
+  }
+  std::map<std::int64_t, FrameIndex> camera_of_id;
+  for (FrameIndex f = 0; f < F; ++f) camera_of_id.emplace(camera_id[f], f);
+  s.cameras = static_cast<int>(camera_of_id.size());
+  std::string cameras_txt =
+      "# Camera list with one line of data per camera:\n"
+      "#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+      "# Number of cameras: " + std::to_string(camera_of_id.size()) + "\n";
+  for (const auto& [id, f] : camera_of_id) {
+    cameras_txt += std::to_string(id) + " " + camera_line[f] + "\n";
   }
 
   std::vector<bool> has_point(points.cols());
@@ -175,12 +220,12 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
       "# Number of images: " + std::to_string(F) + "\n";
   for (FrameIndex f = 0; f < F; ++f) {
     const Eigen::Quaterniond q = Eigen::Quaterniond(R[f]).normalized();
-    images_txt += std::to_string(f + 1);
+    images_txt += std::to_string(image_id[f]);
     for (double v : {q.w(), q.x(), q.y(), q.z(), t[f](0), t[f](1), t[f](2)}) {
       images_txt += ' ';
       Append(&images_txt, v);
     }
-    images_txt += ' ' + std::to_string(f + 1) + ' ' + names[f] + '\n';
+    images_txt += ' ' + std::to_string(camera_id[f]) + ' ' + names[f] + '\n';
     bool first = true;
     for (const Observation& o : tracks.frame_observations(f)) {
       if (!first) images_txt += ' ';
@@ -227,7 +272,7 @@ Status WriteColmapModel(const std::string& dir, const Tracks& tracks, const std:
     for (std::int32_t k : tracks.track_observations(j)) {
       const Observation& o = tracks.observation(k);
       const std::ptrdiff_t index = (all + k) - tracks.frame_observations(o.frame).data();
-      points_txt += ' ' + std::to_string(o.frame + 1) + ' ' + std::to_string(index);
+      points_txt += ' ' + std::to_string(image_id[o.frame]) + ' ' + std::to_string(index);
     }
     points_txt += '\n';
   }

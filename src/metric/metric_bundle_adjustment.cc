@@ -1,4 +1,4 @@
-// Metric bundle adjustment: K (focal length shared or per frame; aspect, skew
+// Metric bundle adjustment: K (focal length shared by groups of frames or per frame; aspect, skew
 // and principal point per frame, each with its prior), R (angle-axis), t and
 // the points, reprojection residuals in pixels through a robust loss.
 #include <algorithm>
@@ -89,7 +89,7 @@ struct IntrinsicsPrior {
 struct CameraBlocks {
   std::array<double, 4> intr;  // a, sk, u, v
   std::array<double, 3> rotation, translation;
-  double focal = 0;  // frame 0's is the shared one
+  double focal = 0;  // a group's first frame's is the group's
   std::array<double, 2> k{};  // the lens's k1, k2; frame 0's is the shared one
 };
 
@@ -97,11 +97,11 @@ struct State {
   std::vector<CameraBlocks> camera;
   std::vector<std::array<double, 3>> point;  // per track
   std::vector<char> adjusted;                // per track
-  bool shared = false;
+  std::vector<int> focal_owner;  // per frame: the frame whose focal block it uses
   const std::vector<RadialDistortion>* lenses = nullptr;  // null: pinhole
   bool shared_lens = false;
-  double* focal(int i) { return shared ? &camera[0].focal : &camera[i].focal; }
-  double f(int i) const { return shared ? camera[0].focal : camera[i].focal; }
+  double* focal(int i) { return &camera[focal_owner[i]].focal; }
+  double f(int i) const { return camera[focal_owner[i]].focal; }
   double* k(int i) { return shared_lens ? camera[0].k.data() : camera[i].k.data(); }
   const double* k(int i) const { return shared_lens ? camera[0].k.data() : camera[i].k.data(); }
 };
@@ -204,14 +204,21 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
                                       const MetricBundleSettings& settings,
                                       const IterationCallback& callback,
                                       std::vector<MetricCamera>* cameras, Points3* points) {
-  const bool shared = settings.shared;
   const auto start = std::chrono::steady_clock::now();
   MetricBundleResult result;
   const int F = static_cast<int>(cameras->size());
   const int N = static_cast<int>(points->cols());
   State s;
-  s.shared = shared;
   s.camera.resize(F);
+  s.focal_owner.resize(F);
+  std::vector<int> owner_of_group;  // the first frame of each group
+  for (int i = 0; i < F; ++i) {
+    const int g = settings.focal_group.empty() ? i : settings.focal_group[i];
+    PSFM_CHECK(g >= 0 && g < F);
+    if (g >= static_cast<int>(owner_of_group.size())) owner_of_group.resize(g + 1, -1);
+    if (owner_of_group[g] < 0) owner_of_group[g] = i;
+    s.focal_owner[i] = owner_of_group[g];
+  }
   if (settings.lenses != nullptr && !settings.lenses->empty()) {
     PSFM_CHECK(static_cast<int>(settings.lenses->size()) == F);
     s.lenses = settings.lenses;
@@ -226,11 +233,16 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     ceres::RotationMatrixToAngleAxis(ceres::ColumnMajorAdapter3x3(c.R.data()), s.camera[i].rotation.data());
     for (int k = 0; k < 3; ++k) s.camera[i].translation[k] = c.t(k);
   }
-  for (int i = 0; i < F; ++i) s.camera[i].focal = focals[i];
-  if (shared) {
-    std::vector<double> sorted = focals;
-    std::nth_element(sorted.begin(), sorted.begin() + F / 2, sorted.end());
-    s.camera[0].focal = sorted[F / 2];
+  // A group's focal length starts at the median of its frames'.
+  for (int i = 0; i < F; ++i) {
+    if (s.focal_owner[i] != i) continue;
+    std::vector<double> members;
+    for (int k = i; k < F; ++k) {
+      if (s.focal_owner[k] == i) members.push_back(focals[k]);
+    }
+    const std::size_t half = members.size() / 2;
+    std::nth_element(members.begin(), members.begin() + static_cast<std::ptrdiff_t>(half), members.end());
+    s.camera[i].focal = members[half];
   }
   s.point.resize(N);
   s.adjusted.assign(N, 0);
@@ -300,7 +312,7 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     ordering->AddElementToGroup(s.camera[i].intr.data(), 1);
     ordering->AddElementToGroup(s.camera[i].rotation.data(), 1);
     ordering->AddElementToGroup(s.camera[i].translation.data(), 1);
-    if (!shared || i == 0) ordering->AddElementToGroup(s.focal(i), 1);
+    if (s.focal_owner[i] == i) ordering->AddElementToGroup(s.focal(i), 1);
     if (s.lenses != nullptr && (!s.shared_lens || i == 0) && problem.HasParameterBlock(s.k(i))) {
       ordering->AddElementToGroup(s.k(i), 1);
     }

@@ -71,7 +71,9 @@ struct MetricBundleResult {
 
 struct MetricBundleSettings {
   PriorSigmas sigmas;
-  bool shared = false;  // one focal length for every frame (started at the median)
+  // Per frame, the group whose one focal length it shares (started at the
+  // median of the group's); empty: a focal length per frame.
+  std::vector<int> focal_group;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale_px = 1.0;
   int max_iterations = 100;

@@ -1,6 +1,7 @@
 #include "psfm/metric/self_calibration.h"
 
 #include <algorithm>
+#include <map>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -29,12 +30,14 @@ const char* ToString(FocalLengthModel model) {
     case FocalLengthModel::kAuto: return "auto";
     case FocalLengthModel::kShared: return "shared";
     case FocalLengthModel::kPerFrame: return "per-frame";
+    case FocalLengthModel::kPerCamera: return "per-camera";
   }
   return "unknown";
 }
 
 bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) {
-  for (FocalLengthModel m : {FocalLengthModel::kAuto, FocalLengthModel::kShared, FocalLengthModel::kPerFrame}) {
+  for (FocalLengthModel m : {FocalLengthModel::kAuto, FocalLengthModel::kShared,
+                            FocalLengthModel::kPerFrame, FocalLengthModel::kPerCamera}) {
     if (name == ToString(m)) {
       *model = m;
       return true;
@@ -42,6 +45,30 @@ bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) {
   }
   return false;
 }
+
+namespace {
+
+// Frames of one input camera (FrameInfo::camera_id) in one group, numbered
+// from 0 in frame order; a frame without a camera id is a group of its own.
+std::vector<int> CameraGroups(const Tracks& tracks, int* num_groups) {
+  std::vector<int> group(static_cast<std::size_t>(tracks.num_frames()));
+  std::map<std::int64_t, int> of_camera;
+  int next = 0;
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    const std::int64_t id = tracks.frame_info(f).camera_id;
+    if (id < 0) {
+      group[f] = next++;
+      continue;
+    }
+    const auto [it, inserted] = of_camera.emplace(id, next);
+    if (inserted) ++next;
+    group[f] = it->second;
+  }
+  *num_groups = next;
+  return group;
+}
+
+}  // namespace
 
 bool MetricUpgradeOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -52,7 +79,8 @@ bool MetricUpgradeOptions::Check(std::string* why) const {
   switch (focal_length) {
     case FocalLengthModel::kAuto:
     case FocalLengthModel::kShared:
-    case FocalLengthModel::kPerFrame: break;
+    case FocalLengthModel::kPerFrame:
+    case FocalLengthModel::kPerCamera: break;
     default: return fail("unknown focal length model");
   }
   for (const auto& size : image_sizes) {
@@ -111,7 +139,10 @@ std::string MetricUpgradeSummary::BriefReport() const {
   if (!success) {
     out << "failed: " << message;
   } else {
-    out << (shared_focal_length ? "shared" : "per-frame") << " focal length";
+    out << (shared_focal_length ? "shared focal length"
+                                : focal_lengths == static_cast<int>(focal_length_px.size())
+                                      ? "per-frame focal length"
+                                      : std::to_string(focal_lengths) + " focal lengths (per camera)");
     if (!focal_length_px.empty()) {
       const auto mm = std::minmax_element(focal_length_px.begin(), focal_length_px.end());
       out << " (" << *mm.first;
@@ -410,7 +441,18 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
 
   // 2. Nonlinear refinement, per frame and (if wanted) shared, and 3. the
   // metric bundle adjustment of each model wanted.
-  const bool want_per_frame = options.focal_length != FocalLengthModel::kShared;
+  // The model of fewer focal lengths ("shared" below) that kAuto weighs
+  // against one per frame: the input's cameras when they group the frames,
+  // else one focal length for all.
+  int num_cameras = 0;
+  const std::vector<int> by_camera = CameraGroups(tracks, &num_cameras);
+  const bool cameras_group = num_cameras > 1 && num_cameras < F;
+  const bool per_camera = options.focal_length == FocalLengthModel::kPerCamera ||
+                          (options.focal_length == FocalLengthModel::kAuto && cameras_group);
+  const std::vector<int> grouped = per_camera ? by_camera : std::vector<int>(F, 0);
+  const int groups = per_camera ? num_cameras : 1;
+  const bool want_per_frame = options.focal_length == FocalLengthModel::kAuto ||
+                              options.focal_length == FocalLengthModel::kPerFrame;
   const bool want_shared = options.focal_length != FocalLengthModel::kPerFrame;
   Factor A_per_frame = A_linear;
   if (!metric_internal::RefineQuadric(canonical, nominal, sigmas, false, &A_per_frame, nullptr, &why)) {
@@ -436,10 +478,10 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   settings.lenses = lenses.empty() ? nullptr : &lenses;
   settings.distortion = options.distortion;
   settings.held_lenses = options.held_lenses;
-  auto run = [&](const Factor& A, bool shared) {
+  auto run = [&](const Factor& A, const std::vector<int>& focal_group) {
     Candidate c = BuildCandidate(tracks, canonical, nominal, T, canonical_points, A);
     if (!c.ok) return c;
-    settings.shared = shared;
+    settings.focal_group = focal_group;
     c.ba = metric_internal::MetricBundleAdjust(observed, nominal, settings, options.callback,
                                                &c.cameras, &c.points);
     summary.user_stopped = summary.user_stopped || c.ba.stopped;
@@ -450,22 +492,28 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
     return c;
   };
   Candidate per_frame, shared;
-  if (want_per_frame) per_frame = run(A_per_frame, false);
+  if (want_per_frame) per_frame = run(A_per_frame, {});
   // Stopped by the callback: the model already adjusted is the result.
   if (want_shared && !summary.user_stopped) {
+    // The quadric's refinement ties every focal length to one; for several
+    // cameras the per-frame refinement is the start.
     Factor A_shared = A_per_frame;
-    if (!metric_internal::RefineQuadric(canonical, nominal, sigmas, true, &A_shared, nullptr, &why)) {
+    if (groups == 1 &&
+        !metric_internal::RefineQuadric(canonical, nominal, sigmas, true, &A_shared, nullptr, &why)) {
       A_shared = A_per_frame;
     }
-    shared = run(A_shared, true);
+    shared = run(A_shared, grouped);
   }
+  const std::string grouped_name =
+      groups == 1 ? "shared" : "per camera (" + std::to_string(groups) + " cameras in the input)";
   Candidate* chosen = nullptr;
   if (options.focal_length == FocalLengthModel::kPerFrame) {
     chosen = &per_frame;
     summary.focal_length_choice = "per frame (asked for)";
-  } else if (options.focal_length == FocalLengthModel::kShared) {
+  } else if (options.focal_length == FocalLengthModel::kShared ||
+             options.focal_length == FocalLengthModel::kPerCamera) {
     chosen = &shared;
-    summary.focal_length_choice = "shared (asked for)";
+    summary.focal_length_choice = grouped_name + " (asked for)";
   } else if (summary.user_stopped && !shared.ok) {
     chosen = &per_frame;
     summary.focal_length_choice = "per frame (stopped before the shared model ran)";
@@ -475,28 +523,29 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
     const double sigma2 = 2 * per_frame.ba.final_data_cost / dof;
     const double drop = std::max(0.0, shared.ba.final_cost - per_frame.ba.final_cost);
     const double statistic = sigma2 > 0 ? 2 * drop / sigma2 : 0.0;
-    const double penalty = (F - 1) * std::log(2 * p);
+    const double penalty = (F - groups) * std::log(2 * p);
     std::ostringstream out;
     out << "BIC: per-frame focal lengths lower 2 dC / sigma^2 by " << statistic << " against "
-        << penalty << " for " << F - 1 << " more parameters";
+        << penalty << " for " << F - groups << " more parameters than " << grouped_name;
     if (statistic > penalty) {
       chosen = &per_frame;
       out << ": per frame";
     } else {
       chosen = &shared;
-      out << ": shared";
+      out << ": " << grouped_name;
     }
     summary.focal_length_choice = out.str();
   } else {
     chosen = shared.ok ? &shared : &per_frame;
-    summary.focal_length_choice = std::string(shared.ok ? "shared" : "per frame") +
+    summary.focal_length_choice = (shared.ok ? grouped_name : std::string("per frame")) +
                                   " (the other model failed: " +
                                   (shared.ok ? per_frame.message : shared.message) + ")";
   }
   if (!chosen->ok) {
     return fail(chosen->message.empty() ? std::string("the upgrade failed") : chosen->message);
   }
-  summary.shared_focal_length = chosen == &shared;
+  summary.shared_focal_length = chosen == &shared && groups == 1;
+  summary.focal_lengths = chosen == &shared ? groups : F;
 
   result->cameras = chosen->cameras;
   result->points = chosen->points;

@@ -1029,4 +1029,6 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   return summary;
 }
 
+bool OutliersExpectedIn(const std::string& format) { return format == "colmap-db"; }
+
 }  // namespace psfm

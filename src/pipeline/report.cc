@@ -103,6 +103,7 @@ io::Json MetricJson(const MetricUpgradeSummary& m, const Reconstruction* reconst
   json["success"] = m.success;
   if (!m.message.empty()) json["message"] = m.message;
   json["shared_focal_length"] = m.shared_focal_length;
+  json["focal_lengths"] = m.focal_lengths;
   json["focal_length_choice"] = m.focal_length_choice;
   json["loss"] = ToString(m.loss);
   json["loss_scale_px"] = m.loss_scale_px;

@@ -307,6 +307,41 @@ TEST(ColmapWriter, ReplacesBlanksInNames) {
   EXPECT_EQ(raw->frames[1].name, "left_camera_img_1.png");
 }
 
+TEST(ColmapWriter, KeepsTheInputsImageAndCameraIds) {
+  MetricScene s = MakeMetricScene();
+  // Frames 0 and 2 of input camera 7 came out with one K; frames 1 and 3 of
+  // input camera 2 with two; frame 4 had no camera id.
+  s.K[2] = s.K[0];
+  std::vector<FrameInfo> frames = s.tracks.frame_infos();
+  for (int f = 0; f < kFrames; ++f) {
+    frames[f].name = "img" + std::to_string(f) + ".png";
+    frames[f].width = 640;
+    frames[f].height = 480;
+  }
+  const std::int64_t input_camera[kFrames] = {7, 2, 7, 2, -1};
+  for (int f = 0; f < kFrames; ++f) frames[f].camera_id = input_camera[f];
+  s.tracks.set_frame_infos(frames);
+  const std::string dir = testing::TempDir("colmap_ids");
+  ColmapWriteSummary summary;
+  ASSERT_TRUE(WriteColmapModel(dir, s.tracks, s.K, s.R, s.t, s.points, &summary).ok());
+  EXPECT_EQ(summary.cameras, 4);  // 7, and 8, 9, 10 for frames 1, 3, 4
+  Result<RawTracks> raw = ReadColmap(dir);
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  const std::int64_t written_camera[kFrames] = {7, 8, 7, 9, 10};
+  for (int f = 0; f < kFrames; ++f) {
+    EXPECT_EQ(raw->frames[f].label, 10 + f);  // the labels, not f + 1
+    EXPECT_EQ(raw->frames[f].camera_id, written_camera[f]) << f;
+  }
+  // Labels that cannot be image ids (0, repeated) give f + 1.
+  frames[0].label = 0;
+  s.tracks.set_frame_infos(frames);
+  const std::string renumbered = testing::TempDir("colmap_ids_renumbered");
+  ASSERT_TRUE(WriteColmapModel(renumbered, s.tracks, s.K, s.R, s.t, s.points).ok());
+  raw = ReadColmap(renumbered);
+  ASSERT_TRUE(raw.ok()) << raw.status().ToString();
+  for (int f = 0; f < kFrames; ++f) EXPECT_EQ(raw->frames[f].label, f + 1);
+}
+
 TEST(ColmapWriter, CountsThatDifferAreMisuse) {
   const MetricScene s = MakeMetricScene();
   std::vector<Mat3> K(s.K.begin(), s.K.end() - 1);

@@ -48,7 +48,11 @@ TEST(DegenerateInput, EachDegeneracyIsNamedAndTheResultStaysFinite) {
   const ReconstructionSummary s =
       Reconstruct(ReconstructionOptions(), MakeDegenerateScene(DegenerateKind::kGeneral, 1).tracks, &result);
   ExpectFiniteFit(s, result);
-  EXPECT_TRUE(s.warnings.empty());
+  // Centres on an arc about the cube with one camera are a circular motion,
+  // which the pipeline points out (the turntable model fits it); nothing else.
+  for (const Warning& w : s.warnings) {
+    EXPECT_EQ(w.code, "circular_motion") << w.message;
+  }
 }
 
 // A frame that sees almost nothing: validation with drop_weak_frames (what

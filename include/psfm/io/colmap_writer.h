@@ -1,14 +1,14 @@
 // A metric reconstruction as a COLMAP sparse text model (docs/formats.md;
 // read back by io/colmap_format.h, opened by COLMAP and pycolmap):
-//   cameras.txt    one camera per frame: CAMERA_ID = f + 1, WIDTH HEIGHT, and
+//   cameras.txt    one camera per frame, or per input camera (below): WIDTH HEIGHT, and
 //                  PINHOLE fx fy cx cy, or for a frame with a lens (core/lens.h)
 //                  RADIAL f cx cy k1 k2 (SIMPLE_RADIAL f cx cy k when k2 = 0):
 //                  one focal length f = √(fx fy), k1, k2 converted to ρ in units
 //                  of f about the principal point. That is the lens exactly when
 //                  fx = fy and the lens is about the principal point; the summary
 //                  gives the largest difference between the two models' images.
-//   images.txt     IMAGE_ID = f + 1, the world-to-camera quaternion QW QX QY QZ of
-//                  R, TX TY TZ = t, CAMERA_ID = f + 1, NAME; then POINTS2D: every
+//   images.txt     IMAGE_ID, the world-to-camera quaternion QW QX QY QZ of
+//                  R, TX TY TZ = t, CAMERA_ID, NAME; then POINTS2D: every
 //                  observation of the frame, in track order, as X Y POINT3D_ID
 //                  (-1 for a track without a point)
 //   points3D.txt   POINT3D_ID = t + 1, X Y Z, R G B = 128 128 128, ERROR, and the
@@ -17,6 +17,12 @@
 // Pixel convention: COLMAP's top-left pixel centre is (0.5, 0.5), psfm's (0, 0):
 // 0.5 is added to every 2D point and to the principal point.
 //
+// - IMAGE_ID: the frame's label (FrameInfo::label: a COLMAP input's image_id)
+//   when every frame's is positive and distinct, else f + 1.
+// - CAMERA_ID: frames of one input camera (FrameInfo::camera_id >= 1) whose
+//   cameras as written are identical share that id; every other frame has a
+//   camera of its own, numbered from one more than the largest input id (so
+//   f + 1 for input without camera ids).
 // - NAME: the frame's name (FrameInfo::name), or "frame_<label>" without one;
 //   blanks and tabs in it become '_' (COLMAP ends NAME at the first blank),
 //   counted in the summary.
@@ -47,6 +53,7 @@ namespace psfm::io {
 
 struct ColmapWriteSummary {
   int images = 0;
+  int cameras = 0;  // cameras.txt lines
   std::int64_t points = 0;       // points3D written (tracks with a finite point)
   std::int64_t observations = 0;  // 2D points written
   std::int64_t untriangulated_observations = 0;  // of them, with POINT3D_ID -1

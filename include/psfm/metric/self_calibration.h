@@ -39,8 +39,14 @@ namespace psfm {
 // bundle adjustment's total cost (½ Σ ρ(‖r‖²) plus the priors, px²), σ̂² the
 // per-coordinate residual variance of the per-frame model (Σ ρ over its
 // degrees of freedom) and p the number of observations.
-enum class FocalLengthModel { kAuto, kShared, kPerFrame };
-// "auto", "shared", "per-frame".
+//
+// kPerCamera: frames of one input camera (FrameInfo::camera_id, COLMAP's
+// camera_id) share a focal length, the others have their own. kAuto, when the
+// input's camera ids group the frames (some share one, not all do), tests
+// that model instead of one shared focal length against per frame (F − G more
+// parameters for G cameras).
+enum class FocalLengthModel { kAuto, kShared, kPerFrame, kPerCamera };
+// "auto", "shared", "per-frame", "per-camera".
 const char* ToString(FocalLengthModel model);
 bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model);
 
@@ -154,6 +160,9 @@ struct MetricUpgradeSummary {
   // "cheirality" (points behind cameras after the upgrade).
   std::vector<Warning> warnings;
   bool shared_focal_length = false;
+  // How many focal lengths the result has: 1 shared, the number of input
+  // cameras per camera, F per frame.
+  int focal_lengths = 0;
   // The loss of the metric bundle adjustment and its scale (px) as used.
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale_px = 0;

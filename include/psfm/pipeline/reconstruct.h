@@ -200,4 +200,11 @@ struct ReconstructionSummary {
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& tracks,
                                   Reconstruction* reconstruction);
 
+// Whether input of this format (RawTracks::format) comes with gross outliers
+// as a rule, so that the command line and Python remove them unless told
+// not to: tracks joined from descriptor matches ("colmap-db") carry wrong
+// matches that geometric verification lets through (templeRing: 5.25 px and
+// a failed metric upgrade with them, 0.19 px without; docs/formats.md).
+bool OutliersExpectedIn(const std::string& format);
+
 }  // namespace psfm
