@@ -92,20 +92,13 @@ def middlebury_cameras():
     return out
 
 
-@pytest.mark.skipif(not TEMPLE.is_dir(), reason="../shared/data/middlebury_templeRing is absent")
-def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
-    pycolmap = pytest.importorskip("pycolmap")
-    database = tmp_path / "temple.db"
-    pycolmap.extract_features(str(database), str(TEMPLE), device=pycolmap.Device.cpu)
+def reconstruct_photos(pycolmap, images, database, truth, **options):
+    """pycolmap's SIFT and exhaustive matching into `database`, then psfm's metric
+    reconstruction from it: (tracks, result, centre rms / ring diameter, focal errors)."""
+    pycolmap.extract_features(str(database), str(images), device=pycolmap.Device.cpu)
     pycolmap.match_exhaustive(str(database), device=pycolmap.Device.cpu)
-
     tracks = psfm.read_tracks(str(database))
-    assert tracks.num_frames == 47
-    result = psfm.reconstruct(tracks, metric=True)  # outliers removed: the default here
-    assert result.report["input"]["format"] == "colmap-db"
-    assert result.report["outliers"]["observations_removed"] > 0
-    assert np.isfinite(result.cameras).all()  # all 47 registered
-    truth = middlebury_cameras()
+    result = psfm.reconstruct(tracks, metric=True, **options)  # outliers removed: the default here
     names = tracks.frame_names
     true_centres = np.array([truth[n][1] for n in names])
     centres = np.array([-R.T @ t for R, t in zip(result.R, result.t)])
@@ -113,10 +106,23 @@ def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
     aligned = (s * (R @ centres.T)).T + t
     diameter = max(np.linalg.norm(a - b) for a in true_centres for b in true_centres)
     rms = np.sqrt(((aligned - true_centres) ** 2).sum(1).mean())
-    assert rms / diameter < 0.005, rms / diameter
     focal = np.array([K[0, 0] for K in result.K])
     true_focal = np.array([truth[n][0][0, 0] for n in names])
-    assert np.median(np.abs(focal / true_focal - 1)) < 0.01
+    return tracks, result, rms / diameter, np.abs(focal / true_focal - 1)
+
+
+@pytest.mark.skipif(not TEMPLE.is_dir(), reason="../shared/data/middlebury_templeRing is absent")
+def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
+    pycolmap = pytest.importorskip("pycolmap")
+    database = tmp_path / "temple.db"
+    tracks, result, centre_error, focal_errors = reconstruct_photos(
+        pycolmap, TEMPLE, database, middlebury_cameras())
+    assert tracks.num_frames == 47
+    assert result.report["input"]["format"] == "colmap-db"
+    assert result.report["outliers"]["observations_removed"] > 0
+    assert np.isfinite(result.cameras).all()  # all 47 registered
+    assert centre_error < 0.005, centre_error
+    assert np.median(focal_errors) < 0.01, np.median(focal_errors)
 
     if CLI:
         # The COLMAP export carries the database's image ids and names.
@@ -130,3 +136,46 @@ def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
         assert all(names_of[i] == image.name for i, image in model.images.items())
         report = json.loads((out / "report.json").read_text())
         assert report["input"]["reader"]["image_pairs"] > 0
+
+
+def zoom_about_centre(image, s):
+    """The image scaled by s about its centre and cropped back to its size (bilinear)."""
+    h, w = image.shape[:2]
+    cx, cy = (w - 1) / 2, (h - 1) / 2
+    ys, xs = np.mgrid[0:h, 0:w].astype(float)
+    sx, sy = cx + (xs - cx) / s, cy + (ys - cy) / s
+    x0, y0 = np.floor(sx).astype(int), np.floor(sy).astype(int)
+    ax, ay = (sx - x0)[..., None], (sy - y0)[..., None]
+    x0c, x1c = np.clip(x0, 0, w - 1), np.clip(x0 + 1, 0, w - 1)
+    y0c, y1c = np.clip(y0, 0, h - 1), np.clip(y0 + 1, 0, h - 1)
+    out = ((1 - ay) * ((1 - ax) * image[y0c, x0c] + ax * image[y0c, x1c]) +
+           ay * ((1 - ax) * image[y1c, x0c] + ax * image[y1c, x1c]))
+    # x' = c + s (x - c): K' = [[s, 0, (1 - s) cx], [0, s, (1 - s) cy], [0, 0, 1]] K
+    S = np.array([[s, 0, (1 - s) * cx], [0, s, (1 - s) * cy], [0, 0, 1]])
+    return np.clip(out + 0.5, 0, 255).astype(np.uint8), S
+
+
+@pytest.mark.skipif(not TEMPLE.is_dir(), reason="../shared/data/middlebury_templeRing is absent")
+def test_zoomed_temple_ring_gets_a_focal_length_per_frame(tmp_path):
+    pycolmap = pytest.importorskip("pycolmap")
+    truth = middlebury_cameras()
+    images = tmp_path / "images"
+    images.mkdir()
+    zoomed = {}
+    for i, name in enumerate(sorted(truth)):
+        pixels = pycolmap.Bitmap.read(str(TEMPLE / name), True).to_array().astype(float)
+        K, centre = truth[name]
+        if i % 2 == 1:  # every other image, by 1.25, 1.375 or 1.5
+            pixels, S = zoom_about_centre(pixels, 1.25 + 0.125 * ((i // 2) % 3))
+            K = S @ K
+        else:
+            pixels = pixels.astype(np.uint8)
+        pycolmap.Bitmap.from_array(pixels).write(str(images / name))
+        zoomed[name] = (K, centre)
+    tracks, result, centre_error, focal_errors = reconstruct_photos(
+        pycolmap, images, tmp_path / "zoomed.db", zoomed)
+    metric = result.report["metric"]
+    assert metric["focal_lengths"] == 47, metric["focal_length_choice"]  # auto: per frame
+    assert np.isfinite(result.cameras).all()
+    assert centre_error < 0.02, centre_error
+    assert np.max(focal_errors) < 0.02, np.max(focal_errors)
