@@ -8,6 +8,7 @@
 #include "cli.h"
 #include "interrupt.h"
 #include "progress.h"
+#include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
 
 #ifdef PSFM_HAVE_TRACKING
@@ -38,10 +39,13 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   parser.AddString("format", &format, "F", "its format: psfm (default), matrix or blender");
   parser.AddInt("max-features", &options.max_features, "N",
                 "features kept alive per frame by re-detection (default 1000)");
-  parser.AddInt("min-track-length", &options.min_track_length, "K",
-                "drop tracks seen in fewer than K frames, after --drop-last (default 10, Mahamud 5.4)");
-  parser.AddInt("drop-last", &options.drop_last, "K",
-                "drop the last K observations of every track lost before the last frame (default 5, Mahamud 5.4)");
+  std::string min_track_length = "auto", drop_last = "auto";
+  parser.AddString("min-track-length", &min_track_length, "K",
+                   "drop tracks seen in fewer than K frames, after --drop-last (default auto: "
+                   "half the median raw track length L, within 3..10; Mahamud 5.4's 10 for video)");
+  parser.AddString("drop-last", &drop_last, "K",
+                   "drop the last K observations of every track lost before the last frame "
+                   "(default auto: L / 8, within 0..5; Mahamud 5.4's 5 for video)");
   parser.AddDouble("quality", &options.quality_level, "Q",
                    "corner quality relative to the frame's best (default 0.01)");
   parser.AddDouble("min-distance", &options.min_distance_px, "PX", "between features (default 8)");
@@ -94,6 +98,20 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   }
   if (!tracking::ParseRefinement(refine, &options.refine)) {
     err << "psfm track: --refine must be affine or none, not '" << refine << "'\n";
+    return kExitUsage;
+  }
+  auto parse_filter = [&](const std::string& text, const char* flag, int min_value, int* value) {
+    if (text == "auto") {
+      *value = tracking::TrackerOptions::kAuto;
+      return true;
+    }
+    if (io::ParseInt(text, value) && *value >= min_value) return true;
+    err << "psfm track: --" << flag << " takes auto or an integer >= " << min_value << ", not '"
+        << text << "'\n";
+    return false;
+  };
+  if (!parse_filter(min_track_length, "min-track-length", 1, &options.min_track_length) ||
+      !parse_filter(drop_last, "drop-last", 0, &options.drop_last)) {
     return kExitUsage;
   }
   if (!options.Check(&error)) {
@@ -151,7 +169,8 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   }
   if (summary.tracks_kept == 0) {
     err << "psfm track: warning: no track survived the filter (--min-track-length "
-        << options.min_track_length << ", --drop-last " << options.drop_last << ")\n";
+        << summary.min_track_length << ", --drop-last " << summary.drop_last
+        << "); lower them (--min-track-length 2 --drop-last 0 keeps every track seen twice)\n";
   }
   if (!draw.empty()) {
     const int frame = draw_frame >= 0 ? draw_frame : summary.frames / 2;

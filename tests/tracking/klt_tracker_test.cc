@@ -229,6 +229,63 @@ TEST(KltTracker, FilterDropsLostTracksEndsThenShortTracks) {
   EXPECT_EQ(filtered.tracks_kept + filtered.tracks_too_short, all.tracks_kept);
 }
 
+// kAuto scales §5.4's filter to how long features live: a video's small
+// steps keep features for tens of frames and get the paper's 10 and 5 (its
+// drifting track ends dropped); a turntable's 10° steps lose most features
+// within a few frames and get 3 and 0, which keep them.
+TEST(KltTracker, TheDefaultFilterAdaptsToHowLongFeaturesLive) {
+  struct Case {
+    const char* name;
+    int frames;
+    double degrees_per_frame;
+  };
+  for (const Case& c : {Case{"video", 40, 0.25}, Case{"wide", 8, 10.0}}) {
+    SCOPED_TRACE(c.name);
+    testing::RenderedSequenceOptions render;
+    render.num_frames = c.frames;
+    render.width = 320;
+    render.height = 240;
+    render.focal_px = 300;
+    render.degrees_per_frame = c.degrees_per_frame;
+    render.supersampling = 2;
+    const testing::RenderedSequence truth = testing::RenderSequence(render, 5);
+    Result<ImageSequence> sequence = ImageSequence::Open(WriteFrames(truth, std::string("klt_auto_") + c.name));
+    ASSERT_TRUE(sequence.ok()) << sequence.status().ToString();
+    TrackerSummary summary;
+    const Result<Tracks> tracks = TrackSequence(&*sequence, TrackerOptions(), &summary);
+    ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
+    std::cout << c.name << ": " << summary.Report() << "\n";
+    EXPECT_TRUE(summary.filter_chosen);
+    const int L = static_cast<int>(summary.median_raw_track_length);
+    EXPECT_EQ(summary.min_track_length, std::clamp(L / 2, 3, 10));
+    EXPECT_EQ(summary.drop_last, std::clamp(L / 8, 0, 5));
+    if (c.frames == 40) {
+      EXPECT_GE(L, 40);  // features live the whole sequence or most of it
+      EXPECT_EQ(summary.drop_last, 5);
+      EXPECT_GT(summary.observations_dropped_at_end, 0);
+    } else {
+      EXPECT_LT(L, 8);
+      EXPECT_EQ(summary.drop_last, 0);
+      EXPECT_EQ(summary.min_track_length, 3);
+    }
+    EXPECT_GT(summary.tracks_kept, 50);
+  }
+}
+
+// The flagship images: the default keeps the dinosaur's tracks (the paper's
+// 10 and 5 kept 25 of them).
+TEST(KltTracker, TheDefaultKeepsTheDinosaursTracks) {
+  const std::string dir = std::string(PSFM_SHARED_DATA_DIR) + "/oxford_dinosaur_images";
+  Result<ImageSequence> sequence = ImageSequence::Open(dir);
+  if (!sequence.ok()) GTEST_SKIP() << dir << " is absent";
+  TrackerSummary summary;
+  const Result<Tracks> tracks = TrackSequence(&*sequence, TrackerOptions(), &summary);
+  ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();
+  EXPECT_EQ(summary.min_track_length, 3);
+  EXPECT_EQ(summary.drop_last, 0);
+  EXPECT_GE(summary.tracks_kept, 2000);
+}
+
 TEST(KltTracker, FrameListGivesTheOrder) {
   const std::string dir = testing::TempDir("klt_list");
   ASSERT_TRUE(cv::imwrite(dir + "/a.png", cv::Mat(40, 50, CV_8UC1, cv::Scalar(10))));

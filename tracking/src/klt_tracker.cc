@@ -162,8 +162,10 @@ bool TrackerOptions::Check(std::string* why) const {
   if (!(refine_min_correlation > -1 && refine_min_correlation <= 1)) {
     return fail("refine_min_correlation must be in (-1, 1]");
   }
-  if (min_track_length < 1) return fail("min_track_length must be >= 1");
-  if (drop_last < 0) return fail("drop_last must be >= 0");
+  if (min_track_length < 1 && min_track_length != kAuto) {
+    return fail("min_track_length must be >= 1 (or kAuto)");
+  }
+  if (drop_last < 0 && drop_last != kAuto) return fail("drop_last must be >= 0 (or kAuto)");
   return true;
 }
 
@@ -180,8 +182,13 @@ std::string TrackerSummary::Report() const {
   }
   o << "\n  lost: " << lost_by_lk << " by Lucas–Kanade or at the border, " << lost_forward_backward
     << " by the forward–backward check, " << lost_ransac << " by RANSAC on the fundamental matrix\n"
-    << "  filter: " << observations_dropped_at_end << " observations dropped at track ends, "
-    << tracks_too_short << " tracks too short\n"
+    << "  filter: " << observations_dropped_at_end << " observations dropped at track ends (--drop-last "
+    << drop_last << "), " << tracks_too_short << " tracks too short (--min-track-length "
+    << min_track_length << ")";
+  if (filter_chosen) {
+    o << "; chosen for a median raw track length of " << median_raw_track_length << " frames";
+  }
+  o << "\n"
     << "  kept: " << tracks_kept << " tracks, " << observations_kept << " observations, mean length "
     << mean_track_length << ", longest " << longest_track;
   if (stopped) o << "\n  stopped before the end of the sequence";
@@ -429,7 +436,26 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
                                 " frame(s); tracking needs at least 2");
   }
 
-  // §5.4's filter.
+  // §5.4's filter, its two numbers scaled to the sequence (TrackerOptions::kAuto).
+  {
+    std::vector<std::size_t> lengths;
+    for (const std::vector<TrackPoint>& t : tracks) {
+      if (t.size() >= 2) lengths.push_back(t.size());
+    }
+    std::size_t median = 0;
+    if (!lengths.empty()) {
+      std::nth_element(lengths.begin(), lengths.begin() + static_cast<std::ptrdiff_t>(lengths.size() / 2),
+                       lengths.end());
+      median = lengths[lengths.size() / 2];
+    }
+    const int L = static_cast<int>(median);
+    s.median_raw_track_length = static_cast<double>(median);
+    s.min_track_length =
+        options.min_track_length == TrackerOptions::kAuto ? std::clamp(L / 2, 3, 10) : options.min_track_length;
+    s.drop_last = options.drop_last == TrackerOptions::kAuto ? std::clamp(L / 8, 0, 5) : options.drop_last;
+    s.filter_chosen = options.min_track_length == TrackerOptions::kAuto ||
+                      options.drop_last == TrackerOptions::kAuto;
+  }
   std::vector<Observation> observations;
   TrackIndex kept_tracks = 0;
   // A track alive in the last frame was not lost: its end has not drifted.
@@ -438,10 +464,10 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   for (std::size_t j = 0; j < tracks.size(); ++j) {
     std::vector<TrackPoint>& t = tracks[j];
     const std::size_t drop =
-        alive_at_end[j] ? 0 : std::min(t.size(), static_cast<std::size_t>(options.drop_last));
+        alive_at_end[j] ? 0 : std::min(t.size(), static_cast<std::size_t>(s.drop_last));
     s.observations_dropped_at_end += static_cast<std::int64_t>(drop);
     t.resize(t.size() - drop);
-    if (static_cast<int>(t.size()) < options.min_track_length) {
+    if (static_cast<int>(t.size()) < s.min_track_length) {
       ++s.tracks_too_short;
       continue;
     }

@@ -19,7 +19,8 @@
 // linking a lost track to a SIFT keypoint, would splice a different image
 // point into it.)
 //
-// Then Mahamud's filter (§5.4): the last drop_last observations of every
+// Then Mahamud's filter (§5.4; its two numbers adapted to the sequence by
+// default, TrackerOptions::kAuto): the last drop_last observations of every
 // track that was lost are dropped (KLT drifts before it loses a feature; a
 // track still followed in the last frame was not lost, and keeps its end, or
 // the last frame would lose every observation), then tracks shorter than
@@ -82,8 +83,17 @@ struct TrackerOptions {
   Refinement refine = Refinement::kNone;
   double refine_max_shift_px = 1.0;
   double refine_min_correlation = 0.9;
-  int min_track_length = 10;      // §5.4: drop shorter tracks (after drop_last)
-  int drop_last = 5;              // §5.4: drop the last observations of every lost track
+  // §5.4's filter: drop the last drop_last observations of every lost track,
+  // then tracks shorter than min_track_length. The paper's 10 and 5 are for
+  // video, where a feature lives tens of frames; on a wide-baseline sequence
+  // (the dinosaur's 10° a frame) they drop nearly everything. kAuto scales
+  // both to the sequence's median raw track length L (tracks of 2 frames or
+  // more, before the filter): min_track_length = clamp(L / 2, 3, 10),
+  // drop_last = clamp(L / 8, 0, 5) (integer division): the paper's values
+  // from L = 40, 3 and 0 for L < 8 (docs/tracking.md has the measurements).
+  static constexpr int kAuto = -1;
+  int min_track_length = kAuto;   // >= 1, or kAuto
+  int drop_last = kAuto;          // >= 0, or kAuto
 
   // After each frame: (frames done, features alive); false stops tracking,
   // which keeps what was tracked so far (Ctrl-C).
@@ -108,7 +118,12 @@ struct TrackerSummary {
   std::int64_t steps_refined = 0;  // steps moved by the affine alignment to the first patch
   std::int64_t steps_reanchored = 0;  // refinement refused: LK's step kept, a new patch taken
   int frames_aligned = 0;  // tracked against the frame warped back (a large rotation or zoom)
-  // Filtering.
+  // Filtering: the values used (kAuto's choice, or as given) and the median
+  // raw track length kAuto chose them from.
+  int min_track_length = 0;
+  int drop_last = 0;
+  double median_raw_track_length = 0.0;
+  bool filter_chosen = false;  // by kAuto
   std::int64_t observations_dropped_at_end = 0;
   std::int64_t tracks_too_short = 0;
   std::int64_t tracks_kept = 0;
