@@ -175,6 +175,7 @@ Result<Tracks> ValidateTracks(const RawTracks& raw, const ValidationOptions& opt
           dropped_frame = true;
           ++summary.dropped_frames;
           summary.dropped_frame_labels.push_back(raw.frames[f].label);
+          summary.dropped_frame_names.push_back(raw.frames[f].name);
           notes.Add("dropped frames",
                     LocatedMessage(raw.source, 0,
                                    FrameName(raw, f) + " sees " + std::to_string(frame_points[f]) +

@@ -63,6 +63,9 @@ std::vector<Warning> ValidationWarnings(const ValidationSummary& validation) {
     m << "frame(s)";
     for (std::size_t k = 0; k < validation.dropped_frame_labels.size() && k < 10; ++k) {
       m << (k ? ", " : " ") << validation.dropped_frame_labels[k];
+      if (k < validation.dropped_frame_names.size() && !validation.dropped_frame_names[k].empty()) {
+        m << " (" << validation.dropped_frame_names[k] << ")";
+      }
     }
     if (validation.dropped_frame_labels.size() > 10) {
       m << " and " << validation.dropped_frame_labels.size() - 10 << " more";

@@ -189,6 +189,48 @@ TEST(UpgradeToMetric, SyntheticVaryingFocalLengthChoosesPerFrame) {
   }
 }
 
+// Two physical cameras (input camera ids 1 and 2): the second's images are
+// the first's zoomed by 1.3 about the centre. kAuto weighs two focal lengths,
+// one per camera, against one per frame, and keeps two.
+TEST(UpgradeToMetric, FramesOfOneInputCameraShareAFocalLength) {
+  const SelfCalibrationSceneOptions o = GeneralScene();
+  const SyntheticScene scene = MakeSelfCalibrationScene(o, 3);
+  const double zoom = 1.3;
+  const Vec2 c((o.image_width - 1) / 2.0, (o.image_height - 1) / 2.0);
+  std::vector<Observation> observations(scene.tracks.observations().begin(),
+                                        scene.tracks.observations().end());
+  for (Observation& x : observations) {
+    if (x.frame % 2 == 1) {
+      x.x = c.x() + zoom * (x.x - c.x());
+      x.y = c.y() + zoom * (x.y - c.y());
+    }
+  }
+  Tracks tracks(scene.tracks.num_frames(), scene.tracks.num_tracks(), observations);
+  std::vector<FrameInfo> frames = scene.tracks.frame_infos();
+  for (std::size_t f = 0; f < frames.size(); ++f) frames[f].camera_id = 1 + static_cast<int>(f % 2);
+  tracks.set_frame_infos(frames);
+  const Reconstruction projective = Projective(tracks);
+  MetricReconstruction metric;
+  const MetricUpgradeSummary s =
+      UpgradeToMetric({}, tracks, projective.cameras, projective.points, &metric);
+  ASSERT_TRUE(s.success) << s.message;
+  std::cout << s.focal_length_choice << "\n";
+  EXPECT_EQ(s.focal_lengths, 2) << s.focal_length_choice;
+  EXPECT_NE(s.focal_length_choice.find("per camera (2 cameras in the input)"), std::string::npos);
+  for (std::size_t i = 0; i < metric.cameras.size(); ++i) {
+    const double truth = scene.intrinsics[i](0, 0) * (i % 2 == 1 ? zoom : 1.0);
+    EXPECT_NEAR(s.focal_length_px[i] / truth, 1.0, 0.03) << "frame " << i;
+    EXPECT_EQ(s.focal_length_px[i], s.focal_length_px[i % 2]) << "frame " << i;
+  }
+  // Asked for per camera without camera ids: one focal length a frame.
+  MetricUpgradeOptions per_camera;
+  per_camera.focal_length = FocalLengthModel::kPerCamera;
+  const MetricUpgradeSummary own = UpgradeToMetric(per_camera, scene.tracks, Projective(scene.tracks).cameras,
+                                                   Projective(scene.tracks).points, &metric);
+  ASSERT_TRUE(own.success) << own.message;
+  EXPECT_EQ(own.focal_lengths, scene.tracks.num_frames());
+}
+
 TEST(UpgradeToMetric, InvariantToTheProjectiveFrame) {
   const SyntheticScene scene = MakeSelfCalibrationScene(GeneralScene(), 3);
   const Reconstruction projective = Projective(scene.tracks);
@@ -358,6 +400,8 @@ TEST(UpgradeToMetric, NamesOfTheFocalLengthModels) {
   EXPECT_TRUE(ParseFocalLengthModel("per-frame", &m));
   EXPECT_EQ(m, FocalLengthModel::kPerFrame);
   EXPECT_STREQ(ToString(FocalLengthModel::kShared), "shared");
+  EXPECT_TRUE(ParseFocalLengthModel("per-camera", &m));
+  EXPECT_EQ(m, FocalLengthModel::kPerCamera);
   EXPECT_FALSE(ParseFocalLengthModel("fixed", &m));
 }
 

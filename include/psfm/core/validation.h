@@ -47,6 +47,7 @@ struct ValidationSummary {
   std::int64_t dropped_tracks = 0;          // shorter than min_track_length
   std::int64_t dropped_frames = 0;          // weak frames, when drop_weak_frames
   std::vector<std::int64_t> dropped_frame_labels;  // their labels, in order
+  std::vector<std::string> dropped_frame_names;    // their image names ("" = none), in order
   std::int64_t dropped_observations = 0;    // everything removed, for any reason
 
   // Frames (indices of the output) with fewer than min_points_per_frame points.
