@@ -279,9 +279,10 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
   parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
                    "scale of the robust loss, pixels of reprojection error (default 1)");
   parser.AddString("distortion", &options.distortion, "M",
-                   "radial lens distortion fitted by bundle adjustment: auto (default: per-frame "
-                   "when the input describes its lenses, as BAL does, else none), none, shared "
-                   "(one k1, k2 for every frame) or per-frame; written to DIR/distortion.txt and "
+                   "radial lens distortion fitted by bundle adjustment: auto (default: when the "
+                   "input describes its lenses, per-camera if its camera ids group the frames "
+                   "(COLMAP), else per-frame (BAL); none otherwise), none, shared (one k1, k2 for "
+                   "every frame), per-frame or per-camera; written to DIR/distortion.txt and "
                    "report.json's distortion");
   parser.AddFlag("remove-outliers", &options.outliers.remove,
                  "find gross outliers (wrong matches, jumping tracks) from a robust fit "

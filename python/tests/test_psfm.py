@@ -57,7 +57,10 @@ def test_reconstruct_from_an_array_returns_numpy_and_the_report():
                                    ["--motion", "turntable"], ["--distortion", "shared"]])
 def test_the_same_result_as_the_command_line_to_the_last_digit(tmp_path, extra):
     out = tmp_path / "out"
-    subprocess.run([CLI, "reconstruct", str(SAMPLE), "--quiet", "--out", str(out), *extra], check=True)
+    run = subprocess.run([CLI, "reconstruct", str(SAMPLE), "--quiet", "--out", str(out), *extra],
+                         check=True, capture_output=True, text=True)
+    # --quiet prints errors only: nothing here, not even Ceres' log lines.
+    assert run.stdout == "" and run.stderr == ""
     cli_report = json.loads((out / "report.json").read_text())
     kwargs = {"metric": "--metric" in extra}
     if "--remove-outliers" in extra:

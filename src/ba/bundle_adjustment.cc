@@ -160,18 +160,37 @@ const char* ToString(DistortionModel model) {
     case DistortionModel::kNone: return "none";
     case DistortionModel::kShared: return "shared";
     case DistortionModel::kPerFrame: return "per-frame";
+    case DistortionModel::kPerCamera: return "per-camera";
   }
   return "unknown";
 }
 
 bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
-  for (DistortionModel m : {DistortionModel::kNone, DistortionModel::kShared, DistortionModel::kPerFrame}) {
+  for (DistortionModel m : {DistortionModel::kNone, DistortionModel::kShared,
+                            DistortionModel::kPerFrame, DistortionModel::kPerCamera}) {
     if (name == ToString(m)) {
       *model = m;
       return true;
     }
   }
   return false;
+}
+
+std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model) {
+  const int F = tracks.num_frames();
+  std::vector<int> owner(static_cast<std::size_t>(F), 0);
+  if (model == DistortionModel::kShared) return owner;
+  std::iota(owner.begin(), owner.end(), 0);
+  if (model != DistortionModel::kPerCamera) return owner;
+  int groups = 0;
+  const std::vector<int> group = CameraGroups(tracks, &groups);
+  std::vector<int> first(static_cast<std::size_t>(groups), -1);
+  for (int f = 0; f < F; ++f) {
+    int& g = first[static_cast<std::size_t>(group[f])];
+    if (g < 0) g = f;
+    owner[f] = g;
+  }
+  return owner;
 }
 
 bool BundleAdjustmentOptions::Check(std::string* why) const {
@@ -221,7 +240,8 @@ bool BundleAdjustmentOptions::Check(std::string* why) const {
   switch (distortion) {
     case DistortionModel::kNone:
     case DistortionModel::kShared:
-    case DistortionModel::kPerFrame: break;
+    case DistortionModel::kPerFrame:
+    case DistortionModel::kPerCamera: break;
     default: return fail("unknown distortion model");
   }
   if (num_threads < 1) return fail("num_threads must be >= 1");
@@ -691,16 +711,22 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       state.lens_centre[f] = normalization.NormalizePoint(f, lens.centre);
       state.lens_unit[f] = lens.unit * state.scale[f];
     }
+    // A block per lens group (every frame one for kShared, a frame's input
+    // camera for kPerCamera), started from the group's first adjusted frame.
+    int groups = F;
     if (options.distortion == DistortionModel::kShared) {
-      FrameIndex first = 0;
-      while (first + 1 < F && frame_terms[first] == 0) ++first;
-      state.k.push_back({lenses_in[first].k1, lenses_in[first].k2});
+      groups = 1;
+    } else if (options.distortion == DistortionModel::kPerCamera) {
+      state.lens_block = CameraGroups(tracks, &groups);
     } else {
-      for (FrameIndex f = 0; f < F; ++f) {
-        state.lens_block[f] = f;
-        state.k.push_back({lenses_in[f].k1, lenses_in[f].k2});
-      }
+      std::iota(state.lens_block.begin(), state.lens_block.end(), 0);
     }
+    std::vector<FrameIndex> start_frame(static_cast<std::size_t>(groups), -1);
+    for (FrameIndex f = 0; f < F; ++f) {
+      FrameIndex& first = start_frame[static_cast<std::size_t>(state.lens_block[f])];
+      if (first < 0 || (frame_terms[first] == 0 && frame_terms[f] > 0)) first = f;
+    }
+    for (FrameIndex first : start_frame) state.k.push_back({lenses_in[first].k1, lenses_in[first].k2});
   }
   for (char a : adjusted) summary.num_adjusted_tracks += a;
   summary.num_adjusted_observations = static_cast<std::int64_t>(state.terms.size());
@@ -880,7 +906,8 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   const bool own_loop = solver == BundleLinearSolver::kIterativeSchur &&
                         options.iterative_preconditioner == IterativePreconditioner::kGaugeCoarse &&
                         (options.gauge != Gauge::kOrtho || affine) &&
-                        !(lenses != nullptr && options.distortion == DistortionModel::kShared);
+                        !(lenses != nullptr && (options.distortion == DistortionModel::kShared ||
+                                                options.distortion == DistortionModel::kPerCamera));
   summary.preconditioner_used =
       solver != BundleLinearSolver::kIterativeSchur ? ""
       : own_loop ? ToString(IterativePreconditioner::kGaugeCoarse)
@@ -923,8 +950,8 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     own_problem.loss = options.loss;
     own_problem.loss_scale = options.loss_scale_px;
     if (lenses != nullptr) {
-      // One (k1, k2) block per frame (kShared runs Ceres'), two more entries
-      // of the camera's block when they move.
+      // One (k1, k2) block per frame (kShared and kPerCamera run Ceres'), two
+      // more entries of the camera's block when they move.
       own_problem.lens_centre = state.lens_centre;
       for (double unit : state.lens_unit) own_problem.lens_inverse_unit2.push_back(1.0 / (unit * unit));
       own_problem.lens_k = &state.k;
@@ -1050,7 +1077,8 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       ordering->AddElementToGroup(k.data(), 2);
       if (options.distortion == DistortionModel::kNone) problem.SetParameterBlockConstant(k.data());
     }
-    if (options.distortion == DistortionModel::kPerFrame) {
+    if (options.distortion == DistortionModel::kPerFrame ||
+        options.distortion == DistortionModel::kPerCamera) {
       for (FrameIndex f : options.held_lenses) {
         double* k = state.k[state.lens_block[f]].data();
         if (problem.HasParameterBlock(k)) problem.SetParameterBlockConstant(k);

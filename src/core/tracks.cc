@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <numeric>
 
 #include "psfm/core/check.h"
@@ -133,6 +134,24 @@ Tracks Tracks::SelectTracks(const std::vector<TrackIndex>& tracks) const {
   out.set_frame_infos(frames_);
   out.set_track_labels(std::move(labels));
   return out;
+}
+
+std::vector<int> CameraGroups(const Tracks& tracks, int* num_groups) {
+  std::vector<int> group(static_cast<std::size_t>(tracks.num_frames()));
+  std::map<std::int64_t, int> of_camera;
+  int next = 0;
+  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
+    const std::int64_t id = tracks.frame_info(f).camera_id;
+    if (id < 0) {
+      group[f] = next++;
+      continue;
+    }
+    const auto [it, inserted] = of_camera.emplace(id, next);
+    if (inserted) ++next;
+    group[f] = it->second;
+  }
+  *num_groups = next;
+  return group;
 }
 
 }  // namespace psfm

@@ -90,7 +90,7 @@ struct CameraBlocks {
   std::array<double, 4> intr;  // a, sk, u, v
   std::array<double, 3> rotation, translation;
   double focal = 0;  // a group's first frame's is the group's
-  std::array<double, 2> k{};  // the lens's k1, k2; frame 0's is the shared one
+  std::array<double, 2> k{};  // the lens's k1, k2; its lens group's first frame's is the group's
 };
 
 struct State {
@@ -99,11 +99,11 @@ struct State {
   std::vector<char> adjusted;                // per track
   std::vector<int> focal_owner;  // per frame: the frame whose focal block it uses
   const std::vector<RadialDistortion>* lenses = nullptr;  // null: pinhole
-  bool shared_lens = false;
+  std::vector<int> lens_owner;  // per frame: the frame whose (k1, k2) it uses
   double* focal(int i) { return &camera[focal_owner[i]].focal; }
   double f(int i) const { return camera[focal_owner[i]].focal; }
-  double* k(int i) { return shared_lens ? camera[0].k.data() : camera[i].k.data(); }
-  const double* k(int i) const { return shared_lens ? camera[0].k.data() : camera[i].k.data(); }
+  double* k(int i) { return camera[lens_owner[i]].k.data(); }
+  const double* k(int i) const { return camera[lens_owner[i]].k.data(); }
 };
 
 Vec2 Residual(const State& s, const Observation& o) {
@@ -222,7 +222,7 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
   if (settings.lenses != nullptr && !settings.lenses->empty()) {
     PSFM_CHECK(static_cast<int>(settings.lenses->size()) == F);
     s.lenses = settings.lenses;
-    s.shared_lens = settings.distortion == DistortionModel::kShared;
+    s.lens_owner = LensOwners(tracks, settings.distortion);
     for (int i = 0; i < F; ++i) s.camera[i].k = {(*s.lenses)[i].k1, (*s.lenses)[i].k2};
   }
   std::vector<double> focals(F);
@@ -313,7 +313,7 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     ordering->AddElementToGroup(s.camera[i].rotation.data(), 1);
     ordering->AddElementToGroup(s.camera[i].translation.data(), 1);
     if (s.focal_owner[i] == i) ordering->AddElementToGroup(s.focal(i), 1);
-    if (s.lenses != nullptr && (!s.shared_lens || i == 0) && problem.HasParameterBlock(s.k(i))) {
+    if (s.lenses != nullptr && s.lens_owner[i] == i && problem.HasParameterBlock(s.k(i))) {
       ordering->AddElementToGroup(s.k(i), 1);
     }
   }
@@ -322,7 +322,8 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
     for (int i = 0; i < F; ++i) {
       if (!problem.HasParameterBlock(s.k(i))) continue;
       const bool held = settings.distortion == DistortionModel::kNone ||
-                        (settings.distortion == DistortionModel::kPerFrame &&
+                        ((settings.distortion == DistortionModel::kPerFrame ||
+                          settings.distortion == DistortionModel::kPerCamera) &&
                          std::find(settings.held_lenses.begin(), settings.held_lenses.end(), i) !=
                              settings.held_lenses.end());
       if (held) problem.SetParameterBlockConstant(s.k(i));

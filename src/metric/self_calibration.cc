@@ -46,30 +46,6 @@ bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) {
   return false;
 }
 
-namespace {
-
-// Frames of one input camera (FrameInfo::camera_id) in one group, numbered
-// from 0 in frame order; a frame without a camera id is a group of its own.
-std::vector<int> CameraGroups(const Tracks& tracks, int* num_groups) {
-  std::vector<int> group(static_cast<std::size_t>(tracks.num_frames()));
-  std::map<std::int64_t, int> of_camera;
-  int next = 0;
-  for (FrameIndex f = 0; f < tracks.num_frames(); ++f) {
-    const std::int64_t id = tracks.frame_info(f).camera_id;
-    if (id < 0) {
-      group[f] = next++;
-      continue;
-    }
-    const auto [it, inserted] = of_camera.emplace(id, next);
-    if (inserted) ++next;
-    group[f] = it->second;
-  }
-  *num_groups = next;
-  return group;
-}
-
-}  // namespace
-
 bool MetricUpgradeOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
     if (why) *why = "MetricUpgradeOptions: " + m;

@@ -396,9 +396,9 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   const Tracks& tracks = lenses_in.empty() ? observed : undistorted;
   std::vector<std::array<double, 2>> lens_k(static_cast<std::size_t>(observed.num_frames()));
   for (std::size_t f = 0; f < lenses_in.size(); ++f) lens_k[f] = {lenses_in[f].k1, lenses_in[f].k2};
-  const bool shared_lens = options.distortion == DistortionModel::kShared;
+  const std::vector<int> lens_owner = LensOwners(observed, options.distortion);
   auto lens_block = [&](FrameIndex f) {
-    return lens_k[shared_lens ? 0 : static_cast<std::size_t>(f)].data();
+    return lens_k[static_cast<std::size_t>(lens_owner[static_cast<std::size_t>(f)])].data();
   };
   // The lenses with the current k.
   auto lenses_now = [&] {
@@ -494,7 +494,8 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     double* kf = lens_block(f);
     if (!problem.HasParameterBlock(kf)) continue;
     const bool held = options.distortion == DistortionModel::kNone ||
-                      (options.distortion == DistortionModel::kPerFrame &&
+                      ((options.distortion == DistortionModel::kPerFrame ||
+                        options.distortion == DistortionModel::kPerCamera) &&
                        std::find(options.held_lenses.begin(), options.held_lenses.end(), f) !=
                            options.held_lenses.end());
     if (held) problem.SetParameterBlockConstant(kf);

@@ -185,6 +185,20 @@ bool RefuseFoldingLenses(LensFit* lens, std::vector<Warning>* warnings) {
     lens->model = DistortionModel::kNone;
     m << "the shared lens is held where it started instead";
   } else {
+    if (lens->model == DistortionModel::kPerCamera) {
+      // A lens is its camera's: every frame of a folded camera goes back.
+      const std::vector<int> owner = LensOwners(*lens->observed, lens->model);
+      std::vector<FrameIndex> all;
+      for (FrameIndex f = 0; f < static_cast<FrameIndex>(owner.size()); ++f) {
+        for (FrameIndex g : folded) {
+          if (owner[f] == owner[g]) {
+            all.push_back(f);
+            break;
+          }
+        }
+      }
+      folded = std::move(all);
+    }
     for (FrameIndex f : folded) {
       lens->lenses[f] = lens->start[f];
       lens->held.push_back(f);
@@ -670,7 +684,14 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   // fits them to the input's pixels.
   LensFit lens;
   if (options.distortion == "auto") {
-    lens.model = HasLens(input) ? DistortionModel::kPerFrame : DistortionModel::kNone;
+    // A lens per input camera when the input says which frames share one
+    // (COLMAP's camera_id), else per frame.
+    int cameras = 0;
+    CameraGroups(input, &cameras);
+    const bool grouped = cameras > 1 && cameras < input.num_frames();
+    lens.model = !HasLens(input) ? DistortionModel::kNone
+                 : grouped       ? DistortionModel::kPerCamera
+                                 : DistortionModel::kPerFrame;
   } else {
     ParseDistortionModel(options.distortion, &lens.model);
   }
@@ -707,6 +728,20 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
           lens.held = frames;
           m << "their lenses are held where they start"
             << (HasLens(input) ? " (the input's)" : " (no distortion)");
+        } else if (lens.model == DistortionModel::kPerCamera) {
+          // A camera's lens is held when none of its frames can determine it.
+          int cameras = 0;
+          const std::vector<int> group = CameraGroups(input, &cameras);
+          std::vector<int> determined(static_cast<std::size_t>(cameras), 0);
+          for (FrameIndex f = 0; f < input.num_frames(); ++f) {
+            if (std::find(frames.begin(), frames.end(), f) == frames.end()) determined[group[f]] = 1;
+          }
+          for (FrameIndex f : frames) {
+            if (!determined[group[f]]) lens.held.push_back(f);
+          }
+          m << (lens.held.empty() ? "the other frames of their cameras determine the lenses"
+                                  : "the lenses of cameras none of whose frames determine one "
+                                    "are held where they start");
         } else {
           m << "the other frames determine the shared lens";
         }
@@ -813,7 +848,9 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   }
   if (lens.active()) {
     summary.route += std::string(", radial distortion ") +
-                     (lens.model == DistortionModel::kShared ? "shared by every frame" : "per frame") +
+                     (lens.model == DistortionModel::kShared      ? "shared by every frame"
+                      : lens.model == DistortionModel::kPerCamera ? "per input camera"
+                                                                  : "per frame") +
                      (options.distortion == "auto" ? " (distortion auto: the input describes its lenses)" : "") +
                      ", started from " + (HasLens(input) ? "the input's lenses" : "none") +
                      " and fitted by bundle adjustment in the observed pixels; the stages before it "

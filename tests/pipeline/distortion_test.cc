@@ -108,6 +108,45 @@ TEST(ReconstructWithDistortion, AutoFitsPerFrameWhenTheInputDescribesItsLenses) 
   EXPECT_THAT(h.route, HasSubstr("undistorted by the input's lenses"));
 }
 
+// Two physical cameras (input camera ids 1 and 2, as a COLMAP database gives
+// them) with different lenses: auto fits one lens per camera, shared by its
+// frames, and finds both.
+TEST(ReconstructWithDistortion, AutoFitsALensPerInputCamera) {
+  RingSceneOptions ring;
+  ring.num_frames = 30;
+  ring.num_tracks = 600;
+  ring.visible_fraction = 0.35;
+  ring.ring_radius = 2.2;
+  ring.focal_px = 900;
+  ring.visibility = RingVisibility::kTrackerLifetime;
+  std::vector<RadialDistortion> truth;
+  for (int f = 0; f < 30; ++f) {
+    truth.push_back(ImageLens(ring.image_size, ring.image_size, f % 2 == 0 ? -0.25 : -0.1, 0.0));
+  }
+  SyntheticScene scene = WithLenses(MakeRingScene(ring, 33), truth, 33);
+  std::vector<FrameInfo> infos = scene.tracks.frame_infos();
+  for (std::size_t f = 0; f < infos.size(); ++f) {
+    infos[f].camera_id = 1 + static_cast<int>(f % 2);
+    infos[f].lens = ImageLens(ring.image_size, ring.image_size, f % 2 == 0 ? -0.2 : -0.05, 0.0);
+  }
+  scene.tracks.set_frame_infos(infos);
+  Reconstruction fitted;
+  const ReconstructionSummary summary = Reconstruct({}, scene.tracks, &fitted);
+  ASSERT_TRUE(summary.success) << summary.message;
+  EXPECT_EQ(summary.distortion.model, DistortionModel::kPerCamera);
+  EXPECT_THAT(summary.route, HasSubstr("radial distortion per input camera"));
+  ASSERT_EQ(fitted.lenses.size(), 30u);
+  for (std::size_t f = 0; f < 30; ++f) {
+    EXPECT_NEAR(fitted.lenses[f].k1, truth[f].k1, 0.01) << "frame " << f;
+    EXPECT_EQ(fitted.lenses[f].k1, fitted.lenses[f % 2].k1) << "one lens per camera";
+    EXPECT_EQ(fitted.lenses[f].k2, fitted.lenses[f % 2].k2);
+  }
+  const double truth_px = ReprojectionStats(scene.tracks, scene.cameras,
+                                            HomogeneousPoints(scene.points), truth)
+                              .normalized_cost_px;
+  EXPECT_LT(summary.final_stats.normalized_cost_px, truth_px);
+}
+
 TEST(ReconstructWithDistortion, HoldsTheLensOfFramesThatCannotDetermineIt) {
   // A long focal length puts every point near the image centre (ρ < 0.15):
   // no lens can be told from the noise there, so it stays at none, with a

@@ -123,14 +123,20 @@ double RobustLossRho(RobustLoss loss, double a, double s);
 //   kNone      none: the lenses are held as given;
 //   kShared    one (k1, k2) for every frame, started from the first adjusted
 //              frame's (one lens, one zoom);
-//   kPerFrame  one (k1, k2) per frame.
+//   kPerFrame  one (k1, k2) per frame;
+//   kPerCamera one (k1, k2) per input camera (FrameInfo::camera_id, COLMAP's
+//              camera_id; CameraGroups in core/tracks.h), started from its
+//              first adjusted frame's: frames of one lens share it.
 // The distortion acts after the projection, on the image, so it does not
 // touch the 15-dimensional projective gauge: every gauge carries over with
 // the lens blocks beside the cameras (docs/distortion.md).
-enum class DistortionModel { kNone, kShared, kPerFrame };
-// "none", "shared", "per-frame".
+enum class DistortionModel { kNone, kShared, kPerFrame, kPerCamera };
+// "none", "shared", "per-frame", "per-camera".
 const char* ToString(DistortionModel model);
 bool ParseDistortionModel(const std::string& name, DistortionModel* model);
+// Per frame, the frame whose (k1, k2) it uses under `model`: 0 for kShared,
+// the first frame of its input camera for kPerCamera, itself otherwise.
+std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model);
 
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;
@@ -210,8 +216,9 @@ struct BundleAdjustmentOptions {
   // With lenses given to RunBundleAdjustment: which of their parameters move.
   // Ignored without lenses.
   DistortionModel distortion = DistortionModel::kNone;
-  // With kPerFrame: frames whose lens stays as given (the data cannot
-  // determine it, UndeterminedLenses in geometry/radial_distortion.h).
+  // With kPerFrame and kPerCamera: frames whose lens stays as given (the data
+  // cannot determine it, UndeterminedLenses in geometry/radial_distortion.h);
+  // with kPerCamera a held frame holds its camera's lens.
   std::vector<FrameIndex> held_lenses;
 
   // Evaluate the normalized cost, mean and max error in pixels after every

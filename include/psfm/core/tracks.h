@@ -107,4 +107,9 @@ class Tracks {
   std::vector<std::int64_t> track_labels_;
 };
 
+// Frames of one input camera (FrameInfo::camera_id) in one group, numbered
+// from 0 in frame order; a frame without a camera id (-1) is a group of its
+// own. *num_groups: how many groups.
+std::vector<int> CameraGroups(const Tracks& tracks, int* num_groups);
+
 }  // namespace psfm

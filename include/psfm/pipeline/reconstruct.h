@@ -93,13 +93,15 @@ struct ReconstructionOptions {
   // metric upgrade and the final errors use the inliers.
   OutlierOptions outliers;
   // Radial lens distortion (issue "Real lenses", docs/distortion.md): "none",
-  // "shared" (one k1, k2 for every frame) or "per-frame", estimated by the
+  // "shared" (one k1, k2 for every frame), "per-frame" or "per-camera" (one
+  // for the frames of each input camera, FrameInfo::camera_id), estimated by the
   // bundle adjustment stages with the observations in their distorted pixels;
   // the stages before see the observations undistorted by the current
   // estimate. Each frame's lens starts from FrameInfo::lens (BAL's k1, k2),
   // else from no distortion about the image centre (StartingLenses).
-  // "auto" (default): "per-frame" when the input describes its lenses, else
-  // "none". With "none" an input's own lenses still undistort its observations
+  // "auto" (default): when the input describes its lenses, "per-camera" if
+  // its camera ids group the frames (some share one, not all: a COLMAP
+  // model or database) and "per-frame" otherwise; else "none". With "none" an input's own lenses still undistort its observations
   // once, and errors are in those undistorted pixels.
   std::string distortion = "auto";
   // Before any stage: degenerate input (planar scene, pure rotation, forward
