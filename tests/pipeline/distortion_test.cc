@@ -26,9 +26,8 @@ struct LensScene {
   double truth_px = 0;   // the true cameras, points and lenses
 };
 
-// 30 frames around a ball that fills most of the image, through one lens
-// with k1 = −0.25 (about 30 px at the edge of the points).
-LensScene MakeLensScene(std::uint64_t seed) {
+// 30 frames around a ball that fills most of the image (ρ up to about 0.7).
+RingSceneOptions LensRing() {
   RingSceneOptions ring;
   ring.num_frames = 30;
   ring.num_tracks = 600;
@@ -36,6 +35,13 @@ LensScene MakeLensScene(std::uint64_t seed) {
   ring.ring_radius = 2.2;
   ring.focal_px = 900;
   ring.visibility = RingVisibility::kTrackerLifetime;
+  return ring;
+}
+
+// The ring through one lens with k1 = −0.25 (about 30 px at the edge of the
+// points).
+LensScene MakeLensScene(std::uint64_t seed) {
+  const RingSceneOptions ring = LensRing();
   LensScene s;
   s.lenses.assign(30, ImageLens(ring.image_size, ring.image_size, -0.25, 0.02));
   s.scene = WithLenses(MakeRingScene(ring, seed), s.lenses, seed);
@@ -112,13 +118,7 @@ TEST(ReconstructWithDistortion, AutoFitsPerFrameWhenTheInputDescribesItsLenses) 
 // them) with different lenses: auto fits one lens per camera, shared by its
 // frames, and finds both.
 TEST(ReconstructWithDistortion, AutoFitsALensPerInputCamera) {
-  RingSceneOptions ring;
-  ring.num_frames = 30;
-  ring.num_tracks = 600;
-  ring.visible_fraction = 0.35;
-  ring.ring_radius = 2.2;
-  ring.focal_px = 900;
-  ring.visibility = RingVisibility::kTrackerLifetime;
+  const RingSceneOptions ring = LensRing();
   std::vector<RadialDistortion> truth;
   for (int f = 0; f < 30; ++f) {
     truth.push_back(ImageLens(ring.image_size, ring.image_size, f % 2 == 0 ? -0.25 : -0.1, 0.0));
