@@ -1,7 +1,6 @@
 #include "psfm/metric/self_calibration.h"
 
 #include <algorithm>
-#include <map>
 #include <chrono>
 #include <cmath>
 #include <limits>
