@@ -223,6 +223,11 @@ int RunInfo(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       << " non-finite, " << v.duplicate_observations << " duplicate), " << v.dropped_tracks
       << " tracks shorter than " << input_options.min_track_length << " frames, " << v.dropped_frames
       << " frames\n";
+  if (!v.reader_counts.empty()) {
+    out << "  reader       ";
+    for (const auto& [name, count] : v.reader_counts) out << " " << name << " " << count;
+    out << "\n";
+  }
   if (!v.weak_frames.empty()) {
     out << "  weak frames   ";
     for (FrameIndex f : v.weak_frames) out << t.frame_info(f).label << " ";

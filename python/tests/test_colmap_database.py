@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import psfm
+from photo_collection_support import extract_and_match, read_middlebury, umeyama, write_zoomed
 
 SOURCE = Path(os.environ.get("PSFM_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 DATA = Path(os.environ.get("PSFM_SHARED_DATA_DIR", SOURCE.parent / "shared" / "data"))
@@ -66,37 +67,10 @@ def test_a_database_reads_as_the_tracks_its_matches_chain(tmp_path):
         psfm.read_tracks(str(path), matches="all")
 
 
-def umeyama(source, target):
-    """The similarity s R x + t taking source's rows onto target's (least squares)."""
-    mu_s, mu_t = source.mean(0), target.mean(0)
-    a, b = source - mu_s, target - mu_t
-    U, d, Vt = np.linalg.svd(b.T @ a / len(a))
-    S = np.eye(3)
-    S[2, 2] = np.sign(np.linalg.det(U @ Vt))
-    R = U @ S @ Vt
-    s = np.trace(np.diag(d) @ S) / (a ** 2).sum(1).mean()
-    return s, R, mu_t - s * R @ mu_s
-
-
-def middlebury_cameras():
-    """name -> (K, centre) from templeR_par.txt."""
-    lines = (TEMPLE / "templeR_par.txt").read_text().split("\n")[1:]
-    out = {}
-    for line in lines:
-        fields = line.split()
-        if len(fields) != 22:
-            continue
-        v = np.array([float(x) for x in fields[1:]])
-        K, R, t = v[:9].reshape(3, 3), v[9:18].reshape(3, 3), v[18:]
-        out[fields[0]] = (K, -R.T @ t)
-    return out
-
-
 def reconstruct_photos(pycolmap, images, database, truth, **options):
-    """pycolmap's SIFT and exhaustive matching into `database`, then psfm's metric
+    """pycolmap's SIFT and exhaustive matching into `database` (deterministic), then psfm's metric
     reconstruction from it: (tracks, result, centre rms / ring diameter, focal errors)."""
-    pycolmap.extract_features(str(database), str(images), device=pycolmap.Device.cpu)
-    pycolmap.match_exhaustive(str(database), device=pycolmap.Device.cpu)
+    extract_and_match(pycolmap, images, database)
     tracks = psfm.read_tracks(str(database))
     result = psfm.reconstruct(tracks, metric=True, **options)  # outliers removed: the default here
     names = tracks.frame_names
@@ -116,7 +90,7 @@ def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
     pycolmap = pytest.importorskip("pycolmap")
     database = tmp_path / "temple.db"
     tracks, result, centre_error, focal_errors = reconstruct_photos(
-        pycolmap, TEMPLE, database, middlebury_cameras())
+        pycolmap, TEMPLE, database, read_middlebury(TEMPLE / "templeR_par.txt"))
     assert tracks.num_frames == 47
     assert result.report["input"]["format"] == "colmap-db"
     assert result.report["outliers"]["observations_removed"] > 0
@@ -138,40 +112,12 @@ def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
         assert report["input"]["reader"]["image_pairs"] > 0
 
 
-def zoom_about_centre(image, s):
-    """The image scaled by s about its centre and cropped back to its size (bilinear)."""
-    h, w = image.shape[:2]
-    cx, cy = (w - 1) / 2, (h - 1) / 2
-    ys, xs = np.mgrid[0:h, 0:w].astype(float)
-    sx, sy = cx + (xs - cx) / s, cy + (ys - cy) / s
-    x0, y0 = np.floor(sx).astype(int), np.floor(sy).astype(int)
-    ax, ay = (sx - x0)[..., None], (sy - y0)[..., None]
-    x0c, x1c = np.clip(x0, 0, w - 1), np.clip(x0 + 1, 0, w - 1)
-    y0c, y1c = np.clip(y0, 0, h - 1), np.clip(y0 + 1, 0, h - 1)
-    out = ((1 - ay) * ((1 - ax) * image[y0c, x0c] + ax * image[y0c, x1c]) +
-           ay * ((1 - ax) * image[y1c, x0c] + ax * image[y1c, x1c]))
-    # x' = c + s (x - c): K' = [[s, 0, (1 - s) cx], [0, s, (1 - s) cy], [0, 0, 1]] K
-    S = np.array([[s, 0, (1 - s) * cx], [0, s, (1 - s) * cy], [0, 0, 1]])
-    return np.clip(out + 0.5, 0, 255).astype(np.uint8), S
-
-
 @pytest.mark.skipif(not TEMPLE.is_dir(), reason="../shared/data/middlebury_templeRing is absent")
 def test_zoomed_temple_ring_gets_a_focal_length_per_frame(tmp_path):
     pycolmap = pytest.importorskip("pycolmap")
-    truth = middlebury_cameras()
     images = tmp_path / "images"
     images.mkdir()
-    zoomed = {}
-    for i, name in enumerate(sorted(truth)):
-        pixels = pycolmap.Bitmap.read(str(TEMPLE / name), True).to_array().astype(float)
-        K, centre = truth[name]
-        if i % 2 == 1:  # every other image, by 1.25, 1.375 or 1.5
-            pixels, S = zoom_about_centre(pixels, 1.25 + 0.125 * ((i // 2) % 3))
-            K = S @ K
-        else:
-            pixels = pixels.astype(np.uint8)
-        pycolmap.Bitmap.from_array(pixels).write(str(images / name))
-        zoomed[name] = (K, centre)
+    zoomed = write_zoomed(pycolmap, TEMPLE, read_middlebury(TEMPLE / "templeR_par.txt"), images)
     tracks, result, centre_error, focal_errors = reconstruct_photos(
         pycolmap, images, tmp_path / "zoomed.db", zoomed)
     metric = result.report["metric"]
