@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
+#include <initializer_list>
 #include <numeric>
 #include <unordered_map>
 #include <vector>
@@ -489,6 +490,19 @@ Result<RawTracks> ReadDatabase(Database& db, const std::string& source,
   return raw;
 }
 
+// The value among `values` whose ToString is `name`; false (*value untouched)
+// for none.
+template <typename Enum>
+bool ParseByName(std::string_view name, std::initializer_list<Enum> values, Enum* value) {
+  for (Enum v : values) {
+    if (name == ToString(v)) {
+      *value = v;
+      return true;
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 const char* ToString(ColmapDatabaseOptions::Matches matches) {
@@ -496,13 +510,8 @@ const char* ToString(ColmapDatabaseOptions::Matches matches) {
 }
 
 bool ParseColmapMatches(std::string_view name, ColmapDatabaseOptions::Matches* matches) {
-  for (auto m : {ColmapDatabaseOptions::Matches::kVerified, ColmapDatabaseOptions::Matches::kRaw}) {
-    if (name == ToString(m)) {
-      *matches = m;
-      return true;
-    }
-  }
-  return false;
+  return ParseByName(name, {ColmapDatabaseOptions::Matches::kVerified,
+                            ColmapDatabaseOptions::Matches::kRaw}, matches);
 }
 
 const char* ToString(ColmapDatabaseOptions::Conflicts conflicts) {
@@ -510,13 +519,8 @@ const char* ToString(ColmapDatabaseOptions::Conflicts conflicts) {
 }
 
 bool ParseColmapConflicts(std::string_view name, ColmapDatabaseOptions::Conflicts* conflicts) {
-  for (auto c : {ColmapDatabaseOptions::Conflicts::kSplit, ColmapDatabaseOptions::Conflicts::kDrop}) {
-    if (name == ToString(c)) {
-      *conflicts = c;
-      return true;
-    }
-  }
-  return false;
+  return ParseByName(name, {ColmapDatabaseOptions::Conflicts::kSplit,
+                            ColmapDatabaseOptions::Conflicts::kDrop}, conflicts);
 }
 
 bool LooksLikeSqlite(std::string_view head) {

@@ -976,9 +976,21 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     }
   } else if (!stopped) {
     // A sequence that turns about one axis (a turntable) has a model with
-    // fewer parameters; the axis test alone tells it from general motion.
+    // fewer parameters; the axis test alone tells it from general motion. It
+    // is a property of the set of cameras, so at most kCircularTestFrames of
+    // them, spread over the sequence, take it (FitTurntable skips the NaN
+    // ones): on bench_video's 1000-frame ring all of them took 0.22 s, the
+    // sample 0.05 s, growing with the frames.
+    constexpr int kCircularTestFrames = 200;
+    Cameras sample = reconstruction->cameras;
+    const int stride = (static_cast<int>(sample.size()) + kCircularTestFrames - 1) / kCircularTestFrames;
+    for (std::size_t f = 0; f < sample.size(); ++f) {
+      if (f % static_cast<std::size_t>(stride) != 0) {
+        sample[f].setConstant(std::numeric_limits<double>::quiet_NaN());
+      }
+    }
     const Result<TurntableFit> circular =
-        FitTurntable(options.turntable, *fitted, reconstruction->cameras, reconstruction->points);
+        FitTurntable(options.turntable, *fitted, sample, reconstruction->points);
     if (circular.ok()) {
       std::ostringstream m;
       m << "the cameras turn about one axis (axis residual " << circular->axis_residual
