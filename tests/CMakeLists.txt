@@ -40,7 +40,8 @@ foreach(test_file ${PSFM_TEST_FILES})
   endif()
   psfm_target_warnings(${test_name})
   add_test(NAME ${test_name} COMMAND ${test_name})
-  set_tests_properties(${test_name} PROPERTIES TIMEOUT 600)
+  # 77: some of the file's tests skipped, none failed (support/test_main.cc).
+  set_tests_properties(${test_name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77)
 endforeach()
 
 # The installed package works for a project of someone else's: install this

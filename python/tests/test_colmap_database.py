@@ -85,8 +85,18 @@ def reconstruct_photos(pycolmap, images, database, truth, **options):
     return tracks, result, rms / diameter, np.abs(focal / true_focal - 1)
 
 
-@pytest.mark.skipif(not TEMPLE.is_dir(), reason="../shared/data/middlebury_templeRing is absent")
+def require_temple_ring():
+    """Skips without the shared set, or fails when PSFM_REQUIRE_SHARED_DATA is set
+    (.ci/run sets it where ../shared/data is present, as for the C++ tests)."""
+    if TEMPLE.is_dir():
+        return
+    if os.environ.get("PSFM_REQUIRE_SHARED_DATA", "0") not in ("", "0"):
+        pytest.fail(f"{TEMPLE} is absent (PSFM_REQUIRE_SHARED_DATA is set)")
+    pytest.skip(f"{TEMPLE} is absent")
+
+
 def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
+    require_temple_ring()
     pycolmap = pytest.importorskip("pycolmap")
     database = tmp_path / "temple.db"
     tracks, result, centre_error, focal_errors = reconstruct_photos(
@@ -112,8 +122,8 @@ def test_temple_ring_photos_through_pycolmap_to_a_metric_model(tmp_path):
         assert report["input"]["reader"]["image_pairs"] > 0
 
 
-@pytest.mark.skipif(not TEMPLE.is_dir(), reason="../shared/data/middlebury_templeRing is absent")
 def test_zoomed_temple_ring_gets_a_focal_length_per_frame(tmp_path):
+    require_temple_ring()
     pycolmap = pytest.importorskip("pycolmap")
     images = tmp_path / "images"
     images.mkdir()

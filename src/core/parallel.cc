@@ -1,6 +1,8 @@
 #include "psfm/core/parallel.h"
 
 #include <algorithm>
+#include <exception>
+#include <utility>
 
 namespace psfm {
 namespace {
@@ -35,14 +37,33 @@ void ThreadPool::ParallelFor(std::int64_t n,
     job_ = &fn;
     job_size_ = n;
     pending_ = static_cast<int>(workers_.size());
+    errors_.assign(workers_.size() + 1, nullptr);
     ++generation_;
   }
   start_.notify_all();
-  const auto [begin, end] = Range(n, num_threads(), 0);
-  if (begin < end) fn(begin, end);
+  // The caller's range is guarded like the workers': an exception must not
+  // leave the pool before every worker has finished with `fn` (it lives in the
+  // caller's frame), nor leave a worker waiting on a job that is gone.
+  RunRange(n, 0, fn);
   std::unique_lock<std::mutex> lock(mutex_);
   done_.wait(lock, [this] { return pending_ == 0; });
   job_ = nullptr;
+  // The first range's exception, whichever thread finished first, so that what
+  // the caller sees does not depend on the thread count or the timing.
+  for (std::exception_ptr& error : errors_) {
+    if (error) std::rethrow_exception(std::exchange(error, nullptr));
+  }
+}
+
+void ThreadPool::RunRange(std::int64_t n, int index,
+                          const std::function<void(std::int64_t, std::int64_t)>& fn) {
+  const auto [begin, end] = Range(n, num_threads(), index);
+  if (begin >= end) return;
+  try {
+    fn(begin, end);
+  } catch (...) {
+    errors_[static_cast<std::size_t>(index)] = std::current_exception();
+  }
 }
 
 void ThreadPool::WorkerLoop(int index) {
@@ -58,8 +79,7 @@ void ThreadPool::WorkerLoop(int index) {
       job = job_;
       n = job_size_;
     }
-    const auto [begin, end] = Range(n, num_threads(), index);
-    if (begin < end) (*job)(begin, end);
+    RunRange(n, index, *job);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       if (--pending_ == 0) done_.notify_one();

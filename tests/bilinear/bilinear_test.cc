@@ -3,6 +3,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/synthetic/scenes.h"
+#include "bilinear/bilinear_kernels.h"
 #include "support/test_support.h"
 
 namespace psfm {
@@ -115,9 +116,10 @@ TEST(Bilinear, SameResultForAnyThreadCount) {
 }
 
 // The AVX2 kernels and the portable ones compute the same sums in other
-// orders: the iterations agree to rounding (on a CPU without AVX2 both runs use
-// the portable kernels and agree exactly).
+// orders: the iterations agree to rounding. Skipped where the CPU or the build
+// lacks AVX2 (both runs would use the portable kernels and prove nothing).
 TEST(Bilinear, VectorizedKernelsAgreeWithPortableOnes) {
+  if (bilinear_kernels::Avx2Kernels() == nullptr) GTEST_SKIP() << "no AVX2 + FMA kernels here";
   const SyntheticScene scene = Ring(8, 0.5, 30, 500);
   Cameras c0;
   Points4 p0;

@@ -19,6 +19,11 @@ std::uint64_t TestSeed() {
   return 20261213u;
 }
 
+bool SharedDataRequired() {
+  const char* value = std::getenv("PSFM_REQUIRE_SHARED_DATA");
+  return value != nullptr && std::string(value) != "" && std::string(value) != "0";
+}
+
 std::string SharedDataPath(const std::string& relative) {
   if (const char* dir = std::getenv("PSFM_SHARED_DATA_DIR")) return std::string(dir) + "/" + relative;
   return std::string(PSFM_SHARED_DATA_DIR) + "/" + relative;

@@ -29,6 +29,8 @@ inline constexpr bool kSanitizedBuild = false;
 std::mt19937_64& Rng();
 std::uint64_t TestSeed();
 
+// Whether PSFM_REQUIRE_SHARED_DATA is set (to anything but "" or "0").
+bool SharedDataRequired();
 // ../shared/data/<relative>, and whether it exists.
 std::string SharedDataPath(const std::string& relative);
 // A shared set read (any format, detected) and validated with the defaults;
@@ -59,10 +61,17 @@ MATCHER_P2(EqualsUpToScale, expected, tolerance, "") {
 
 }  // namespace psfm::testing
 
-// Skips the current test when a file of ../shared/data is absent.
+// Skips the current test when a file of ../shared/data is absent, or fails it
+// when the environment says PSFM_REQUIRE_SHARED_DATA=1 (.ci/run does, where
+// the data are present): a real-data check that silently stops running, after
+// a file was renamed or moved, is a failure there and not a pass.
 #define PSFM_REQUIRE_SHARED_DATA(relative)                                        \
   do {                                                                            \
     if (!::psfm::testing::PathExists(::psfm::testing::SharedDataPath(relative))) { \
+      if (::psfm::testing::SharedDataRequired()) {                                \
+        GTEST_FAIL() << "shared data absent: " << (relative)                      \
+                     << " (PSFM_REQUIRE_SHARED_DATA is set)";                     \
+      }                                                                           \
       GTEST_SKIP() << "shared data absent: " << (relative);                       \
     }                                                                             \
   } while (false)

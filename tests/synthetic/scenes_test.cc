@@ -1,7 +1,6 @@
 #include "psfm/synthetic/scenes.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <iostream>
 #include <set>
@@ -391,19 +390,17 @@ TEST(RingScene, CheckRejectsOptionsThatCannotGiveTwoViewsPerTrackOrEightTracksPe
   EXPECT_FALSE(o.Check(&why));
 }
 
-TEST(RingScene, TheLargestSizeIsFast) {
+// The largest size the benchmarks ask for is well formed. How long it takes
+// is bench_scale's generate_s column (docs/benchmarks.md), not an assertion here.
+TEST(RingScene, TheLargestSizeIsWellFormed) {
   RingSceneOptions options;
   options.num_frames = 200;
   options.num_tracks = 20000;
   options.visible_fraction = 0.2;
   options.outlier_fraction = 0.01;
-  const auto start = std::chrono::steady_clock::now();
   const SyntheticScene scene = MakeRingScene(options, 15);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_EQ(scene.tracks.num_observations(), 200 * 4000);
   for (TrackIndex j = 0; j < scene.tracks.num_tracks(); ++j) ASSERT_GE(scene.tracks.track_length(j), 2);
-  EXPECT_LT(seconds, 5.0);
-  std::cout << "200 frames x 20000 tracks (800000 observations): " << seconds << " s\n";
 }
 
 }  // namespace

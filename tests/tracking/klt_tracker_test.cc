@@ -275,9 +275,10 @@ TEST(KltTracker, TheDefaultFilterAdaptsToHowLongFeaturesLive) {
 // The flagship images: the default keeps the dinosaur's tracks (the paper's
 // 10 and 5 kept 25 of them).
 TEST(KltTracker, TheDefaultKeepsTheDinosaursTracks) {
-  const std::string dir = std::string(PSFM_SHARED_DATA_DIR) + "/oxford_dinosaur_images";
+  PSFM_REQUIRE_SHARED_DATA("oxford_dinosaur_images");
+  const std::string dir = ::psfm::testing::SharedDataPath("oxford_dinosaur_images");
   Result<ImageSequence> sequence = ImageSequence::Open(dir);
-  if (!sequence.ok()) GTEST_SKIP() << dir << " is absent";
+  ASSERT_TRUE(sequence.ok()) << sequence.status().ToString();
   TrackerSummary summary;
   const Result<Tracks> tracks = TrackSequence(&*sequence, TrackerOptions(), &summary);
   ASSERT_TRUE(tracks.ok()) << tracks.status().ToString();

@@ -6,6 +6,7 @@
 
 #include <condition_variable>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -34,11 +35,16 @@ class ThreadPool {
   int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
 
   // Calls fn(begin, end) on disjoint ranges covering [0, n), on all threads
-  // (the caller's included), and returns when all are done.
+  // (the caller's included), and returns when all are done. An exception
+  // thrown by fn (PSFM_CHECK throws) is rethrown here once every range has
+  // finished: that of the lowest range when several throw. The pool stays
+  // usable.
   void ParallelFor(std::int64_t n, const std::function<void(std::int64_t, std::int64_t)>& fn);
 
  private:
   void WorkerLoop(int index);
+  // fn on the index-th range, an exception kept in errors_[index].
+  void RunRange(std::int64_t n, int index, const std::function<void(std::int64_t, std::int64_t)>& fn);
 
   std::vector<std::thread> workers_;
   std::mutex mutex_;
@@ -47,6 +53,7 @@ class ThreadPool {
   std::int64_t job_size_ = 0;
   std::uint64_t generation_ = 0;
   int pending_ = 0;
+  std::vector<std::exception_ptr> errors_;  // one slot per range of the current job
   bool stop_ = false;
 };
 
