@@ -47,19 +47,33 @@ find_package(Threads REQUIRED)
 include(GNUInstallDirs)
 include(cmake/psfm_helpers.cmake)
 
-# ---- library ---------------------------------------------------------------
-file(GLOB_RECURSE PSFM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
-add_library(psfm ${PSFM_SOURCES})
+# ---- library: one target per module, in layer order -------------------------
+# A module may include and call only the modules below it that it names
+# (psfm_add_module checks the includes at build time); psfm::psfm is all of
+# them. The layers and the data flow: docs/architecture.md.
+psfm_add_module(core PUBLIC_LIBS Eigen3::Eigen Threads::Threads)
+psfm_add_module(linalg DEPENDS core)
+psfm_add_module(geometry DEPENDS linalg)
+psfm_add_module(io DEPENDS geometry PRIVATE_LIBS BZip2::BZip2 SQLite::SQLite3)
+psfm_add_module(eval DEPENDS geometry)
+psfm_add_module(factorization DEPENDS eval)
+psfm_add_module(bilinear DEPENDS factorization)
+psfm_add_module(ba DEPENDS eval PUBLIC_LIBS Ceres::ceres)
+psfm_add_module(initialization DEPENDS ba factorization)
+psfm_add_module(motion DEPENDS ba)
+psfm_add_module(metric DEPENDS ba)
+psfm_add_module(screening DEPENDS eval)
+psfm_add_module(pipeline DEPENDS bilinear initialization motion metric screening)
+psfm_add_module(presentation DEPENDS pipeline io)
+add_library(psfm INTERFACE)
 add_library(psfm::psfm ALIAS psfm)
-target_include_directories(psfm PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_features(psfm PUBLIC cxx_std_17)
-target_link_libraries(psfm PUBLIC Eigen3::Eigen Ceres::ceres Threads::Threads
-                           PRIVATE BZip2::BZip2 SQLite::SQLite3)
-set_target_properties(psfm PROPERTIES POSITION_INDEPENDENT_CODE ON
-                                      VERSION ${PROJECT_VERSION} SOVERSION 0)
-psfm_target_warnings(psfm)
+get_property(psfm_library_modules GLOBAL PROPERTY PSFM_MODULES)
+foreach(module ${psfm_library_modules})
+  target_link_libraries(psfm INTERFACE psfm_${module})
+endforeach()
+# Synthetic scenes with known truth, for tests, benchmarks and users' own
+# tests: installed, but not part of psfm::psfm.
+psfm_add_module(synthetic DEPENDS geometry)
 
 # ---- tracking front end (OpenCV) -------------------------------------------
 set(PSFM_HAVE_TRACKING OFF)
@@ -100,7 +114,12 @@ endif()
 # A Python wheel (scikit-build-core sets SKBUILD) holds the module only.
 if(NOT SKBUILD)
 include(CMakePackageConfigHelpers)
-install(TARGETS psfm EXPORT psfmTargets
+set(psfm_module_targets "")
+get_property(psfm_all_modules GLOBAL PROPERTY PSFM_MODULES)  # synthetic included
+foreach(module ${psfm_all_modules})
+  list(APPEND psfm_module_targets psfm_${module})
+endforeach()
+install(TARGETS psfm ${psfm_module_targets} EXPORT psfmTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

@@ -21,9 +21,9 @@
 #include "psfm/io/ply_writer.h"
 #include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
-#include "psfm/pipeline/pictures.h"
+#include "psfm/presentation/pictures.h"
 #include "psfm/pipeline/reconstruct.h"
-#include "psfm/pipeline/report.h"
+#include "psfm/presentation/report.h"
 
 namespace psfm::cli {
 namespace {

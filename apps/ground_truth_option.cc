@@ -3,8 +3,9 @@
 #include <map>
 
 #include "psfm/eval/ground_truth.h"
+#include "psfm/io/points_format.h"
 #include "psfm/io/cameras_format.h"
-#include "psfm/pipeline/report.h"
+#include "psfm/presentation/report.h"
 
 namespace psfm::cli {
 
@@ -47,7 +48,7 @@ Result<GroundTruthInput> LoadGroundTruth(const std::string& cameras_path,
     truth.cameras.push_back((*file_cameras)[static_cast<std::size_t>(label)]);
   }
   if (!points_path.empty()) {
-    Result<Points3> by_label = ReadGroundTruthPoints(points_path);
+    Result<Points3> by_label = io::ReadGroundTruthPoints(points_path);
     if (!by_label.ok()) return by_label.status();
     Result<Points3> points =
         GroundTruthPointsForTracks(*by_label, tracks, validation.input_tracks, points_path);

@@ -26,7 +26,7 @@
 
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/initialization/two_view_initialization.h"
-#include "psfm/io/svg_plot.h"
+#include "psfm/presentation/svg_plot.h"
 #include "psfm/synthetic/scenes.h"
 
 #include "gauge_variants.h"

@@ -1,4 +1,4 @@
-// DetectDegeneracies (eval/degeneracies.h) on every shared real set: per set,
+// DetectDegeneracies (screening/degeneracies.h) on every shared real set: per set,
 // the warnings it raises and, per tested pair, the homography's and the
 // fundamental matrix's median errors and GRIC per point (H wins when its GRIC
 // is lower), and whether an epipole is inside the image. docs/degeneracies.md.
@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "psfm/core/validation.h"
-#include "psfm/eval/degeneracies.h"
+#include "psfm/screening/degeneracies.h"
 #include "psfm/io/track_io.h"
 
 int main(int argc, char** argv) {

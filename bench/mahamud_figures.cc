@@ -23,7 +23,7 @@
 #include "psfm/eval/point_error.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/factorization/projective_factorization.h"
-#include "psfm/io/svg_plot.h"
+#include "psfm/presentation/svg_plot.h"
 #include "psfm/io/text_input.h"
 #include "psfm/synthetic/scenes.h"
 

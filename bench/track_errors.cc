@@ -46,7 +46,7 @@
 
 #include "psfm/core/validation.h"
 #include "psfm/eval/ground_truth.h"
-#include "psfm/eval/outliers.h"
+#include "psfm/screening/outliers.h"
 #include "psfm/geometry/triangulation.h"
 #include "psfm/io/cameras_format.h"
 #include "psfm/io/track_io.h"

@@ -7,7 +7,7 @@ add_library(psfm_test_support STATIC support/test_main.cc support/test_support.c
 # src/ for the tests of internal pieces (src/<module>/*.h).
 target_include_directories(psfm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 # SQLite: the COLMAP database tests break databases on purpose.
-target_link_libraries(psfm_test_support PUBLIC psfm::psfm GTest::gmock GTest::gtest SQLite::SQLite3)
+target_link_libraries(psfm_test_support PUBLIC psfm::psfm psfm::synthetic GTest::gmock GTest::gtest SQLite::SQLite3)
 target_compile_definitions(psfm_test_support PUBLIC
   PSFM_SHARED_DATA_DIR="${PSFM_SHARED_DATA_DIR}"
   PSFM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -78,3 +78,19 @@ if(Python3_Interpreter_FOUND AND TARGET io_colmap_writer_test)
 else()
   message(STATUS "python3 not found: the pycolmap test (io_pycolmap_open) is not registered")
 endif()
+
+# The build's layer check (cmake/check_module_includes.cmake) refuses an
+# include upward and accepts it once the dependency is declared.
+foreach(case refused accepted)
+  set(allowed core)
+  if(case STREQUAL accepted)
+    set(allowed "core;pipeline")
+  endif()
+  add_test(NAME module_layers_${case}
+    COMMAND ${CMAKE_COMMAND} -DMODULE=core "-DALLOWED=${allowed}"
+            -DFILES=${CMAKE_CURRENT_SOURCE_DIR}/support/upward_include.inc
+            -DSTAMP=${CMAKE_CURRENT_BINARY_DIR}/module_layers_${case}.stamp
+            -P ${PROJECT_SOURCE_DIR}/cmake/check_module_includes.cmake)
+endforeach()
+set_tests_properties(module_layers_refused PROPERTIES
+  PASS_REGULAR_EXPRESSION "upward_include.inc: #include \"psfm/pipeline/reconstruct.h\"")

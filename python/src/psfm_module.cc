@@ -19,7 +19,7 @@
 #include "psfm/io/matrix_format.h"
 #include "psfm/io/track_io.h"
 #include "psfm/pipeline/reconstruct.h"
-#include "psfm/pipeline/report.h"
+#include "psfm/presentation/report.h"
 
 namespace py = pybind11;
 

@@ -21,6 +21,7 @@
 #include "psfm/ba/smooth_two_view_manifold.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/radial_distortion.h"
@@ -88,34 +89,6 @@ bool IsAvailable(BundleLinearSolver solver) {
          ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE);
 }
 
-const char* ToString(RobustLoss loss) {
-  switch (loss) {
-    case RobustLoss::kNone: return "none";
-    case RobustLoss::kHuber: return "huber";
-    case RobustLoss::kCauchy: return "cauchy";
-  }
-  return "unknown";
-}
-
-double RobustLossRho(RobustLoss loss, double a, double s) {
-  switch (loss) {
-    case RobustLoss::kNone: return s;
-    case RobustLoss::kHuber: return s <= a * a ? s : 2.0 * a * std::sqrt(s) - a * a;
-    case RobustLoss::kCauchy: return a * a * std::log1p(s / (a * a));
-  }
-  return s;
-}
-
-bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
-  for (RobustLoss l : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
-    if (name == ToString(l)) {
-      *loss = l;
-      return true;
-    }
-  }
-  return false;
-}
-
 const char* ToString(OrthoChart chart) {
   switch (chart) {
     case OrthoChart::kAffine: return "affine";
@@ -153,44 +126,6 @@ bool ParseIterativePreconditioner(const std::string& name, IterativePrecondition
     }
   }
   return false;
-}
-
-const char* ToString(DistortionModel model) {
-  switch (model) {
-    case DistortionModel::kNone: return "none";
-    case DistortionModel::kShared: return "shared";
-    case DistortionModel::kPerFrame: return "per-frame";
-    case DistortionModel::kPerCamera: return "per-camera";
-  }
-  return "unknown";
-}
-
-bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
-  for (DistortionModel m : {DistortionModel::kNone, DistortionModel::kShared,
-                            DistortionModel::kPerFrame, DistortionModel::kPerCamera}) {
-    if (name == ToString(m)) {
-      *model = m;
-      return true;
-    }
-  }
-  return false;
-}
-
-std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model) {
-  const int F = tracks.num_frames();
-  std::vector<int> owner(static_cast<std::size_t>(F), 0);
-  if (model == DistortionModel::kShared) return owner;
-  std::iota(owner.begin(), owner.end(), 0);
-  if (model != DistortionModel::kPerCamera) return owner;
-  int groups = 0;
-  const std::vector<int> group = CameraGroups(tracks, &groups);
-  std::vector<int> first(static_cast<std::size_t>(groups), -1);
-  for (int f = 0; f < F; ++f) {
-    int& g = first[static_cast<std::size_t>(group[f])];
-    if (g < 0) g = f;
-    owner[f] = g;
-  }
-  return owner;
 }
 
 bool BundleAdjustmentOptions::Check(std::string* why) const {

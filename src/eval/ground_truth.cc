@@ -11,7 +11,6 @@
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/projective_alignment.h"
 #include "psfm/geometry/triangulation.h"
-#include "psfm/io/text_input.h"
 
 namespace psfm {
 
@@ -376,45 +375,6 @@ Result<GroundTruthEvaluation> EvaluateSimilarity(const std::vector<Vec3>& camera
                 &e);
   }
   return e;
-}
-
-Result<Points3> ParseGroundTruthPoints(std::string_view text, const std::string& source) {
-  std::vector<double> values;
-  io::LineCursor cursor(text);
-  std::string_view line;
-  while (cursor.NextContent(&line)) {
-    const std::vector<std::string_view> fields = io::SplitFields(line);
-    if (fields.size() != 3) {
-      return Status::InvalidInput(LocatedMessage(
-          source, cursor.line_number(),
-          "expected a point 'X Y Z' (3 numbers), found " + std::to_string(fields.size()) +
-              " fields"));
-    }
-    for (std::string_view field : fields) {
-      double v = 0.0;
-      if (!io::ParseDouble(field, &v)) {
-        return Status::InvalidInput(LocatedMessage(source, cursor.line_number(),
-                                                   "not a number: " + io::Quote(field)));
-      }
-      if (!std::isfinite(v)) {
-        return Status::InvalidInput(LocatedMessage(
-            source, cursor.line_number(), "non-finite coordinate " + io::Quote(field)));
-      }
-      values.push_back(v);
-    }
-  }
-  if (values.empty()) return Status::InvalidInput(LocatedMessage(source, 0, "no points"));
-  Points3 points(3, static_cast<Eigen::Index>(values.size() / 3));
-  for (Eigen::Index j = 0; j < points.cols(); ++j) {
-    for (int r = 0; r < 3; ++r) points(r, j) = values[3 * static_cast<std::size_t>(j) + r];
-  }
-  return points;
-}
-
-Result<Points3> ReadGroundTruthPoints(const std::string& path) {
-  Result<std::string> text = io::ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParseGroundTruthPoints(*text, path);
 }
 
 Result<Points3> GroundTruthPointsForTracks(const Points3& points_by_label, const Tracks& tracks,

@@ -13,6 +13,7 @@
 #include "metric_internal.h"
 #include "psfm/ba/ceres_loss.h"
 #include "psfm/core/check.h"
+#include "psfm/eval/reprojection.h"
 #include "psfm/geometry/radial_distortion.h"
 
 namespace psfm::metric_internal {

@@ -13,6 +13,7 @@
 #include "psfm/ba/ceres_loss.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/radial_distortion.h"
 #include "psfm/linalg/svd.h"

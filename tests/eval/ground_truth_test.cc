@@ -1,4 +1,5 @@
 #include "psfm/eval/ground_truth.h"
+#include "psfm/io/points_format.h"
 
 #include <cmath>
 #include <iostream>
@@ -416,24 +417,24 @@ TEST(EvaluateSimilarity, RefusesBadInput) {
 }
 
 TEST(GroundTruthPoints, ParsesAndNamesTheLineOfAProblem) {
-  Result<Points3> p = ParseGroundTruthPoints("# header\n1 2 3\n\n-4e-1 5 6\n", "p.p3d");
+  Result<Points3> p = io::ParseGroundTruthPoints("# header\n1 2 3\n\n-4e-1 5 6\n", "p.p3d");
   ASSERT_TRUE(p.ok()) << p.status().ToString();
   ASSERT_EQ(p->cols(), 2);
   EXPECT_EQ(p->col(1), Vec3(-0.4, 5, 6));
 
-  p = ParseGroundTruthPoints("1 2 3\n1 2\n", "p.p3d");
+  p = io::ParseGroundTruthPoints("1 2 3\n1 2\n", "p.p3d");
   ASSERT_FALSE(p.ok());
   EXPECT_EQ(p.status().message(), "p.p3d:2: expected a point 'X Y Z' (3 numbers), found 2 fields");
-  p = ParseGroundTruthPoints("1 2 3\n1 2 3\n1 nan 3\n", "p.p3d");
+  p = io::ParseGroundTruthPoints("1 2 3\n1 2 3\n1 nan 3\n", "p.p3d");
   ASSERT_FALSE(p.ok());
   EXPECT_THAT(p.status().message(), ::testing::StartsWith("p.p3d:3: non-finite"));
-  p = ParseGroundTruthPoints("1 2 x\n", "p.p3d");
+  p = io::ParseGroundTruthPoints("1 2 x\n", "p.p3d");
   ASSERT_FALSE(p.ok());
   EXPECT_THAT(p.status().message(), ::testing::StartsWith("p.p3d:1: not a number"));
-  p = ParseGroundTruthPoints("# nothing\n", "p.p3d");
+  p = io::ParseGroundTruthPoints("# nothing\n", "p.p3d");
   ASSERT_FALSE(p.ok());
   EXPECT_EQ(p.status().message(), "p.p3d: no points");
-  p = ReadGroundTruthPoints("/nonexistent/p3d");
+  p = io::ReadGroundTruthPoints("/nonexistent/p3d");
   ASSERT_FALSE(p.ok());
   EXPECT_EQ(p.status().code(), Status::Code::kIoError);
 }
@@ -498,7 +499,7 @@ TEST_P(RealGroundTruth, DefaultPipelineIsCloseToTheTruthAfterProjectiveAlignment
   Points3 truth_points;
   if (set.points) {
     const std::string path = testing::SharedDataPath(set.points);
-    Result<Points3> by_label = ReadGroundTruthPoints(path);
+    Result<Points3> by_label = io::ReadGroundTruthPoints(path);
     ASSERT_TRUE(by_label.ok()) << by_label.status().ToString();
     Result<Points3> p =
         GroundTruthPointsForTracks(*by_label, *tracks, validation.input_tracks, path);

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "psfm/pipeline/reconstruct.h"
-#include "psfm/pipeline/report.h"
+#include "psfm/presentation/report.h"
 #include "psfm/synthetic/scenes.h"
 #include "support/test_support.h"
 

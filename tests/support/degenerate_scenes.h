@@ -1,5 +1,5 @@
 // Small scenes whose geometry is degenerate for projective reconstruction, for
-// the tests of eval/degeneracies.h and of what Reconstruct does with them: 8
+// the tests of screening/degeneracies.h and of what Reconstruct does with them: 8
 // frames, 60 points in the unit cube (or on the plane z = 0), 0.5 px of noise,
 // every point seen in every frame.
 #pragma once

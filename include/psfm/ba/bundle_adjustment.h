@@ -30,9 +30,10 @@
 
 #include "psfm/core/iteration.h"
 #include "psfm/core/lens.h"
+#include "psfm/core/robust_loss.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
-#include "psfm/eval/reprojection.h"
+#include "psfm/core/error_stats.h"
 
 namespace psfm {
 
@@ -105,38 +106,6 @@ enum class OrthoChart { kSmooth, kPaper, kAffine };
 // "smooth", "paper", "affine".
 const char* ToString(OrthoChart chart);
 bool ParseOrthoChart(const std::string& name, OrthoChart* chart);
-
-// ρ applied to each observation's squared residual norm s = ‖r‖² (px²), with
-// scale a in pixels (Ceres' definitions):
-//   kNone    ρ(s) = s
-//   kHuber   ρ(s) = s for ‖r‖ <= a, 2 a ‖r‖ − a² beyond
-//   kCauchy  ρ(s) = a² log(1 + s / a²)
-enum class RobustLoss { kNone, kHuber, kCauchy };
-// "none", "huber", "cauchy".
-const char* ToString(RobustLoss loss);
-bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
-// ρ(s) of `loss` with scale a (px), s = ‖r‖² in px².
-double RobustLossRho(RobustLoss loss, double a, double s);
-
-// Which lens parameters bundle adjustment estimates when it is given lenses
-// (RunBundleAdjustment's `lenses`, core/lens.h):
-//   kNone      none: the lenses are held as given;
-//   kShared    one (k1, k2) for every frame, started from the first adjusted
-//              frame's (one lens, one zoom);
-//   kPerFrame  one (k1, k2) per frame;
-//   kPerCamera one (k1, k2) per input camera (FrameInfo::camera_id, COLMAP's
-//              camera_id; CameraGroups in core/tracks.h), started from its
-//              first adjusted frame's: frames of one lens share it.
-// The distortion acts after the projection, on the image, so it does not
-// touch the 15-dimensional projective gauge: every gauge carries over with
-// the lens blocks beside the cameras (docs/distortion.md).
-enum class DistortionModel { kNone, kShared, kPerFrame, kPerCamera };
-// "none", "shared", "per-frame", "per-camera".
-const char* ToString(DistortionModel model);
-bool ParseDistortionModel(const std::string& name, DistortionModel* model);
-// Per frame, the frame whose (k1, k2) it uses under `model`: 0 for kShared,
-// the first frame of its input camera for kPerCamera, itself otherwise.
-std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model);
 
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;

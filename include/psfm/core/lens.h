@@ -11,9 +11,14 @@
 // geometry/radial_distortion.h.
 #pragma once
 
+#include <string>
+#include <vector>
+
 #include "psfm/core/types.h"
 
 namespace psfm {
+
+class Tracks;  // core/tracks.h, which includes this file for FrameInfo::lens
 
 struct RadialDistortion {
   Vec2 centre = Vec2::Zero();  // pixels
@@ -22,5 +27,25 @@ struct RadialDistortion {
 
   bool IsIdentity() const { return k1 == 0.0 && k2 == 0.0; }
 };
+
+// Which lens parameters a solver estimates when it is given lenses
+// (bundle adjustment, the metric upgrade, the turntable):
+//   kNone      none: the lenses are held as given;
+//   kShared    one (k1, k2) for every frame, started from the first adjusted
+//              frame's (one lens, one zoom);
+//   kPerFrame  one (k1, k2) per frame;
+//   kPerCamera one (k1, k2) per input camera (FrameInfo::camera_id, COLMAP's
+//              camera_id; CameraGroups in core/tracks.h), started from its
+//              first adjusted frame's: frames of one lens share it.
+// The distortion acts after the projection, on the image, so it does not
+// touch the 15-dimensional projective gauge: every gauge carries over with
+// the lens blocks beside the cameras (docs/distortion.md).
+enum class DistortionModel { kNone, kShared, kPerFrame, kPerCamera };
+// "none", "shared", "per-frame", "per-camera".
+const char* ToString(DistortionModel model);
+bool ParseDistortionModel(const std::string& name, DistortionModel* model);
+// Per frame, the frame whose (k1, k2) it uses under `model`: 0 for kShared,
+// the first frame of its input camera for kPerCamera, itself otherwise.
+std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model);
 
 }  // namespace psfm

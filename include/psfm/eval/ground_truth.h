@@ -107,15 +107,8 @@ bool TruthFrameIsMirrored(const Cameras& truth_cameras, const Points3& truth_poi
 // true cameras, for a truth that comes without points.
 bool TruthFrameIsMirrored(const Cameras& truth_cameras, const Tracks& tracks);
 
-// The POINTS file of `--ground-truth-points` (the Oxford p3d files): one
-// "X Y Z" content line per track of the input, in its order; '#' lines and
-// blank lines are skipped. InvalidInput naming file:line on a malformed line or
-// a non-finite value, or on an empty file; IoError when it cannot be read.
-Result<Points3> ParseGroundTruthPoints(std::string_view text, const std::string& source);
-Result<Points3> ReadGroundTruthPoints(const std::string& path);
-
 // The true points in the order of `tracks`: column t is point number
-// tracks.track_label(t) of the file (label = the track's position in the input
+// tracks.track_label(t) of the file (io/points_format.h reads it) (label = the track's position in the input
 // for the matrix, Oxford and Blender formats). `input_tracks` is the number of
 // tracks the input had before validation (ValidationSummary::input_tracks);
 // the file must have exactly that many points (InvalidInput naming `source`

@@ -4,30 +4,15 @@
 // point or camera) has infinite error and is counted, never skipped.
 #pragma once
 
-#include <cstdint>
-#include <limits>
 #include <vector>
 
+#include "psfm/core/error_stats.h"
 #include "psfm/core/lens.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
-
-struct ErrorStats {
-  std::int64_t count = 0;    // observations measured
-  std::int64_t invalid = 0;  // of them, with a projection that is not finite
-  // All infinite when invalid > 0; all NaN when count == 0.
-  double mean_px = std::numeric_limits<double>::quiet_NaN();
-  double max_px = std::numeric_limits<double>::quiet_NaN();
-  double rms_px = std::numeric_limits<double>::quiet_NaN();  // sqrt(Σ e² / p)
-  // sqrt(Σ ||r||² / (2 p)), the per-coordinate RMS reported by Hong et al. 2016.
-  double normalized_cost_px = std::numeric_limits<double>::quiet_NaN();
-  double sum_squared_px2 = std::numeric_limits<double>::quiet_NaN();  // Σ ||r||²
-
-  bool valid() const { return count > 0 && invalid == 0; }
-};
 
 // Project(M, P) - observed; NaN when the projection is not finite.
 Vec2 ReprojectionResidual(const Observation& observation, const Mat34& M, const Vec4& P);
@@ -44,14 +29,6 @@ std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& came
 std::vector<double> ReprojectionErrors(const Tracks& tracks, const Cameras& cameras,
                                        const Points4& points,
                                        const std::vector<RadialDistortion>& lenses);
-
-// The noise per image coordinate, robustly: the median of the finite errors
-// (as ReprojectionErrors gives them) / sqrt(2 ln 2), the median of the norm of
-// a 2D gaussian of σ per coordinate. 0 when no error is finite.
-double RobustNoiseSigma(const std::vector<double>& errors);
-
-// Statistics of errors as ReprojectionErrors gives them (non-finite = invalid).
-ErrorStats ComputeStats(const std::vector<double>& errors);
 
 ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points);
 ErrorStats ReprojectionStats(const Tracks& tracks, const Cameras& cameras, const Points4& points,

@@ -26,8 +26,10 @@
 #include <string>
 #include <vector>
 
-#include "psfm/ba/bundle_adjustment.h"
+#include "psfm/core/error_stats.h"
 #include "psfm/core/iteration.h"
+#include "psfm/core/lens.h"
+#include "psfm/core/robust_loss.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 

@@ -11,8 +11,8 @@
 #include "psfm/core/iteration.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
-#include "psfm/eval/degeneracies.h"
-#include "psfm/eval/outliers.h"
+#include "psfm/screening/degeneracies.h"
+#include "psfm/screening/outliers.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/factorization/projective_factorization.h"
@@ -85,7 +85,7 @@ struct ReconstructionOptions {
   // and callback are overridden by the ones here.
   MotionModel motion = MotionModel::kGeneral;
   TurntableOptions turntable;
-  // Gross outliers (eval/outliers.h): with outliers.remove, bundle adjustment
+  // Gross outliers (screening/outliers.h): with outliers.remove, bundle adjustment
   // runs with a robust loss (bundle_adjustment.loss, or Cauchy when that is
   // none), then observations whose error exceeds the threshold are removed and
   // an "inlier_refinement" stage (bundle adjustment with bundle_adjustment.loss)
@@ -105,7 +105,7 @@ struct ReconstructionOptions {
   // once, and errors are in those undistorted pixels.
   std::string distortion = "auto";
   // Before any stage: degenerate input (planar scene, pure rotation, forward
-  // motion, repeated frames; eval/degeneracies.h) is named in warnings.
+  // motion, repeated frames; screening/degeneracies.h) is named in warnings.
   bool detect_degeneracies = true;
   DegeneracyOptions degeneracies;
   // Called with every iteration record of every stage.

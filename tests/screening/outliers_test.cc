@@ -1,4 +1,4 @@
-#include "psfm/eval/outliers.h"
+#include "psfm/screening/outliers.h"
 
 #include <cmath>
 #include <limits>

@@ -1,4 +1,4 @@
-#include "psfm/eval/degeneracies.h"
+#include "psfm/screening/degeneracies.h"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "psfm/io/svg_plot.h"
+#include "psfm/presentation/svg_plot.h"
 
 #include <algorithm>
 #include <cmath>

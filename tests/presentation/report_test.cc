@@ -1,4 +1,4 @@
-#include "psfm/pipeline/report.h"
+#include "psfm/presentation/report.h"
 
 #include "support/test_support.h"
 

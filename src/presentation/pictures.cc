@@ -1,4 +1,4 @@
-#include "psfm/pipeline/pictures.h"
+#include "psfm/presentation/pictures.h"
 
 #include <algorithm>
 #include <filesystem>
@@ -7,7 +7,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/radial_distortion.h"
-#include "psfm/io/svg_plot.h"
+#include "psfm/presentation/svg_plot.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm {

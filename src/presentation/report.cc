@@ -1,4 +1,4 @@
-#include "psfm/pipeline/report.h"
+#include "psfm/presentation/report.h"
 
 #include <cmath>
 #include <map>

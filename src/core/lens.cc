@@ -1,0 +1,47 @@
+#include "psfm/core/lens.h"
+
+#include <numeric>
+
+#include "psfm/core/tracks.h"
+
+namespace psfm {
+
+const char* ToString(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::kNone: return "none";
+    case DistortionModel::kShared: return "shared";
+    case DistortionModel::kPerFrame: return "per-frame";
+    case DistortionModel::kPerCamera: return "per-camera";
+  }
+  return "unknown";
+}
+
+bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
+  for (DistortionModel m : {DistortionModel::kNone, DistortionModel::kShared,
+                            DistortionModel::kPerFrame, DistortionModel::kPerCamera}) {
+    if (name == ToString(m)) {
+      *model = m;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model) {
+  const int F = tracks.num_frames();
+  std::vector<int> owner(static_cast<std::size_t>(F), 0);
+  if (model == DistortionModel::kShared) return owner;
+  std::iota(owner.begin(), owner.end(), 0);
+  if (model != DistortionModel::kPerCamera) return owner;
+  int groups = 0;
+  const std::vector<int> group = CameraGroups(tracks, &groups);
+  std::vector<int> first(static_cast<std::size_t>(groups), -1);
+  for (int f = 0; f < F; ++f) {
+    int& g = first[static_cast<std::size_t>(group[f])];
+    if (g < 0) g = f;
+    owner[f] = g;
+  }
+  return owner;
+}
+
+}  // namespace psfm
