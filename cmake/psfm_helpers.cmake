@@ -47,19 +47,30 @@ function(psfm_add_module name)
     COMMENT "Checking the includes of module ${name}" VERBATIM)
   add_custom_target(${target}_layers DEPENDS ${stamp})
 
-  add_library(${target} ${sources})
+  # A module of headers only (kernels/) is an INTERFACE library.
+  set(scope PUBLIC)
+  if(sources)
+    add_library(${target} ${sources})
+  else()
+    add_library(${target} INTERFACE)
+    set(scope INTERFACE)
+  endif()
   add_library(psfm::${name} ALIAS ${target})
   add_dependencies(${target} ${target}_layers)
-  target_include_directories(${target} PUBLIC
+  target_include_directories(${target} ${scope}
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_compile_features(${target} PUBLIC cxx_std_17)
+  target_compile_features(${target} ${scope} cxx_std_17)
   foreach(dep ${arg_DEPENDS})
-    target_link_libraries(${target} PUBLIC psfm_${dep})
+    target_link_libraries(${target} ${scope} psfm_${dep})
   endforeach()
-  target_link_libraries(${target} PUBLIC ${arg_PUBLIC_LIBS} PRIVATE ${arg_PRIVATE_LIBS})
-  set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME ${name}
-                                             VERSION ${PROJECT_VERSION} SOVERSION 0)
-  psfm_target_warnings(${target})
+  target_link_libraries(${target} ${scope} ${arg_PUBLIC_LIBS})
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${name})
+  if(sources)
+    target_link_libraries(${target} PRIVATE ${arg_PRIVATE_LIBS})
+    set_target_properties(${target} PROPERTIES POSITION_INDEPENDENT_CODE ON
+                                               VERSION ${PROJECT_VERSION} SOVERSION 0)
+    psfm_target_warnings(${target})
+  endif()
   set_property(GLOBAL APPEND PROPERTY PSFM_MODULES ${name})
 endfunction()

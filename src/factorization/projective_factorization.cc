@@ -11,6 +11,7 @@
 #include "psfm/eval/reprojection.h"
 #include "psfm/factorization/epipolar_depths.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/kernels/convergent_depth_step.h"
 #include "psfm/linalg/low_rank.h"
 
 namespace psfm {
@@ -275,27 +276,22 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
         summary.rank_step_costs.push_back(rank_step_cost(I, svd));
         M = svd.Left();
       }
-      // (b) per point, the largest generalized eigenpair. With w_i = z_ij |p_ij|
-      // it is the ordinary eigenproblem of Aᵀ A, A = [U_iᵀ p̂_ij]_i (4 x m), whose
-      // top eigenvector is Aᵀ v / √λ for the top eigenpair (λ, v) of the 4x4 A Aᵀ.
+      // (b) per point, the largest generalized eigenpair (kernels/convergent_depth_step.h).
       const VecX inv_sqrt_s = svd.singular_values.cwiseSqrt().cwiseInverse();
       MatX& z = state.depths();
       double total = 0.0;
       Eigen::Matrix<double, 4, Eigen::Dynamic> A(4, m);
+      VecX norms(m);
       for (int j = 0; j < n; ++j) {
         for (int i = 0; i < m; ++i) {
-          A.col(i) = svd.U.block<3, 4>(3 * i, 0).transpose() * (state.point(i, j) / state.norm(i, j));
+          norms(i) = state.norm(i, j);
+          A.col(i) = svd.U.block<3, 4>(3 * i, 0).transpose() * (state.point(i, j) / norms(i));
         }
-        Eigen::SelfAdjointEigenSolver<Mat4> eig(A * A.transpose());
-        const double lambda = std::max(0.0, eig.eigenvalues()(3));
-        const Vec4 v = eig.eigenvectors().col(3);
-        if (lambda > 0) {
-          VecX w = A.transpose() * v / std::sqrt(lambda);
-          const double sign = w.sum() < 0 ? -1.0 : 1.0;  // depths positive in the main
-          w *= sign;
-          for (int i = 0; i < m; ++i) z(i, j) = w(i) / state.norm(i, j);
+        const ConvergentDepthStep<double> step = SolveConvergentDepthStep(A, norms);
+        if (step.eigenvalue > 0) {
+          z.col(j) = step.depths;
           // P_j = M† d_j = S^{-1/2} Uᵀ d_j = S^{-1/2} A w = S^{-1/2} √λ v (signed like w).
-          P.col(j) = sign * std::sqrt(lambda) * inv_sqrt_s.cwiseProduct(v);
+          P.col(j) = std::sqrt(step.eigenvalue) * inv_sqrt_s.cwiseProduct(step.direction);
         }
         // E_j = |d_j - U Uᵀ d_j|² explicitly (1 - λ cancels like the rank step's E).
         const Vec4 projection = A * z.col(j).cwiseProduct(state.norms_col(j));
