@@ -107,7 +107,7 @@ std::string ArgParser::Usage() const {
     else left += "\n" + std::string(26, ' ');
     out << left << o.help << "\n";
   }
-  out << "  -h, --help                this text\n";
+  out << "  -h, --help              this text\n";
   return out.str();
 }
 

@@ -94,3 +94,10 @@ foreach(case refused accepted)
 endforeach()
 set_tests_properties(module_layers_refused PROPERTIES
   PASS_REGULAR_EXPRESSION "upward_include.inc: #include \"psfm/pipeline/reconstruct.h\"")
+
+# README's command-line synopsis and `psfm <command> --help` name the same flags.
+if(Python3_Interpreter_FOUND AND TARGET psfm_app)
+  add_test(NAME readme_synopsis
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/apps/readme_synopsis.py
+            $<TARGET_FILE:psfm_app> ${PROJECT_SOURCE_DIR}/README.md)
+endif()
