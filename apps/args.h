@@ -3,8 +3,11 @@
 #pragma once
 
 #include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
+
+#include "psfm/core/enum_names.h"
 
 namespace psfm::cli {
 
@@ -41,5 +44,16 @@ class ArgParser {
   std::string synopsis_;
   std::vector<Option> options_;
 };
+
+// An option enum's value, by the enum's table (core/enum_names.h); otherwise
+// "psfm COMMAND: --FLAG must be a, b or c, not 'VALUE'" on err and false.
+template <typename E>
+bool ParseEnumOption(const std::string& command, const std::string& flag, const std::string& value,
+                     E* out, std::ostream& err) {
+  if (ParseEnumName(value, out)) return true;
+  err << "psfm " << command << ": --" << flag << " must be " << JoinAlternatives(EnumNames<E>())
+      << ", not '" << value << "'\n";
+  return false;
+}
 
 }  // namespace psfm::cli

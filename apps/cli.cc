@@ -385,41 +385,18 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     return kExitUsage;
   }
   options.seed = static_cast<std::uint64_t>(seed);
-  if (!ParseGauge(gauge, &options.bundle_adjustment.gauge)) {
-    err << "psfm reconstruct: --gauge must be ortho, free, normalized or parfree, not '" << gauge << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseOrthoChart(ortho_chart, &options.bundle_adjustment.ortho_chart)) {
-    err << "psfm reconstruct: --ortho-chart must be affine, smooth or paper, not '" << ortho_chart << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseRobustLoss(loss, &options.bundle_adjustment.loss)) {
-    err << "psfm reconstruct: --loss must be none, huber or cauchy, not '" << loss << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseBundleLinearSolver(linear_solver, &options.bundle_adjustment.linear_solver)) {
-    err << "psfm reconstruct: --linear-solver must be auto, dense_schur, sparse_schur or "
-           "iterative_schur, not '" << linear_solver << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseIterativePreconditioner(preconditioner,
-                                    &options.bundle_adjustment.iterative_preconditioner)) {
-    err << "psfm reconstruct: --preconditioner must be gauge_coarse, jacobi or schur_jacobi, not '"
-        << preconditioner << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseRobustLoss(metric_loss, &options.metric_upgrade.loss)) {
-    err << "psfm reconstruct: --metric-loss must be none, huber or cauchy, not '" << metric_loss
-        << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseMotionModel(motion, &options.motion)) {
-    err << "psfm reconstruct: --motion must be general or turntable, not '" << motion << "'\n";
-    return kExitUsage;
-  }
-  if (!ParseFocalLengthModel(focal_length, &options.metric_upgrade.focal_length)) {
-    err << "psfm reconstruct: --focal-length must be auto, shared, per-frame or per-camera, not '"
-        << focal_length << "'\n";
+  // The enum options, each by its table (core/enum_names.h), in this order.
+  auto enum_option = [&](const char* flag, const std::string& value, auto* out) {
+    return ParseEnumOption("reconstruct", flag, value, out, err);
+  };
+  if (!enum_option("gauge", gauge, &options.bundle_adjustment.gauge) ||
+      !enum_option("ortho-chart", ortho_chart, &options.bundle_adjustment.ortho_chart) ||
+      !enum_option("loss", loss, &options.bundle_adjustment.loss) ||
+      !enum_option("linear-solver", linear_solver, &options.bundle_adjustment.linear_solver) ||
+      !enum_option("preconditioner", preconditioner, &options.bundle_adjustment.iterative_preconditioner) ||
+      !enum_option("metric-loss", metric_loss, &options.metric_upgrade.loss) ||
+      !enum_option("motion", motion, &options.motion) ||
+      !enum_option("focal-length", focal_length, &options.metric_upgrade.focal_length)) {
     return kExitUsage;
   }
   std::array<int, 2> size = {0, 0};

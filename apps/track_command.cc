@@ -92,12 +92,12 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
     err << "psfm track: --format must be psfm, matrix or blender, not '" << format << "'\n";
     return kExitUsage;
   }
-  if (!tracking::ParseMotionGuide(guide, &options.guide)) {
-    err << "psfm track: --guide must be sift or none, not '" << guide << "'\n";
-    return kExitUsage;
-  }
-  if (!tracking::ParseRefinement(refine, &options.refine)) {
-    err << "psfm track: --refine must be affine or none, not '" << refine << "'\n";
+  // The enum options, each by its table (core/enum_names.h), in this order.
+  auto enum_option = [&](const char* flag, const std::string& value, auto* out) {
+    return ParseEnumOption("track", flag, value, out, err);
+  };
+  if (!enum_option("guide", guide, &options.guide) ||
+      !enum_option("refine", refine, &options.refine)) {
     return kExitUsage;
   }
   auto parse_filter = [&](const std::string& text, const char* flag, int min_value, int* value) {

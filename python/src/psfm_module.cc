@@ -82,6 +82,15 @@ TrackSet Validated(const RawTracks& raw, bool drop_invalid, int min_track_length
   return set;
 }
 
+// An enum argument by its table (core/enum_names.h), ValueError naming the choices.
+template <typename Enum>
+void ParseEnumArgument(const char* name, const std::string& value, Enum* out) {
+  if (!ParseEnumName(value, out)) {
+    throw py::value_error(std::string(name) + " must be one of " +
+                          JoinAlternatives(EnumNames<Enum>(), ", ") + ", not '" + value + "'");
+  }
+}
+
 TrackSet ReadTracks(const std::string& path, const std::string& format, bool drop_invalid,
                     int min_track_length, const std::string& matches,
                     const std::string& track_conflicts) {
@@ -90,12 +99,8 @@ TrackSet ReadTracks(const std::string& path, const std::string& format, bool dro
     throw py::value_error("unknown format '" + format + "' (formats: " + io::TrackFormatNames() + ")");
   }
   io::TrackReadOptions options;
-  if (!io::ParseColmapMatches(matches, &options.colmap_database.matches)) {
-    throw py::value_error("matches must be 'verified' or 'raw', not '" + matches + "'");
-  }
-  if (!io::ParseColmapConflicts(track_conflicts, &options.colmap_database.conflicts)) {
-    throw py::value_error("track_conflicts must be 'split' or 'drop', not '" + track_conflicts + "'");
-  }
+  ParseEnumArgument("matches", matches, &options.colmap_database.matches);
+  ParseEnumArgument("track_conflicts", track_conflicts, &options.colmap_database.conflicts);
   RawTracks raw;
   {
     py::gil_scoped_release release;
@@ -249,14 +254,14 @@ RunResult Run(const TrackSet& set, ReconstructionOptions options, const py::obje
 template <typename Enum>
 void EnumProperty(py::class_<ReconstructionOptions>& cls, const char* name,
                   Enum (*get)(const ReconstructionOptions&), void (*set)(ReconstructionOptions&, Enum),
-                  bool (*parse)(const std::string&, Enum*), const char* choices, const char* doc) {
+                  const char* doc) {
+  // The names and the error's list come from the enum's table (core/enum_names.h),
+  // the one the command line parses with.
   cls.def_property(
-      name, [get](const ReconstructionOptions& o) { return std::string(ToString(get(o))); },
-      [set, parse, name, choices](ReconstructionOptions& o, const std::string& value) {
+      name, [get](const ReconstructionOptions& o) { return std::string(EnumToName(get(o))); },
+      [set, name](ReconstructionOptions& o, const std::string& value) {
         Enum e;
-        if (!parse(value, &e)) {
-          throw py::value_error(std::string(name) + " must be one of " + choices + ", not '" + value + "'");
-        }
+        ParseEnumArgument(name, value, &e);
         set(o, e);
       },
       doc);
@@ -437,47 +442,45 @@ PYBIND11_MODULE(_psfm, m) {
       .def("__repr__", &OptionsRepr);
   EnumProperty<Gauge>(
       options, "gauge", [](const ReconstructionOptions& o) { return o.bundle_adjustment.gauge; },
-      [](ReconstructionOptions& o, Gauge g) { o.bundle_adjustment.gauge = g; }, &ParseGauge,
-      "ortho, free, normalized, parfree", "bundle adjustment gauge");
+      [](ReconstructionOptions& o, Gauge g) { o.bundle_adjustment.gauge = g; },
+      "bundle adjustment gauge");
   EnumProperty<OrthoChart>(
       options, "ortho_chart",
       [](const ReconstructionOptions& o) { return o.bundle_adjustment.ortho_chart; },
-      [](ReconstructionOptions& o, OrthoChart c) { o.bundle_adjustment.ortho_chart = c; }, &ParseOrthoChart,
-      "affine, smooth, paper", "charts of the ortho gauge");
+      [](ReconstructionOptions& o, OrthoChart c) { o.bundle_adjustment.ortho_chart = c; },
+      "charts of the ortho gauge");
   EnumProperty<RobustLoss>(
       options, "loss", [](const ReconstructionOptions& o) { return o.bundle_adjustment.loss; },
-      [](ReconstructionOptions& o, RobustLoss l) { o.bundle_adjustment.loss = l; }, &ParseRobustLoss,
-      "none, huber, cauchy", "bundle adjustment robust loss");
+      [](ReconstructionOptions& o, RobustLoss l) { o.bundle_adjustment.loss = l; },
+      "bundle adjustment robust loss");
   EnumProperty<BundleLinearSolver>(
       options, "linear_solver",
       [](const ReconstructionOptions& o) { return o.bundle_adjustment.linear_solver; },
       [](ReconstructionOptions& o, BundleLinearSolver s) { o.bundle_adjustment.linear_solver = s; },
-      &ParseBundleLinearSolver, "auto, dense_schur, sparse_schur, iterative_schur",
       "bundle adjustment linear solver");
   EnumProperty<IterativePreconditioner>(
       options, "preconditioner",
       [](const ReconstructionOptions& o) { return o.bundle_adjustment.iterative_preconditioner; },
       [](ReconstructionOptions& o, IterativePreconditioner p) {
         o.bundle_adjustment.iterative_preconditioner = p;
-      },
-      &ParseIterativePreconditioner, "gauge_coarse, jacobi, schur_jacobi", "iterative_schur's preconditioner");
+      }, "iterative_schur's preconditioner");
   EnumProperty<FocalLengthModel>(
       options, "focal_length",
       [](const ReconstructionOptions& o) { return o.metric_upgrade.focal_length; },
       [](ReconstructionOptions& o, FocalLengthModel f) { o.metric_upgrade.focal_length = f; },
-      &ParseFocalLengthModel, "auto, shared, per-frame", "focal length model of the metric upgrade");
+      "focal length model of the metric upgrade");
   EnumProperty<RobustLoss>(
       options, "metric_loss", [](const ReconstructionOptions& o) { return o.metric_upgrade.loss; },
-      [](ReconstructionOptions& o, RobustLoss l) { o.metric_upgrade.loss = l; }, &ParseRobustLoss,
-      "none, huber, cauchy", "robust loss of the metric bundle adjustment");
+      [](ReconstructionOptions& o, RobustLoss l) { o.metric_upgrade.loss = l; },
+      "robust loss of the metric bundle adjustment");
   EnumProperty<MotionModel>(
       options, "motion", [](const ReconstructionOptions& o) { return o.motion; },
-      [](ReconstructionOptions& o, MotionModel m) { o.motion = m; }, &ParseMotionModel,
-      "general, turntable", "how the cameras move (turntable: one axis, fixed intrinsics)");
+      [](ReconstructionOptions& o, MotionModel m) { o.motion = m; },
+      "how the cameras move (turntable: one axis, fixed intrinsics)");
   EnumProperty<InitialDepths>(
       options, "initial_depths", [](const ReconstructionOptions& o) { return o.initial_depths; },
-      [](ReconstructionOptions& o, InitialDepths d) { o.initial_depths = d; }, &ParseInitialDepths,
-      "unit, epipolar", "starting depths of the factorization methods");
+      [](ReconstructionOptions& o, InitialDepths d) { o.initial_depths = d; },
+      "starting depths of the factorization methods");
 
   py::class_<RunResult>(m, "_RunResult")
       .def_readonly("summary", &RunResult::summary)

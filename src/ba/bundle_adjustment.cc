@@ -29,46 +29,13 @@
 
 namespace psfm {
 
-const char* ToString(Gauge gauge) {
-  switch (gauge) {
-    case Gauge::kOrtho: return "ortho";
-    case Gauge::kFree: return "free";
-    case Gauge::kNormalized: return "normalized";
-    case Gauge::kParfree: return "parfree";
-  }
-  return "unknown";
-}
+const char* ToString(Gauge gauge) { return EnumToName(gauge); }
 
-bool ParseGauge(const std::string& name, Gauge* gauge) {
-  for (Gauge g : {Gauge::kOrtho, Gauge::kFree, Gauge::kNormalized, Gauge::kParfree}) {
-    if (name == ToString(g)) {
-      *gauge = g;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseGauge(const std::string& name, Gauge* gauge) { return ParseEnumName(name, gauge); }
 
-const char* ToString(BundleLinearSolver solver) {
-  switch (solver) {
-    case BundleLinearSolver::kDenseSchur: return "dense_schur";
-    case BundleLinearSolver::kSparseSchur: return "sparse_schur";
-    case BundleLinearSolver::kIterativeSchur: return "iterative_schur";
-    case BundleLinearSolver::kAuto: return "auto";
-  }
-  return "unknown";
-}
+const char* ToString(BundleLinearSolver solver) { return EnumToName(solver); }
 
-bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver) {
-  for (BundleLinearSolver s : {BundleLinearSolver::kDenseSchur, BundleLinearSolver::kSparseSchur,
-                               BundleLinearSolver::kIterativeSchur, BundleLinearSolver::kAuto}) {
-    if (name == ToString(s)) {
-      *solver = s;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver) { return ParseEnumName(name, solver); }
 
 BundleLinearSolver DefaultBundleLinearSolver() { return BundleLinearSolver::kAuto; }
 
@@ -89,44 +56,13 @@ bool IsAvailable(BundleLinearSolver solver) {
          ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE);
 }
 
-const char* ToString(OrthoChart chart) {
-  switch (chart) {
-    case OrthoChart::kAffine: return "affine";
-    case OrthoChart::kSmooth: return "smooth";
-    case OrthoChart::kPaper: return "paper";
-  }
-  return "unknown";
-}
+const char* ToString(OrthoChart chart) { return EnumToName(chart); }
 
-bool ParseOrthoChart(const std::string& name, OrthoChart* chart) {
-  for (OrthoChart c : {OrthoChart::kAffine, OrthoChart::kSmooth, OrthoChart::kPaper}) {
-    if (name == ToString(c)) {
-      *chart = c;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseOrthoChart(const std::string& name, OrthoChart* chart) { return ParseEnumName(name, chart); }
 
-const char* ToString(IterativePreconditioner preconditioner) {
-  switch (preconditioner) {
-    case IterativePreconditioner::kJacobi: return "jacobi";
-    case IterativePreconditioner::kSchurJacobi: return "schur_jacobi";
-    case IterativePreconditioner::kGaugeCoarse: return "gauge_coarse";
-  }
-  return "unknown";
-}
+const char* ToString(IterativePreconditioner preconditioner) { return EnumToName(preconditioner); }
 
-bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner) {
-  for (IterativePreconditioner p : {IterativePreconditioner::kJacobi, IterativePreconditioner::kSchurJacobi,
-                                    IterativePreconditioner::kGaugeCoarse}) {
-    if (name == ToString(p)) {
-      *preconditioner = p;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner) { return ParseEnumName(name, preconditioner); }
 
 bool BundleAdjustmentOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {

@@ -6,26 +6,9 @@
 
 namespace psfm {
 
-const char* ToString(DistortionModel model) {
-  switch (model) {
-    case DistortionModel::kNone: return "none";
-    case DistortionModel::kShared: return "shared";
-    case DistortionModel::kPerFrame: return "per-frame";
-    case DistortionModel::kPerCamera: return "per-camera";
-  }
-  return "unknown";
-}
+const char* ToString(DistortionModel model) { return EnumToName(model); }
 
-bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
-  for (DistortionModel m : {DistortionModel::kNone, DistortionModel::kShared,
-                            DistortionModel::kPerFrame, DistortionModel::kPerCamera}) {
-    if (name == ToString(m)) {
-      *model = m;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseDistortionModel(const std::string& name, DistortionModel* model) { return ParseEnumName(name, model); }
 
 std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model) {
   const int F = tracks.num_frames();

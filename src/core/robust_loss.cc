@@ -4,14 +4,7 @@
 
 namespace psfm {
 
-const char* ToString(RobustLoss loss) {
-  switch (loss) {
-    case RobustLoss::kNone: return "none";
-    case RobustLoss::kHuber: return "huber";
-    case RobustLoss::kCauchy: return "cauchy";
-  }
-  return "unknown";
-}
+const char* ToString(RobustLoss loss) { return EnumToName(loss); }
 
 double RobustLossRho(RobustLoss loss, double a, double s) {
   switch (loss) {
@@ -22,14 +15,6 @@ double RobustLossRho(RobustLoss loss, double a, double s) {
   return s;
 }
 
-bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
-  for (RobustLoss l : {RobustLoss::kNone, RobustLoss::kHuber, RobustLoss::kCauchy}) {
-    if (name == ToString(l)) {
-      *loss = l;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseRobustLoss(const std::string& name, RobustLoss* loss) { return ParseEnumName(name, loss); }
 
 }  // namespace psfm

@@ -2,16 +2,7 @@
 
 namespace psfm {
 
-const char* ToString(Status::Code code) {
-  switch (code) {
-    case Status::Code::kOk: return "ok";
-    case Status::Code::kInvalidInput: return "invalid input";
-    case Status::Code::kIoError: return "i/o error";
-    case Status::Code::kUnsupported: return "unsupported";
-    case Status::Code::kFailed: return "failed";
-  }
-  return "unknown";
-}
+const char* ToString(Status::Code code) { return EnumToName(code); }
 
 std::string Status::ToString() const {
   if (ok()) return "ok";

@@ -124,13 +124,7 @@ void PointErrors(const Points3& truth, const AlignedPoint& aligned, GroundTruthE
 
 }  // namespace
 
-const char* ToString(GroundTruthAlignment alignment) {
-  switch (alignment) {
-    case GroundTruthAlignment::kProjective: return "projective";
-    case GroundTruthAlignment::kSimilarity: return "similarity";
-  }
-  return "unknown";
-}
+const char* ToString(GroundTruthAlignment alignment) { return EnumToName(alignment); }
 
 std::string GroundTruthEvaluation::BriefReport() const {
   std::string out = std::string("ground truth (") + ToString(alignment) + " alignment, " +

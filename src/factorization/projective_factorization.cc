@@ -16,24 +16,9 @@
 
 namespace psfm {
 
-const char* ToString(InitialDepths depths) {
-  switch (depths) {
-    case InitialDepths::kUnit: return "unit";
-    case InitialDepths::kEpipolar: return "epipolar";
-    case InitialDepths::kGiven: return "given";
-  }
-  return "unknown";
-}
+const char* ToString(InitialDepths depths) { return EnumToName(depths); }
 
-bool ParseInitialDepths(const std::string& name, InitialDepths* depths) {
-  for (InitialDepths d : {InitialDepths::kUnit, InitialDepths::kEpipolar, InitialDepths::kGiven}) {
-    if (name == ToString(d)) {
-      *depths = d;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseInitialDepths(const std::string& name, InitialDepths* depths) { return ParseEnumName(name, depths); }
 
 bool ProjectiveFactorizationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {

@@ -490,38 +490,16 @@ Result<RawTracks> ReadDatabase(Database& db, const std::string& source,
   return raw;
 }
 
-// The value among `values` whose ToString is `name`; false (*value untouched)
-// for none.
-template <typename Enum>
-bool ParseByName(std::string_view name, std::initializer_list<Enum> values, Enum* value) {
-  for (Enum v : values) {
-    if (name == ToString(v)) {
-      *value = v;
-      return true;
-    }
-  }
-  return false;
-}
 
 }  // namespace
 
-const char* ToString(ColmapDatabaseOptions::Matches matches) {
-  return matches == ColmapDatabaseOptions::Matches::kRaw ? "raw" : "verified";
-}
+const char* ToString(ColmapDatabaseOptions::Matches matches) { return EnumToName(matches); }
 
-bool ParseColmapMatches(std::string_view name, ColmapDatabaseOptions::Matches* matches) {
-  return ParseByName(name, {ColmapDatabaseOptions::Matches::kVerified,
-                            ColmapDatabaseOptions::Matches::kRaw}, matches);
-}
+bool ParseColmapMatches(std::string_view name, ColmapDatabaseOptions::Matches* matches) { return ParseEnumName(name, matches); }
 
-const char* ToString(ColmapDatabaseOptions::Conflicts conflicts) {
-  return conflicts == ColmapDatabaseOptions::Conflicts::kDrop ? "drop" : "split";
-}
+const char* ToString(ColmapDatabaseOptions::Conflicts conflicts) { return EnumToName(conflicts); }
 
-bool ParseColmapConflicts(std::string_view name, ColmapDatabaseOptions::Conflicts* conflicts) {
-  return ParseByName(name, {ColmapDatabaseOptions::Conflicts::kSplit,
-                            ColmapDatabaseOptions::Conflicts::kDrop}, conflicts);
-}
+bool ParseColmapConflicts(std::string_view name, ColmapDatabaseOptions::Conflicts* conflicts) { return ParseEnumName(name, conflicts); }
 
 bool LooksLikeSqlite(std::string_view head) {
   static constexpr char kMagic[] = "SQLite format 3";  // and its terminating '\0'

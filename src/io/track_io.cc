@@ -149,29 +149,9 @@ std::string ListOf(const std::vector<TrackFormat>& formats) {
 
 }  // namespace
 
-const char* ToString(TrackFormat format) {
-  switch (format) {
-    case TrackFormat::kAuto: return "auto";
-    case TrackFormat::kMatrix: return "matrix";
-    case TrackFormat::kOxford: return "oxford";
-    case TrackFormat::kBal: return "bal";
-    case TrackFormat::kBlender: return "blender";
-    case TrackFormat::kColmap: return "colmap";
-    case TrackFormat::kColmapDb: return "colmap-db";
-    case TrackFormat::kPsfm: return "psfm";
-  }
-  return "unknown";
-}
+const char* ToString(TrackFormat format) { return EnumToName(format); }
 
-bool ParseTrackFormat(std::string_view name, TrackFormat* format) {
-  for (TrackFormat f : kAllFormats) {
-    if (name == ToString(f)) {
-      *format = f;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseTrackFormat(std::string_view name, TrackFormat* format) { return ParseEnumName(name, format); }
 
 std::string TrackFormatNames() {
   std::string out;

@@ -24,26 +24,9 @@ namespace psfm {
 using metric_internal::FrameNominal;
 using metric_internal::PriorSigmas;
 
-const char* ToString(FocalLengthModel model) {
-  switch (model) {
-    case FocalLengthModel::kAuto: return "auto";
-    case FocalLengthModel::kShared: return "shared";
-    case FocalLengthModel::kPerFrame: return "per-frame";
-    case FocalLengthModel::kPerCamera: return "per-camera";
-  }
-  return "unknown";
-}
+const char* ToString(FocalLengthModel model) { return EnumToName(model); }
 
-bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) {
-  for (FocalLengthModel m : {FocalLengthModel::kAuto, FocalLengthModel::kShared,
-                            FocalLengthModel::kPerFrame, FocalLengthModel::kPerCamera}) {
-    if (name == ToString(m)) {
-      *model = m;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) { return ParseEnumName(name, model); }
 
 bool MetricUpgradeOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {

@@ -156,23 +156,9 @@ Mat4 PointConditioning(const Points4& points) {
 
 }  // namespace
 
-const char* ToString(MotionModel motion) {
-  switch (motion) {
-    case MotionModel::kGeneral: return "general";
-    case MotionModel::kTurntable: return "turntable";
-  }
-  return "unknown";
-}
+const char* ToString(MotionModel motion) { return EnumToName(motion); }
 
-bool ParseMotionModel(const std::string& name, MotionModel* motion) {
-  for (MotionModel m : {MotionModel::kGeneral, MotionModel::kTurntable}) {
-    if (name == ToString(m)) {
-      *motion = m;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseMotionModel(const std::string& name, MotionModel* motion) { return ParseEnumName(name, motion); }
 
 Mat34 TurntableModel::Camera(FrameIndex f) const {
   const double a = angles_rad[static_cast<std::size_t>(f)];

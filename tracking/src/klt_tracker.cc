@@ -94,41 +94,13 @@ bool Inside(const cv::Point2f& p, const cv::Size& size, int border) {
 
 }  // namespace
 
-const char* ToString(MotionGuide guide) {
-  switch (guide) {
-    case MotionGuide::kNone: return "none";
-    case MotionGuide::kSift: return "sift";
-  }
-  return "unknown";
-}
+const char* ToString(MotionGuide guide) { return EnumToName(guide); }
 
-bool ParseMotionGuide(const std::string& name, MotionGuide* guide) {
-  for (MotionGuide g : {MotionGuide::kNone, MotionGuide::kSift}) {
-    if (name == ToString(g)) {
-      *guide = g;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseMotionGuide(const std::string& name, MotionGuide* guide) { return ParseEnumName(name, guide); }
 
-const char* ToString(Refinement refinement) {
-  switch (refinement) {
-    case Refinement::kNone: return "none";
-    case Refinement::kAffine: return "affine";
-  }
-  return "unknown";
-}
+const char* ToString(Refinement refinement) { return EnumToName(refinement); }
 
-bool ParseRefinement(const std::string& name, Refinement* refinement) {
-  for (Refinement r : {Refinement::kNone, Refinement::kAffine}) {
-    if (name == ToString(r)) {
-      *refinement = r;
-      return true;
-    }
-  }
-  return false;
-}
+bool ParseRefinement(const std::string& name, Refinement* refinement) { return ParseEnumName(name, refinement); }
 
 bool TrackerOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {

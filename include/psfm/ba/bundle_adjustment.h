@@ -28,6 +28,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/iteration.h"
 #include "psfm/core/lens.h"
 #include "psfm/core/robust_loss.h"
@@ -42,6 +43,8 @@ enum class Gauge { kOrtho, kFree, kNormalized, kParfree };
 const char* ToString(Gauge gauge);
 // The inverse of ToString; false (and *gauge untouched) for any other name.
 bool ParseGauge(const std::string& name, Gauge* gauge);
+PSFM_ENUM_NAMES(Gauge, {Gauge::kOrtho, "ortho"}, {Gauge::kFree, "free"},
+                {Gauge::kNormalized, "normalized"}, {Gauge::kParfree, "parfree"});
 
 // How the reduced camera system is solved (points are always eliminated).
 enum class BundleLinearSolver {
@@ -53,6 +56,10 @@ enum class BundleLinearSolver {
 // "dense_schur", "sparse_schur", "iterative_schur", "auto".
 const char* ToString(BundleLinearSolver solver);
 bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver);
+PSFM_ENUM_NAMES(BundleLinearSolver, {BundleLinearSolver::kAuto, "auto"},
+                {BundleLinearSolver::kDenseSchur, "dense_schur"},
+                {BundleLinearSolver::kSparseSchur, "sparse_schur"},
+                {BundleLinearSolver::kIterativeSchur, "iterative_schur"});
 // kAuto.
 BundleLinearSolver DefaultBundleLinearSolver();
 bool IsAvailable(BundleLinearSolver solver);
@@ -84,6 +91,9 @@ enum class IterativePreconditioner {
 // "jacobi", "schur_jacobi", "gauge_coarse".
 const char* ToString(IterativePreconditioner preconditioner);
 bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner);
+PSFM_ENUM_NAMES(IterativePreconditioner, {IterativePreconditioner::kGaugeCoarse, "gauge_coarse"},
+                {IterativePreconditioner::kJacobi, "jacobi"},
+                {IterativePreconditioner::kSchurJacobi, "schur_jacobi"});
 
 // kOrtho's charts. All three fix the same gauge with the same parameter counts
 // and return in Bartoli's canonical frame.
@@ -106,6 +116,8 @@ enum class OrthoChart { kSmooth, kPaper, kAffine };
 // "smooth", "paper", "affine".
 const char* ToString(OrthoChart chart);
 bool ParseOrthoChart(const std::string& name, OrthoChart* chart);
+PSFM_ENUM_NAMES(OrthoChart, {OrthoChart::kAffine, "affine"}, {OrthoChart::kSmooth, "smooth"},
+                {OrthoChart::kPaper, "paper"});
 
 struct BundleAdjustmentOptions {
   Gauge gauge = Gauge::kOrtho;

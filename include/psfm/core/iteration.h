@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
@@ -43,6 +44,11 @@ enum class Termination {
   kFailed,         // no usable result; the summary's message says why
 };
 const char* ToString(Termination termination);
+PSFM_ENUM_NAMES(Termination, {Termination::kClosedForm, "closed_form"},
+                {Termination::kConverged, "converged"},
+                {Termination::kMaxIterations, "max_iterations"},
+                {Termination::kUserStopped, "user_stopped"}, {Termination::kSafeguard, "safeguard"},
+                {Termination::kFailed, "failed"});
 
 struct Warning {
   std::string code;  // stable identifier users can script against

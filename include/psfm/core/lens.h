@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
@@ -44,6 +45,9 @@ enum class DistortionModel { kNone, kShared, kPerFrame, kPerCamera };
 // "none", "shared", "per-frame", "per-camera".
 const char* ToString(DistortionModel model);
 bool ParseDistortionModel(const std::string& name, DistortionModel* model);
+PSFM_ENUM_NAMES(DistortionModel, {DistortionModel::kNone, "none"},
+                {DistortionModel::kShared, "shared"}, {DistortionModel::kPerFrame, "per-frame"},
+                {DistortionModel::kPerCamera, "per-camera"});
 // Per frame, the frame whose (k1, k2) it uses under `model`: 0 for kShared,
 // the first frame of its input camera for kPerCamera, itself otherwise.
 std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model);

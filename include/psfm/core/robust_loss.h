@@ -3,6 +3,8 @@
 // Ceres loss of each in ba/ceres_loss.h.
 #pragma once
 
+#include "psfm/core/enum_names.h"
+
 #include <string>
 
 namespace psfm {
@@ -16,6 +18,8 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 // "none", "huber", "cauchy".
 const char* ToString(RobustLoss loss);
 bool ParseRobustLoss(const std::string& name, RobustLoss* loss);
+PSFM_ENUM_NAMES(RobustLoss, {RobustLoss::kNone, "none"}, {RobustLoss::kHuber, "huber"},
+                {RobustLoss::kCauchy, "cauchy"});
 // ρ(s) of `loss` with scale a (px), s = ‖r‖² in px².
 double RobustLossRho(RobustLoss loss, double a, double s);
 

@@ -7,6 +7,7 @@
 #include <utility>
 #include <variant>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/check.h"
 
 namespace psfm {
@@ -42,6 +43,10 @@ class Status {
 };
 
 const char* ToString(Status::Code code);
+PSFM_ENUM_NAMES(Status::Code, {Status::Code::kOk, "ok"},
+                {Status::Code::kInvalidInput, "invalid input"},
+                {Status::Code::kIoError, "i/o error"}, {Status::Code::kUnsupported, "unsupported"},
+                {Status::Code::kFailed, "failed"});
 
 // "path:line: what" (line omitted when 0), the one shape of every input error.
 std::string LocatedMessage(const std::string& path, long long line, const std::string& what);

@@ -26,6 +26,7 @@
 #include <string_view>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
@@ -35,6 +36,8 @@ namespace psfm {
 enum class GroundTruthAlignment { kProjective, kSimilarity };
 // "projective", "similarity": the names report.json uses.
 const char* ToString(GroundTruthAlignment alignment);
+PSFM_ENUM_NAMES(GroundTruthAlignment, {GroundTruthAlignment::kProjective, "projective"},
+                {GroundTruthAlignment::kSimilarity, "similarity"});
 
 struct GroundTruthEvaluation {
   GroundTruthAlignment alignment = GroundTruthAlignment::kProjective;

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/iteration.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
@@ -29,6 +30,8 @@ enum class InitialDepths {
 };
 const char* ToString(InitialDepths depths);
 bool ParseInitialDepths(const std::string& name, InitialDepths* depths);
+PSFM_ENUM_NAMES(InitialDepths, {InitialDepths::kUnit, "unit"},
+                {InitialDepths::kEpipolar, "epipolar"}, {InitialDepths::kGiven, "given"});
 
 enum class RankSolver {
   kSubspaceIteration,  // warm-started, O(m n) per iteration once warm; exact to 1e-13

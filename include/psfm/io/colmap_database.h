@@ -28,6 +28,7 @@
 #include <string>
 #include <string_view>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/raw_tracks.h"
 #include "psfm/core/status.h"
 
@@ -64,3 +65,12 @@ Result<RawTracks> ParseColmapDatabase(std::string_view bytes, const std::string&
                                       const ColmapDatabaseOptions& options = {});
 
 }  // namespace psfm::io
+
+namespace psfm {
+PSFM_ENUM_NAMES(io::ColmapDatabaseOptions::Conflicts,
+                {io::ColmapDatabaseOptions::Conflicts::kSplit, "split"},
+                {io::ColmapDatabaseOptions::Conflicts::kDrop, "drop"});
+PSFM_ENUM_NAMES(io::ColmapDatabaseOptions::Matches,
+                {io::ColmapDatabaseOptions::Matches::kVerified, "verified"},
+                {io::ColmapDatabaseOptions::Matches::kRaw, "raw"});
+}  // namespace psfm

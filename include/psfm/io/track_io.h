@@ -5,6 +5,7 @@
 #include <string>
 #include <string_view>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/raw_tracks.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
@@ -47,3 +48,11 @@ Result<RawTracks> ReadRawTracks(const std::string& path, TrackFormat format = Tr
 Status WriteTracks(const std::string& path, const Tracks& tracks, TrackFormat format);
 
 }  // namespace psfm::io
+
+namespace psfm {
+PSFM_ENUM_NAMES(io::TrackFormat, {io::TrackFormat::kAuto, "auto"},
+                {io::TrackFormat::kMatrix, "matrix"}, {io::TrackFormat::kOxford, "oxford"},
+                {io::TrackFormat::kBal, "bal"}, {io::TrackFormat::kBlender, "blender"},
+                {io::TrackFormat::kColmap, "colmap"}, {io::TrackFormat::kColmapDb, "colmap-db"},
+                {io::TrackFormat::kPsfm, "psfm"});
+}  // namespace psfm

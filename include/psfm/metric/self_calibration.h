@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/error_stats.h"
 #include "psfm/core/iteration.h"
 #include "psfm/core/lens.h"
@@ -51,6 +52,9 @@ enum class FocalLengthModel { kAuto, kShared, kPerFrame, kPerCamera };
 // "auto", "shared", "per-frame", "per-camera".
 const char* ToString(FocalLengthModel model);
 bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model);
+PSFM_ENUM_NAMES(FocalLengthModel, {FocalLengthModel::kAuto, "auto"},
+                {FocalLengthModel::kShared, "shared"}, {FocalLengthModel::kPerFrame, "per-frame"},
+                {FocalLengthModel::kPerCamera, "per-camera"});
 
 struct MetricUpgradeOptions {
   FocalLengthModel focal_length = FocalLengthModel::kAuto;

@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/error_stats.h"
 #include "psfm/core/iteration.h"
 #include "psfm/core/lens.h"
@@ -49,6 +50,8 @@ enum class MotionModel { kGeneral, kTurntable };
 // "general", "turntable".
 const char* ToString(MotionModel motion);
 bool ParseMotionModel(const std::string& name, MotionModel* motion);
+PSFM_ENUM_NAMES(MotionModel, {MotionModel::kGeneral, "general"},
+                {MotionModel::kTurntable, "turntable"});
 
 // The model: cameras()[i] = A G(angles[i]) in pixels; points in its frame.
 struct TurntableModel {

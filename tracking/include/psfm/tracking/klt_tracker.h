@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "psfm/core/enum_names.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/tracking/image_sequence.h"
@@ -145,3 +146,10 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
                              TrackerSummary* summary);
 
 }  // namespace psfm::tracking
+
+namespace psfm {
+PSFM_ENUM_NAMES(tracking::Refinement, {tracking::Refinement::kAffine, "affine"},
+                {tracking::Refinement::kNone, "none"});
+PSFM_ENUM_NAMES(tracking::MotionGuide, {tracking::MotionGuide::kSift, "sift"},
+                {tracking::MotionGuide::kNone, "none"});
+}  // namespace psfm
