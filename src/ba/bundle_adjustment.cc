@@ -1,7 +1,6 @@
 #include "psfm/ba/bundle_adjustment.h"
 
 #include <algorithm>
-#include <chrono>
 #include <functional>
 #include <cmath>
 #include <limits>
@@ -21,6 +20,7 @@
 #include "psfm/ba/smooth_two_view_manifold.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
@@ -35,7 +35,9 @@ bool ParseGauge(const std::string& name, Gauge* gauge) { return ParseEnumName(na
 
 const char* ToString(BundleLinearSolver solver) { return EnumToName(solver); }
 
-bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver) { return ParseEnumName(name, solver); }
+bool ParseBundleLinearSolver(const std::string& name, BundleLinearSolver* solver) {
+  return ParseEnumName(name, solver);
+}
 
 BundleLinearSolver DefaultBundleLinearSolver() { return BundleLinearSolver::kAuto; }
 
@@ -58,11 +60,15 @@ bool IsAvailable(BundleLinearSolver solver) {
 
 const char* ToString(OrthoChart chart) { return EnumToName(chart); }
 
-bool ParseOrthoChart(const std::string& name, OrthoChart* chart) { return ParseEnumName(name, chart); }
+bool ParseOrthoChart(const std::string& name, OrthoChart* chart) {
+  return ParseEnumName(name, chart);
+}
 
 const char* ToString(IterativePreconditioner preconditioner) { return EnumToName(preconditioner); }
 
-bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner) { return ParseEnumName(name, preconditioner); }
+bool ParseIterativePreconditioner(const std::string& name, IterativePreconditioner* preconditioner) {
+  return ParseEnumName(name, preconditioner);
+}
 
 bool BundleAdjustmentOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -159,9 +165,6 @@ std::string BundleAdjustmentSummary::BriefReport() const {
 
 namespace {
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 using ba_internal::CameraBlocks;
 
@@ -265,7 +268,7 @@ class RecordingCallback final : public ceres::IterationCallback {
   // cameras in affine charts), called before it is read.
   RecordingCallback(const BundleAdjustmentOptions& options, const State& state,
                     std::function<void()> update_state,
-                    std::chrono::steady_clock::time_point start,
+                    SteadyTime start,
                     std::vector<IterationRecord>* history)
       : options_(options),
         state_(state),
@@ -284,7 +287,7 @@ class RecordingCallback final : public ceres::IterationCallback {
       update_state_();
       state_.Errors(&r);
     }
-    r.time_s = Seconds(start_);
+    r.time_s = SecondsSince(start_);
     history_->push_back(r);
     if (options_.callback && options_.callback(r) == CallbackReturn::kStop) {
       stopped_ = true;
@@ -299,7 +302,7 @@ class RecordingCallback final : public ceres::IterationCallback {
   const BundleAdjustmentOptions& options_;
   const State& state_;
   std::function<void()> update_state_;
-  std::chrono::steady_clock::time_point start_;
+  SteadyTime start_;
   std::vector<IterationRecord>* history_;
   bool stopped_ = false;
 };
@@ -490,13 +493,13 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   }
   const std::vector<RadialDistortion> no_lenses;
   const std::vector<RadialDistortion>& lenses_in = lenses != nullptr ? *lenses : no_lenses;
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   BundleAdjustmentSummary summary;
   summary.gauge = options.gauge;
   auto fail = [&](const std::string& message) {
     summary.termination = Termination::kFailed;
     summary.message = message;
-    summary.time_s = Seconds(start);
+    summary.time_s = SecondsSince(start);
     return summary;
   };
 
@@ -972,7 +975,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     r.iteration = 0;
     r.cost = initial_cost;
     state.Errors(&r);
-    r.time_s = Seconds(start);
+    r.time_s = SecondsSince(start);
     summary.history.push_back(r);
   }
   int parameters = 0;
@@ -1048,7 +1051,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
     // back on failure.
     const CameraBlocks start_m = state.m;
     const Points4 start_P = state.P;
-    const auto solve_start = std::chrono::steady_clock::now();
+    const auto solve_start = SteadyNow();
     if (own_loop) {
       ba_internal::SchurLmOptions lm;
       lm.max_iterations = options.max_iterations;
@@ -1063,13 +1066,13 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
         r.iteration = iteration;
         r.cost = cost;
         if (options.record_normalized_cost) state.Errors(&r);
-        r.time_s = Seconds(start);
+        r.time_s = SecondsSince(start);
         summary.history.push_back(r);
         return !(options.callback && options.callback(r) == CallbackReturn::kStop);
       };
       const ba_internal::SchurLmSummary lm_summary =
           ba_internal::SolveSchurLevenbergMarquardt(lm, &own_problem);
-      summary.solver_time_s = Seconds(solve_start);
+      summary.solver_time_s = SecondsSince(solve_start);
       summary.jacobian_time_s = lm_summary.jacobian_time_s;
       summary.residual_time_s = lm_summary.residual_time_s;
       summary.linear_solver_time_s = lm_summary.linear_solver_time_s;
@@ -1120,7 +1123,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
 
       ceres::Solver::Summary ceres_summary;
       ceres::Solve(solver_options, &problem, &ceres_summary);
-      summary.solver_time_s = Seconds(solve_start);
+      summary.solver_time_s = SecondsSince(solve_start);
       summary.ceres_message = ceres_summary.message;
       summary.ceres_report = ceres_summary.FullReport();
       summary.jacobian_time_s = ceres_summary.jacobian_evaluation_time_in_seconds;
@@ -1174,7 +1177,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
       IterationRecord r;
       r.iteration = last;
       r.cost = summary.final_cost;
-      r.time_s = Seconds(start);
+      r.time_s = SecondsSince(start);
       summary.history.push_back(r);
     }
   }
@@ -1184,7 +1187,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   write_back();
   summary.final_stats = ReprojectionStats(tracks, *cameras, *points, lenses_in);
   summary.final_normalized_cost_px = summary.final_stats.normalized_cost_px;
-  summary.time_s = Seconds(start);
+  summary.time_s = SecondsSince(start);
   return summary;
 }
 

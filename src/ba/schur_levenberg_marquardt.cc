@@ -1,7 +1,6 @@
 #include "schur_levenberg_marquardt.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <unordered_map>
@@ -13,6 +12,7 @@
 #include <Eigen/SparseCore>
 
 #include "psfm/core/check.h"
+#include "psfm/core/stopwatch.h"
 
 namespace psfm::ba_internal {
 namespace {
@@ -33,9 +33,6 @@ constexpr double kMaxDiagonal = 1e32;
 constexpr double kMinRelativeDecrease = 1e-3;
 constexpr double kMinTrustRegionRadius = 1e-32;
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // ρ(s) and ρ'(s) of the robust loss on s = ‖r‖² (Ceres' definitions).
 struct Loss {
@@ -901,16 +898,16 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
   LensBlocks& k = problem->lens_k != nullptr ? *problem->lens_k : no_lenses;
 
   double cost = 0.0;
-  auto timed = std::chrono::steady_clock::now();
+  auto timed = SteadyNow();
   if (!system.Cost(m, P, &k, &cost)) {
     summary.message = "the cost is not finite at the start";
     return summary;
   }
-  summary.residual_time_s += Seconds(timed);
+  summary.residual_time_s += SecondsSince(timed);
   summary.initial_cost = summary.final_cost = cost;
-  timed = std::chrono::steady_clock::now();
+  timed = SteadyNow();
   system.Linearize();
-  summary.jacobian_time_s += Seconds(timed);
+  summary.jacobian_time_s += SecondsSince(timed);
   if (system.GradientMaxNorm() <= options.gradient_tolerance) {
     summary.termination = Termination::kConverged;
     summary.message = "gradient tolerance reached at the start";
@@ -933,7 +930,7 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
   summary.message = "maximum number of iterations reached";
   for (int iteration = 1; iteration <= options.max_iterations; ++iteration) {
     summary.iterations = iteration;
-    timed = std::chrono::steady_clock::now();
+    timed = SteadyNow();
     system.SetDamping(1.0 / radius);
     if (coarse) system.BuildCoarseSpace();
     const VectorXd b = system.Rhs();
@@ -941,7 +938,7 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
         ConjugateGradients(system, b, options.eta, options.max_cg_iterations, &dc);
     system.BackSubstitute(dc, &dp);
     const double model_change = system.ModelCostChange(dc, dp);
-    summary.linear_solver_time_s += Seconds(timed);
+    summary.linear_solver_time_s += SecondsSince(timed);
 
     candidate_m = m;
     candidate_P = P;
@@ -955,12 +952,12 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
       done = true;
     } else {
       double candidate_cost = 0.0;
-      timed = std::chrono::steady_clock::now();
+      timed = SteadyNow();
       if (options.point_iterations > 0) {
         system.RefinePoints(candidate_m, &candidate_k, &candidate_P, options.point_iterations);
       }
       const bool finite = system.Cost(candidate_m, candidate_P, &candidate_k, &candidate_cost);
-      summary.residual_time_s += Seconds(timed);
+      summary.residual_time_s += SecondsSince(timed);
       const double rho = finite && model_change > 0.0 ? (cost - candidate_cost) / model_change
                                                       : -std::numeric_limits<double>::infinity();
       if (rho > kMinRelativeDecrease) {
@@ -979,9 +976,9 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
           summary.message = "function tolerance reached";
           done = true;
         } else {
-          timed = std::chrono::steady_clock::now();
+          timed = SteadyNow();
           system.Linearize();
-          summary.jacobian_time_s += Seconds(timed);
+          summary.jacobian_time_s += SecondsSince(timed);
           if (system.GradientMaxNorm() <= options.gradient_tolerance) {
             summary.termination = Termination::kConverged;
             summary.message = "gradient tolerance reached";

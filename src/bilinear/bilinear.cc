@@ -1,7 +1,6 @@
 #include "psfm/bilinear/bilinear.h"
 
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -10,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "psfm/core/parallel.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/linalg/symmetric_eigen.h"
@@ -47,9 +47,6 @@ namespace {
 using Vec12 = Eigen::Matrix<double, 12, 1>;
 using Mat12 = Eigen::Matrix<double, 12, 12>;
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 Mat34 AsMatrix(const Vec12& m) {
   Mat34 M;
@@ -353,7 +350,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
                  "start has " << cameras->size() << " cameras and " << points->cols()
                               << " points for " << tracks.num_frames() << " frames and "
                               << tracks.num_tracks() << " tracks");
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   BilinearSummary summary;
   const int m = tracks.num_frames(), n = tracks.num_tracks();
   if (m < 2 || n < 6) {
@@ -424,7 +421,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
       r.mean_error_px = stats.mean_px;
       r.max_error_px = stats.max_px;
     }
-    r.time_s = Seconds(start);
+    r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     if (options.observer) options.observer(r, pixel_cameras, pixel_points);
     Cameras normalized_cameras(m);
@@ -529,7 +526,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     // always describes what the caller gets.
     summary.returned_iteration = best_iteration;
     IterationRecord r = summary.history[static_cast<std::size_t>(best_iteration)];
-    r.time_s = Seconds(start);
+    r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     problem.Cost(x, true);
     Cameras normalized_cameras(m);
@@ -551,7 +548,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   if (summary.collapse.collapsed(options.trivial)) {
     summary.message = "ended at or near a trivial solution: " + summary.collapse.Describe(options.trivial);
   }
-  summary.time_s = Seconds(start);
+  summary.time_s = SecondsSince(start);
   return summary;
 }
 

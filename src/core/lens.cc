@@ -8,7 +8,9 @@ namespace psfm {
 
 const char* ToString(DistortionModel model) { return EnumToName(model); }
 
-bool ParseDistortionModel(const std::string& name, DistortionModel* model) { return ParseEnumName(name, model); }
+bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
+  return ParseEnumName(name, model);
+}
 
 std::vector<int> LensOwners(const Tracks& tracks, DistortionModel model) {
   const int F = tracks.num_frames();

@@ -15,6 +15,8 @@ double RobustLossRho(RobustLoss loss, double a, double s) {
   return s;
 }
 
-bool ParseRobustLoss(const std::string& name, RobustLoss* loss) { return ParseEnumName(name, loss); }
+bool ParseRobustLoss(const std::string& name, RobustLoss* loss) {
+  return ParseEnumName(name, loss);
+}
 
 }  // namespace psfm

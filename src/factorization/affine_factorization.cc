@@ -1,9 +1,9 @@
 #include "psfm/factorization/affine_factorization.h"
 
-#include <chrono>
 #include <limits>
 #include <sstream>
 
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/triangulation.h"
@@ -24,7 +24,7 @@ std::string AffineFactorizationSummary::BriefReport() const {
   out << "affine factorization: " << ToString(termination) << ", " << complete_tracks
       << " complete tracks factorized, " << triangulated_tracks << " triangulated";
   if (failed_tracks) out << ", " << failed_tracks << " failed";
-  if (!iterations.empty()) out << ", normalized cost " << iterations.back().normalized_cost_px << " px";
+  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
   if (!message.empty()) out << " (" << message << ")";
   return out.str();
 }
@@ -35,7 +35,7 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   AffineFactorizationSummary summary;
   const int F = tracks.num_frames();
   const std::vector<TrackIndex> complete = tracks.CompleteTracks();
@@ -112,9 +112,9 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
   record.normalized_cost_px = stats.normalized_cost_px;
   record.mean_error_px = stats.mean_px;
   record.max_error_px = stats.max_px;
-  summary.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.time_s = SecondsSince(start);
   record.time_s = summary.time_s;
-  summary.iterations.push_back(record);
+  summary.history.push_back(record);
   summary.termination = Termination::kClosedForm;
   return summary;
 }

@@ -1,6 +1,5 @@
 #include "psfm/factorization/projective_factorization.h"
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -8,6 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/factorization/epipolar_depths.h"
 #include "psfm/geometry/normalization.h"
@@ -18,7 +18,9 @@ namespace psfm {
 
 const char* ToString(InitialDepths depths) { return EnumToName(depths); }
 
-bool ParseInitialDepths(const std::string& name, InitialDepths* depths) { return ParseEnumName(name, depths); }
+bool ParseInitialDepths(const std::string& name, InitialDepths* depths) {
+  return ParseEnumName(name, depths);
+}
 
 bool ProjectiveFactorizationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -49,9 +51,6 @@ namespace {
 
 enum class Variant { kSturmTriggs, kConvergent };
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // The pieces both variants work on: normalized image points p_ij = (x, y, 1)
 // in a 3m x n matrix, their norms, and the depth matrix Z (m x n). The scaled
@@ -140,7 +139,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   ProjectiveFactorizationSummary summary;
   summary.method = variant == Variant::kSturmTriggs ? "sturm-triggs" : "factorization";
   summary.initial_depths = options.initial_depths;
@@ -217,7 +216,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
       r.mean_error_px = stats.mean_px;
       r.max_error_px = stats.max_px;
     }
-    r.time_s = Seconds(start);
+    r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     if (options.observer) options.observer(r, pixel_cameras, P);
     const CollapseMeasures collapse = MeasureCollapse(state.WeightedDepths(), normalized_cameras);
@@ -318,7 +317,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
   if (summary.collapse.collapsed(options.trivial)) {
     summary.message = "ended at or near a trivial solution: " + summary.collapse.Describe(options.trivial);
   }
-  summary.time_s = Seconds(start);
+  summary.time_s = SecondsSince(start);
   return summary;
 }
 

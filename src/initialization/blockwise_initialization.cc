@@ -1,7 +1,6 @@
 #include "psfm/initialization/blockwise_initialization.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -12,6 +11,7 @@
 
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/geometry/camera.h"
@@ -376,8 +376,8 @@ std::string BlockwiseInitializationSummary::BriefReport() const {
   if (!unregistered_frames.empty()) out << ", " << unregistered_frames.size() << " unreached";
   out << ", " << triangulated_tracks << " tracks placed";
   if (failed_tracks) out << ", " << failed_tracks << " failed";
-  if (!iterations.empty()) {
-    out << ", normalized cost " << iterations.back().normalized_cost_px << " px";
+  if (!history.empty()) {
+    out << ", normalized cost " << history.back().normalized_cost_px << " px";
   }
   if (!message.empty()) out << " (" << message << ")";
   return out.str();
@@ -389,9 +389,9 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   auto elapsed = [&]() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return SecondsSince(start);
   };
   BlockwiseInitializationSummary summary;
   cameras->clear();
@@ -741,7 +741,7 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   }
   summary.termination = Termination::kClosedForm;
   summary.time_s = elapsed();
-  summary.iterations.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
+  summary.history.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
   return summary;
 }
 

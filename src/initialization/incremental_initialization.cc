@@ -1,7 +1,6 @@
 #include "psfm/initialization/incremental_initialization.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -9,6 +8,7 @@
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/core/frame_pairs.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/geometry/fundamental.h"
 #include "psfm/geometry/homography.h"
 #include "psfm/geometry/normalization.h"
@@ -259,8 +259,8 @@ std::string IncrementalInitializationSummary::BriefReport() const {
   if (!unregistered_frames.empty()) out << ", " << unregistered_frames.size() << " not";
   out << ", " << triangulated_tracks << " tracks triangulated";
   if (failed_tracks) out << ", " << failed_tracks << " failed";
-  if (!iterations.empty()) {
-    out << ", normalized cost " << iterations.back().normalized_cost_px << " px";
+  if (!history.empty()) {
+    out << ", normalized cost " << history.back().normalized_cost_px << " px";
   }
   if (!message.empty()) out << " (" << message << ")";
   return out.str();
@@ -272,9 +272,9 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   auto elapsed = [&]() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return SecondsSince(start);
   };
   IncrementalInitializationSummary summary;
   cameras->clear();
@@ -486,7 +486,7 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   }
   summary.termination = Termination::kClosedForm;
   summary.time_s = elapsed();
-  summary.iterations.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
+  summary.history.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
   return summary;
 }
 

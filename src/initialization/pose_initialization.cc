@@ -1,6 +1,5 @@
 #include "psfm/initialization/pose_initialization.h"
 
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -11,6 +10,7 @@
 
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 
@@ -198,9 +198,6 @@ class ReducedTrackCost final : public ceres::DynamicCostFunction {
   const bool* ridge_;  // see SolvePoint, owned by the caller
 };
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // One run of the schedule from `cameras`.
 PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& options,
@@ -208,11 +205,11 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == F,
                  cameras->size() << " cameras for " << F << " frames");
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   PoseInitializationSummary summary;
   auto fail = [&](const std::string& message) {
     summary.message = message;
-    summary.time_s = Seconds(start);
+    summary.time_s = SecondsSince(start);
     return summary;
   };
   for (FrameIndex f = 0; f < F; ++f) {
@@ -275,7 +272,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
     r.normalized_cost_px = stats.normalized_cost_px;
     r.mean_error_px = stats.mean_px;
     r.max_error_px = stats.max_px;
-    r.time_s = Seconds(start);
+    r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     return options.callback ? options.callback(r) : CallbackReturn::kContinue;
   };
@@ -322,7 +319,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
       summary.termination = Termination::kUserStopped;
     }
   }
-  summary.time_s = Seconds(start);
+  summary.time_s = SecondsSince(start);
   return summary;
 }
 
@@ -334,7 +331,7 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   PoseInitializationSummary best;
   Cameras best_cameras;
   Points4 best_points;
@@ -365,7 +362,7 @@ PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions&
   }
   best.iterations = iterations;
   best.starts = starts;
-  best.time_s = Seconds(start);
+  best.time_s = SecondsSince(start);
   if (best.IsSolutionUsable() || !best_cameras.empty()) {
     *cameras = best_cameras;
     *points = best_points;

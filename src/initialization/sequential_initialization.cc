@@ -1,7 +1,6 @@
 #include "psfm/initialization/sequential_initialization.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -11,6 +10,7 @@
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/geometry/normalization.h"
 
 namespace psfm {
@@ -28,9 +28,6 @@ constexpr int kMinWellSeen = 30;
 // (the shared real sets, up to 55 frames, keep their route).
 constexpr int kMinVideoFrames = 100;
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // A reconstruction of the frames [begin, end): one camera a frame (pixels)
 // and one point per track seen at least twice in them (`tracks`, global
@@ -165,19 +162,19 @@ SegmentResult ReconstructSegment(const SequentialInitializationOptions& options,
   enum class Attempt { kFailed, kUnconverged, kConverged };
   auto attempt = [&](const IncrementalInitializationOptions& init, Block* block,
                      std::vector<Warning>* warnings, std::string* message) {
-    auto t0 = std::chrono::steady_clock::now();
+    auto t0 = SteadyNow();
     const IncrementalInitializationSummary s =
         RunIncrementalInitialization(init, sub, &block->cameras, &block->points);
-    r.init_s += Seconds(t0);
+    r.init_s += SecondsSince(t0);
     if (!s.IsSolutionUsable()) {
       *message = s.message;
       return Attempt::kFailed;
     }
-    t0 = std::chrono::steady_clock::now();
+    t0 = SteadyNow();
     const BundleAdjustmentSummary b = RunBundleAdjustment(
         BlockAdjustment(options.segment_iterations, 0, options.point_iterations), sub,
         &block->cameras, &block->points);
-    r.ba_s += Seconds(t0);
+    r.ba_s += SecondsSince(t0);
     r.ba_iterations += b.iterations;
     for (const Warning& w : s.warnings) {
       if (w.code == "low_parallax") warnings->push_back(w);
@@ -307,7 +304,7 @@ MergeResult MergeBlocks(const SequentialInitializationOptions& options, const Tr
                         const HartleyNormalization& normalization, const Block& a, const Block& b,
                         int iterations, int segment_frames) {
   MergeResult r;
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = SteadyNow();
   int shared = 0;
   const Result<Mat4> G = RegisterBlocks(tracks, normalization, a, b, &shared);
   auto frames = [&](const Block& x) {
@@ -372,13 +369,13 @@ MergeResult MergeBlocks(const SequentialInitializationOptions& options, const Tr
     }
     m.points.col(static_cast<Eigen::Index>(t)) = best;
   }
-  r.merge_s = Seconds(t0);
+  r.merge_s = SecondsSince(t0);
   if (iterations > 0) {
-    const auto t1 = std::chrono::steady_clock::now();
+    const auto t1 = SteadyNow();
     const BundleAdjustmentSummary s =
         RunBundleAdjustment(BlockAdjustment(iterations, segment_frames, options.point_iterations),
                             sub, &m.cameras, &m.points);
-    r.ba_s = Seconds(t1);
+    r.ba_s = SecondsSince(t1);
     r.ba_iterations = s.iterations;
   }
   r.ok = true;
@@ -471,7 +468,7 @@ std::string SequentialInitializationSummary::BriefReport() const {
   out << "sequential initialization: " << ToString(termination) << ", " << segments
       << " segments of " << segment_frames << " frames, " << merges << " merges in " << levels
       << " levels";
-  if (!iterations.empty()) out << ", normalized cost " << iterations.back().normalized_cost_px << " px";
+  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
   if (!message.empty()) out << " (" << message << ")";
   return out.str();
 }
@@ -482,7 +479,7 @@ SequentialInitializationSummary RunSequentialInitialization(
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   SequentialInitializationSummary summary;
   cameras->clear();
   points->resize(4, 0);
@@ -490,7 +487,7 @@ SequentialInitializationSummary RunSequentialInitialization(
   const std::string method = "sequential initialization";
   auto fail = [&](const std::string& message) {
     summary.message = method + ": " + message;
-    summary.time_s = Seconds(start);
+    summary.time_s = SecondsSince(start);
     cameras->clear();
     points->resize(4, 0);
     return summary;
@@ -500,7 +497,7 @@ SequentialInitializationSummary RunSequentialInitialization(
     const Status input = ii::CheckInitializationInput(tracks, 16, method, &weak);
     if (!input.ok()) {
       summary.message = input.message();
-      summary.time_s = Seconds(start);
+      summary.time_s = SecondsSince(start);
       return summary;
     }
   }
@@ -630,8 +627,8 @@ SequentialInitializationSummary RunSequentialInitialization(
                                                      "columns): " + ii::ListIndices(failed)});
   }
   summary.termination = Termination::kClosedForm;
-  summary.time_s = Seconds(start);
-  summary.iterations.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
+  summary.time_s = SecondsSince(start);
+  summary.history.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
   return summary;
 }
 

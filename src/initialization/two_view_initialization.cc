@@ -1,11 +1,11 @@
 #include "psfm/initialization/two_view_initialization.h"
 
-#include <chrono>
 #include <limits>
 #include <map>
 #include <sstream>
 
 #include "psfm/core/check.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/geometry/fundamental.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/optimal_triangulation.h"
@@ -39,7 +39,7 @@ TwoViewInitializationSummary RunTwoViewInitialization(const TwoViewInitializatio
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(cameras != nullptr && points != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   TwoViewInitializationSummary summary;
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   PSFM_CHECK_MSG(options.first_frame < F && options.second_frame < F,
@@ -47,7 +47,7 @@ TwoViewInitializationSummary RunTwoViewInitialization(const TwoViewInitializatio
   auto finish = [&](const std::string& message) {
     summary.message = message;
     summary.time_s =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        SecondsSince(start);
     return summary;
   };
   if (F < 2) return finish("needs at least 2 frames, the input has " + std::to_string(F));

@@ -495,11 +495,15 @@ Result<RawTracks> ReadDatabase(Database& db, const std::string& source,
 
 const char* ToString(ColmapDatabaseOptions::Matches matches) { return EnumToName(matches); }
 
-bool ParseColmapMatches(std::string_view name, ColmapDatabaseOptions::Matches* matches) { return ParseEnumName(name, matches); }
+bool ParseColmapMatches(std::string_view name, ColmapDatabaseOptions::Matches* matches) {
+  return ParseEnumName(name, matches);
+}
 
 const char* ToString(ColmapDatabaseOptions::Conflicts conflicts) { return EnumToName(conflicts); }
 
-bool ParseColmapConflicts(std::string_view name, ColmapDatabaseOptions::Conflicts* conflicts) { return ParseEnumName(name, conflicts); }
+bool ParseColmapConflicts(std::string_view name, ColmapDatabaseOptions::Conflicts* conflicts) {
+  return ParseEnumName(name, conflicts);
+}
 
 bool LooksLikeSqlite(std::string_view head) {
   static constexpr char kMagic[] = "SQLite format 3";  // and its terminating '\0'

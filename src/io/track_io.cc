@@ -151,7 +151,9 @@ std::string ListOf(const std::vector<TrackFormat>& formats) {
 
 const char* ToString(TrackFormat format) { return EnumToName(format); }
 
-bool ParseTrackFormat(std::string_view name, TrackFormat* format) { return ParseEnumName(name, format); }
+bool ParseTrackFormat(std::string_view name, TrackFormat* format) {
+  return ParseEnumName(name, format);
+}
 
 std::string TrackFormatNames() {
   std::string out;

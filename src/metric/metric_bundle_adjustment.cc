@@ -2,7 +2,6 @@
 // and principal point per frame, each with its prior), R (angle-axis), t and
 // the points, reprojection residuals in pixels through a robust loss.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <memory>
 
@@ -13,6 +12,7 @@
 #include "metric_internal.h"
 #include "psfm/ba/ceres_loss.h"
 #include "psfm/core/check.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/radial_distortion.h"
 
@@ -167,7 +167,7 @@ void MoveToFrame0(const Mat3& R0, const Vec3& t0, bool inverse, State* s) {
 class RecordCallback : public ceres::IterationCallback {
  public:
   RecordCallback(const Tracks& tracks, const State& state, std::vector<IterationRecord>* history,
-                 std::chrono::steady_clock::time_point start, const psfm::IterationCallback& user,
+                 SteadyTime start, const psfm::IterationCallback& user,
                  bool* stopped)
       : tracks_(tracks), state_(state), history_(history), start_(start), user_(user),
         stopped_(stopped) {}
@@ -179,7 +179,7 @@ class RecordCallback : public ceres::IterationCallback {
     std::int64_t n = 0;
     const double sum = DataSumSquares(tracks_, state_, &n);
     record.normalized_cost_px = n > 0 ? std::sqrt(sum / (2.0 * n)) : 0.0;
-    record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    record.time_s = SecondsSince(start_);
     history_->push_back(record);
     if (user_ && user_(record) == CallbackReturn::kStop) {
       // Ceres keeps the current iterate, its best so far.
@@ -193,7 +193,7 @@ class RecordCallback : public ceres::IterationCallback {
   const Tracks& tracks_;
   const State& state_;
   std::vector<IterationRecord>* history_;
-  std::chrono::steady_clock::time_point start_;
+  SteadyTime start_;
   // psfm's, not the base class' name.
   const psfm::IterationCallback& user_;
   bool* stopped_;
@@ -205,7 +205,7 @@ MetricBundleResult MetricBundleAdjust(const Tracks& tracks, const std::vector<Fr
                                       const MetricBundleSettings& settings,
                                       const IterationCallback& callback,
                                       std::vector<MetricCamera>* cameras, Points3* points) {
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   MetricBundleResult result;
   const int F = static_cast<int>(cameras->size());
   const int N = static_cast<int>(points->cols());

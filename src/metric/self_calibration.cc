@@ -1,7 +1,6 @@
 #include "psfm/metric/self_calibration.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -13,6 +12,7 @@
 #include "metric_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
@@ -26,7 +26,9 @@ using metric_internal::PriorSigmas;
 
 const char* ToString(FocalLengthModel model) { return EnumToName(model); }
 
-bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) { return ParseEnumName(name, model); }
+bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) {
+  return ParseEnumName(name, model);
+}
 
 bool MetricUpgradeOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -280,9 +282,9 @@ MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const 
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
   PSFM_CHECK(result != nullptr);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return SecondsSince(start);
   };
   MetricUpgradeSummary summary;
   const int F = observed.num_frames();

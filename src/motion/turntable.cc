@@ -1,7 +1,6 @@
 #include "psfm/motion/turntable.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -13,6 +12,7 @@
 #include "psfm/ba/ceres_loss.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/radial_distortion.h"
@@ -158,7 +158,9 @@ Mat4 PointConditioning(const Points4& points) {
 
 const char* ToString(MotionModel motion) { return EnumToName(motion); }
 
-bool ParseMotionModel(const std::string& name, MotionModel* motion) { return ParseEnumName(name, motion); }
+bool ParseMotionModel(const std::string& name, MotionModel* motion) {
+  return ParseEnumName(name, motion);
+}
 
 Mat34 TurntableModel::Camera(FrameIndex f) const {
   const double a = angles_rad[static_cast<std::size_t>(f)];
@@ -405,11 +407,11 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
                  "RefineTurntable: " << cameras->size() << " cameras and " << points->cols()
                                      << " points for " << tracks.num_frames() << " frames and "
                                      << tracks.num_tracks() << " tracks");
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   TurntableSummary summary;
   auto failed = [&](const std::string& message) {
     summary.message = message;
-    summary.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    summary.time_s = SecondsSince(start);
     return summary;
   };
   summary.input_stats = ReprojectionStats(observed, *cameras, *points, lenses_in);
@@ -552,7 +554,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   *cameras = result;
   *points = X;
   if (model_out) *model_out = model;
-  summary.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  summary.time_s = SecondsSince(start);
   return summary;
 }
 

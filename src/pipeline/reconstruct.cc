@@ -1,12 +1,12 @@
 #include "psfm/pipeline/reconstruct.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <limits>
 #include <sstream>
 
+#include "psfm/core/stopwatch.h"
 #include "psfm/factorization/affine_factorization.h"
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/factorization/projective_factorization.h"
@@ -102,9 +102,6 @@ std::string ReconstructionSummary::FullReport() const {
 
 namespace {
 
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 // The one record of a closed-form stage that keeps none of its own.
 IterationRecord RecordOf(const Tracks& tracks, const Reconstruction& reconstruction, double time_s) {
@@ -230,10 +227,13 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
                       std::vector<Warning>* warnings, LensFit* lens = nullptr) {
   StageSummary stage;
   stage.method = method;
-  auto take = [&](const auto& s) {
+  // Every stage's summary is a SolverSummary: one way to read them all.
+  auto take = [&](const SolverSummary& s) {
     stage.termination = s.termination;
     stage.message = s.message;
     stage.time_s = s.time_s;
+    stage.iterations = s.iterations;
+    stage.history = s.history;
     warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
   };
   // A closed-form stage reports its one record once it has it.
@@ -245,13 +245,13 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
   if (method == "random") {
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    const auto begin = std::chrono::steady_clock::now();
+    const auto begin = SteadyNow();
     // Cameras of the data's scale; points Gaussian in P^3 from their own
     // stream of the seed (the same on every platform).
     reconstruction->cameras = DrawRandomCameras(tracks, options.seed);
     reconstruction->points = DrawRandomPoints(tracks.num_tracks(), options.seed ^ 0x706f696e7473ULL);
     stage.termination = Termination::kClosedForm;
-    stage.time_s = Seconds(begin);
+    stage.time_s = SecondsSince(begin);
     stage.history = {RecordOf(tracks, *reconstruction, stage.time_s)};
     report_records();
     return stage;
@@ -259,7 +259,7 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
   if (method == "pose") {
     stage.name = "pose";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    PoseInitializationOptions p;
+    PoseInitializationOptions p = options.pose;
     // After a random start, restarts: the pOSE optimum that leads to the best
     // projective one is the lowest reached (docs/initialization.md).
     p.max_starts = options.initialization == "random" ? 8 : 1;
@@ -270,11 +270,7 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     p.callback = options.callback;
     const PoseInitializationSummary s =
         RunPoseInitialization(p, tracks, &reconstruction->cameras, &reconstruction->points);
-    stage.termination = s.termination;
-    stage.message = s.message;
-    stage.time_s = s.time_s;
-    stage.history = s.history;
-    stage.iterations = s.iterations;
+    take(s);
     if (stage.message.empty() && s.starts > 1) {
       stage.message = std::to_string(s.starts) + " starts, kept start " + std::to_string(s.best_start);
     }
@@ -289,10 +285,8 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
     const TwoViewInitializationSummary s = RunTwoViewInitialization(
-        TwoViewInitializationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
-    stage.termination = s.termination;
-    stage.message = s.message;
-    stage.time_s = s.time_s;
+        options.two_view, tracks, &reconstruction->cameras, &reconstruction->points);
+    take(s);
     if (s.IsSolutionUsable()) stage.history = {RecordOf(tracks, *reconstruction, s.time_s)};
     report_records();
     return stage;
@@ -319,8 +313,6 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     if (stage.message.empty()) stage.message = s.ceres_message;
     stage.solver = ToString(s.linear_solver_used);
     if (!s.preconditioner_used.empty()) stage.solver += ", " + s.preconditioner_used;
-    stage.history = s.history;
-    stage.iterations = s.iterations;
     return stage;
   }
   if (method == "sequential") {
@@ -354,7 +346,6 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
       return fallback;
     }
     take(s);
-    stage.history = s.iterations;
     if (s.IsSolutionUsable()) {
       std::ostringstream m;
       m << s.segments << " segments of " << s.segment_frames << " frames";
@@ -373,22 +364,14 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
     stage.name = "initialization";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
     if (method == "affine") {
-      const AffineFactorizationSummary s = RunAffineFactorization(
-          AffineFactorizationOptions(), tracks, &reconstruction->cameras, &reconstruction->points);
-      take(s);
-      stage.history = s.iterations;
+      take(RunAffineFactorization(options.affine, tracks, &reconstruction->cameras,
+                                  &reconstruction->points));
     } else if (method == "blockwise") {
-      const BlockwiseInitializationSummary s =
-          RunBlockwiseInitialization(BlockwiseInitializationOptions(), tracks,
-                                     &reconstruction->cameras, &reconstruction->points);
-      take(s);
-      stage.history = s.iterations;
+      take(RunBlockwiseInitialization(options.blockwise, tracks, &reconstruction->cameras,
+                                      &reconstruction->points));
     } else {
-      const IncrementalInitializationSummary s =
-          RunIncrementalInitialization(IncrementalInitializationOptions(), tracks,
-                                       &reconstruction->cameras, &reconstruction->points);
-      take(s);
-      stage.history = s.iterations;
+      take(RunIncrementalInitialization(options.incremental, tracks, &reconstruction->cameras,
+                                        &reconstruction->points));
     }
     report_records();
     return stage;
@@ -396,20 +379,17 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
   if (method == "bilinear") {
     stage.name = "bilinear";
     if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    BilinearOptions b;
+    BilinearOptions b = options.bilinear;
     if (options.max_iterations >= 0) b.max_iterations = options.max_iterations;
     b.num_threads = options.num_threads;
     b.callback = options.callback;
-    const BilinearSummary s = RunBilinear(b, tracks, &reconstruction->cameras, &reconstruction->points);
-    take(s);
-    stage.history = s.history;
-    stage.iterations = s.iterations;
+    take(RunBilinear(b, tracks, &reconstruction->cameras, &reconstruction->points));
     return stage;
   }
   // sturm-triggs, factorization
   stage.name = "factorization";
   if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-  ProjectiveFactorizationOptions f;
+  ProjectiveFactorizationOptions f = options.factorization;
   if (options.max_iterations >= 0) f.max_iterations = options.max_iterations;
   f.initial_depths = options.initial_depths;
   f.callback = options.callback;
@@ -418,8 +398,6 @@ StageSummary RunStage(const ReconstructionOptions& options, const std::string& m
           ? RunSturmTriggs(f, tracks, &reconstruction->cameras, &reconstruction->points)
           : RunConvergentFactorization(f, tracks, &reconstruction->cameras, &reconstruction->points);
   take(s);
-  stage.history = s.history;
-  stage.iterations = s.iterations;
   return stage;
 }
 
@@ -675,7 +653,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
       return ReconstructWithoutWeakFrames(options, input, weak, reconstruction);
     }
   }
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   ReconstructionSummary summary;
   *reconstruction = Reconstruction();
 
@@ -703,7 +681,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     Result<Tracks> u = UndistortTracks(input, lens.lenses);
     if (!u.ok()) {
       summary.message = u.status().message();
-      summary.total_time_s = Seconds(start);
+      summary.total_time_s = SecondsSince(start);
       return summary;
     }
     undistorted = std::move(*u);
@@ -909,7 +887,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     if (stage.termination == Termination::kFailed) {
       summary.stages.push_back(stage);
       summary.message = stage.message;
-      summary.total_time_s = Seconds(start);
+      summary.total_time_s = SecondsSince(start);
       return summary;
     }
     stage.stats = StageStats(tracks, *reconstruction, &lens);
@@ -932,7 +910,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     fitted = &inlier_tracks;
     if (summary.stages.back().termination == Termination::kFailed) {
       summary.message = summary.stages.back().message;
-      summary.total_time_s = Seconds(start);
+      summary.total_time_s = SecondsSince(start);
       return summary;
     }
     stopped = summary.stages.back().termination == Termination::kUserStopped;
@@ -1074,7 +1052,7 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
                                     "principal plane) or are not finite"});
   }
   summary.success = true;
-  summary.total_time_s = Seconds(start);
+  summary.total_time_s = SecondsSince(start);
   return summary;
 }
 

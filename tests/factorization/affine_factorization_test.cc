@@ -43,10 +43,10 @@ TEST(AffineFactorization, RecoversNoiseFreeAffineDataExactly) {
   ASSERT_TRUE(s.IsSolutionUsable()) << s.message;
   EXPECT_EQ(s.termination, Termination::kClosedForm);
   EXPECT_EQ(s.complete_tracks, 40);
-  ASSERT_EQ(s.iterations.size(), 1u);
+  ASSERT_EQ(s.history.size(), 1u);
   const ErrorStats stats = ReprojectionStats(tracks, cameras, points);
   EXPECT_LT(stats.max_px, 1e-8);
-  EXPECT_NEAR(s.iterations[0].max_error_px, stats.max_px, 1e-12);
+  EXPECT_NEAR(s.history[0].max_error_px, stats.max_px, 1e-12);
   // Rank 4 exactly: the fifth singular value vanishes.
   EXPECT_LT(s.singular_values(4), 1e-10 * s.singular_values(0));
 }

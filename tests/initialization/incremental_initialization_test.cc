@@ -89,8 +89,8 @@ TEST(IncrementalInitialization, NoiseFreeRingIsReconstructedExactly) {
   const ErrorStats stats = ReprojectionStats(scene.tracks, cameras, points);
   EXPECT_EQ(stats.invalid, 0);
   EXPECT_LT(stats.max_px, 1e-8);  // measured 5.7e-13
-  ASSERT_EQ(s.iterations.size(), 1u);
-  EXPECT_NEAR(s.iterations[0].max_error_px, stats.max_px, 1e-12);
+  ASSERT_EQ(s.history.size(), 1u);
+  EXPECT_NEAR(s.history[0].max_error_px, stats.max_px, 1e-12);
   EXPECT_GT(s.pair_parallax_tracks, 0);
 }
 

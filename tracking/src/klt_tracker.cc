@@ -1,7 +1,6 @@
 #include "psfm/tracking/klt_tracker.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <sstream>
 
@@ -11,6 +10,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "psfm/core/check.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/tracking/patch_alignment.h"
 
 namespace psfm::tracking {
@@ -96,11 +96,15 @@ bool Inside(const cv::Point2f& p, const cv::Size& size, int border) {
 
 const char* ToString(MotionGuide guide) { return EnumToName(guide); }
 
-bool ParseMotionGuide(const std::string& name, MotionGuide* guide) { return ParseEnumName(name, guide); }
+bool ParseMotionGuide(const std::string& name, MotionGuide* guide) {
+  return ParseEnumName(name, guide);
+}
 
 const char* ToString(Refinement refinement) { return EnumToName(refinement); }
 
-bool ParseRefinement(const std::string& name, Refinement* refinement) { return ParseEnumName(name, refinement); }
+bool ParseRefinement(const std::string& name, Refinement* refinement) {
+  return ParseEnumName(name, refinement);
+}
 
 bool TrackerOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
@@ -172,7 +176,7 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   PSFM_CHECK(sequence != nullptr && summary != nullptr);
   std::string why;
   PSFM_CHECK_MSG(options.Check(&why), why);
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = SteadyNow();
   *summary = TrackerSummary();
   TrackerSummary& s = *summary;
 
@@ -455,7 +459,7 @@ Result<Tracks> TrackSequence(ImageSequence* sequence, const TrackerOptions& opti
   s.mean_track_length = kept_tracks > 0 ? static_cast<double>(observations.size()) / kept_tracks : 0.0;
   Tracks result(frame, kept_tracks, std::move(observations));
   result.set_frame_infos(std::move(frames));
-  s.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s.time_s = SecondsSince(start);
   return result;
 }
 

@@ -217,9 +217,8 @@ struct BundleAdjustmentOptions {
   bool Check(std::string* why) const;
 };
 
-struct BundleAdjustmentSummary {
-  Termination termination = Termination::kFailed;
-  std::string message;        // psfm's: why it failed, or how it ended
+struct BundleAdjustmentSummary : SolverSummary {
+  // message (psfm's): why it failed, or how it ended
   std::string ceres_message;  // Solver::Summary::message, empty if Ceres did not run
   Gauge gauge = Gauge::kOrtho;
   std::array<FrameIndex, 2> reference_frames = {-1, -1};  // as used (-1: none)
@@ -227,14 +226,13 @@ struct BundleAdjustmentSummary {
   // cameras' left 3 × 3 in the chosen pair's frame (0 when not computed).
   double ortho_frame_score = 0.0;
 
-  int iterations = 0;  // Ceres iterations (accepted and rejected steps)
+  // iterations: Ceres iterations (accepted and rejected steps)
   int successful_steps = 0;
   int unsuccessful_steps = 0;
-  // Record 0 is the start; record k follows Ceres' iteration k. `cost` is
+  // history: record 0 is the start; record k follows Ceres' iteration k. `cost` is
   // Ceres' ½ Σ ρ(‖r‖²) in px² (plus ½ Σ (w (‖m_i‖² − 1) / s_i)² for kNormalized);
   // normalized_cost_px, mean_error_px and max_error_px are over the adjusted
   // observations, in pixels.
-  std::vector<IterationRecord> history;
   double initial_cost = 0.0;  // Ceres cost at the start
   double final_cost = 0.0;
 
@@ -259,8 +257,7 @@ struct BundleAdjustmentSummary {
   int tracks_at_infinity = 0;   // the start projects to infinity in one of its views
   std::int64_t observations_left_out = 0;
 
-  std::vector<Warning> warnings;
-  double time_s = 0.0;        // the whole call
+  // time_s: the whole call
   double solver_time_s = 0.0;  // inside ceres::Solve
   // Where Ceres spent it, and how hard the linear solver worked (the sum of
   // its iterations over the LM steps: conjugate-gradient iterations for

@@ -70,13 +70,9 @@ struct BilinearOptions {
   bool Check(std::string* why) const;
 };
 
-struct BilinearSummary {
-  Termination termination = Termination::kFailed;
-  std::string message;
-  int iterations = 0;
-  // Record 0 is the start; record k follows iteration k; `cost` is E (with
+struct BilinearSummary : SolverSummary {
+  // history: record 0 is the start; record k follows iteration k; `cost` is E (with
   // depth_reweighting, E under the weights of that iteration).
-  std::vector<IterationRecord> history;
   // With record_half_steps: E at the start of iteration k (after the previous
   // iteration's extrapolation and conditioning) in start_costs[k−1], after
   // its camera pass in camera_step_costs[k−1]; then
@@ -94,8 +90,6 @@ struct BilinearSummary {
   // The iteration whose iterate was returned: `iterations`, except after the
   // safeguard (the one with the lowest normalized cost).
   int returned_iteration = 0;
-  std::vector<Warning> warnings;
-  double time_s = 0.0;
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

@@ -55,4 +55,24 @@ struct Warning {
   std::string message;
 };
 
+// What every stage's summary holds, under one set of names: each stage's
+// summary (BilinearSummary, BundleAdjustmentSummary, the initializations' …)
+// derives from it and adds its own. The pipeline reads stages through it.
+struct SolverSummary {
+  Termination termination = Termination::kFailed;
+  std::string message;  // why it failed, or how it ended
+  int iterations = 0;   // iterations run (0 for a closed-form stage)
+  // The iteration records: record 0 is the start for an iterative stage; a
+  // closed-form stage keeps one record, its result.
+  std::vector<IterationRecord> history;
+  std::vector<Warning> warnings;
+  double time_s = 0.0;  // the whole call
+
+  // "converged after 12 iterations, normalized cost 3.1 -> 0.52 px, 0.31 s";
+  // stages whose summaries know more say it in their own BriefReport.
+  std::string BriefReport() const;
+  // BriefReport, then one line per record and one per warning.
+  std::string FullReport() const;
+};
+
 }  // namespace psfm

@@ -28,18 +28,14 @@ struct AffineFactorizationOptions {
   bool Check(std::string* why) const;
 };
 
-struct AffineFactorizationSummary {
-  Termination termination = Termination::kFailed;
-  std::string message;
+struct AffineFactorizationSummary : SolverSummary {
   int complete_tracks = 0;
   int triangulated_tracks = 0;
   int failed_tracks = 0;  // could not be triangulated: NaN columns in the points
   // Singular values of the normalized data matrix; σ5/σ4 says how far the data
   // is from the rank-4 (projective, unit-depth) model.
   VecX singular_values;
-  std::vector<IterationRecord> iterations;  // one record: the result
-  std::vector<Warning> warnings;
-  double time_s = 0.0;
+  // history: one record, the result
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

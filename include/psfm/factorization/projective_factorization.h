@@ -55,14 +55,10 @@ struct ProjectiveFactorizationOptions {
   bool Check(std::string* why) const;
 };
 
-struct ProjectiveFactorizationSummary {
+struct ProjectiveFactorizationSummary : SolverSummary {
   std::string method;  // "sturm-triggs" or "factorization"
-  Termination termination = Termination::kFailed;
-  std::string message;
-  int iterations = 0;
-  // Record 0 is the start (the rank-4 step on the initial depths); record k
+  // history: record 0 is the start (the rank-4 step on the initial depths); record k
   // follows iteration k. `cost` is E of the normalized data matrix.
-  std::vector<IterationRecord> history;
   // F only: rank_step_costs[k-1] is E after the rank-4 step of iteration k
   // (iteration 1's is the start's, so rank_step_costs[0] == history[0].cost),
   // and the proof's chain rank_step_costs[k-1] >= history[k].cost >=
@@ -73,10 +69,8 @@ struct ProjectiveFactorizationSummary {
   InitialDepths initial_depths = InitialDepths::kUnit;
   MatX depths;  // frames x tracks, projective depths of the normalized data
   CollapseMeasures collapse;  // at the end
-  std::vector<Warning> warnings;
   int rank_fallbacks = 0;     // subspace iterations that fell back to a full SVD
   double mean_rank_sweeps = 0.0;
-  double time_s = 0.0;
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

@@ -103,9 +103,8 @@ struct BlockwiseBlock {
   std::string note;  // why the block was not used, when it was not
 };
 
-struct BlockwiseInitializationSummary {
-  Termination termination = Termination::kFailed;  // kClosedForm on success
-  std::string message;
+struct BlockwiseInitializationSummary : SolverSummary {
+  // termination: kClosedForm on success
 
   std::vector<BlockwiseBlock> blocks;
   int registered_blocks = 0;
@@ -118,9 +117,7 @@ struct BlockwiseInitializationSummary {
   std::vector<TrackIndex> failed_track_indices;
   std::vector<FrameIndex> unregistered_frames;  // no camera: the result is not usable
 
-  std::vector<IterationRecord> iterations;  // one record: the result, pixels
-  std::vector<Warning> warnings;
-  double time_s = 0.0;
+  // history: one record, the result (pixels)
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

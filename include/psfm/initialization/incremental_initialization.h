@@ -127,9 +127,8 @@ struct IncrementalInitializationOptions {
   bool Check(std::string* why) const;
 };
 
-struct IncrementalInitializationSummary {
-  Termination termination = Termination::kFailed;  // kClosedForm on success
-  std::string message;
+struct IncrementalInitializationSummary : SolverSummary {
+  // termination: kClosedForm on success
 
   // The initial pair (-1 when none was found) and what made it win.
   FrameIndex first_frame = -1;
@@ -152,9 +151,7 @@ struct IncrementalInitializationSummary {
   int sweeps = 0;                    // resection–intersection sweeps during the growth
   int resection_outliers = 0;        // points left out by robust resection in the final pass
 
-  std::vector<IterationRecord> iterations;  // one record: the result, pixels
-  std::vector<Warning> warnings;
-  double time_s = 0.0;
+  // history: one record, the result (pixels)
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

@@ -63,20 +63,16 @@ struct PoseInitializationOptions {
   bool Check(std::string* why) const;
 };
 
-struct PoseInitializationSummary {
-  Termination termination = Termination::kFailed;
-  std::string message;
-  int iterations = 0;  // Levenberg–Marquardt iterations over the whole schedule (all starts)
+struct PoseInitializationSummary : SolverSummary {
+  // iterations: Levenberg–Marquardt iterations over the whole schedule (all starts)
   int starts = 0;      // how many starts ran
   int best_start = 0;  // the one kept (0: the given cameras)
-  // Of the start kept: its start, then one record per solve; cost: the pOSE
+  // history: of the start kept: its start, then one record per solve; cost: the pOSE
   // cost at its η.
-  std::vector<IterationRecord> history;
   int tracks_without_point = 0;
   // Solves that could not start at the barrier of undetermined points and
   // ran with a ridge instead (pose_initialization.cc, SolvePoint).
   int ridge_solves = 0;
-  double time_s = 0.0;
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

@@ -92,9 +92,8 @@ bool LooksLikeVideoSequence(const Tracks& tracks, std::string* why = nullptr);
 // from the tracks' median length).
 int SequentialSegmentFrames(const SequentialInitializationOptions& options, const Tracks& tracks);
 
-struct SequentialInitializationSummary {
-  Termination termination = Termination::kFailed;  // kClosedForm on success
-  std::string message;
+struct SequentialInitializationSummary : SolverSummary {
+  // termination: kClosedForm on success
   int segment_frames = 0;  // as used
   int segments = 0;        // leaves reconstructed
   int enlarged_segments = 0;  // leaves that had to take in the next one
@@ -106,9 +105,7 @@ struct SequentialInitializationSummary {
   // Seconds spent, by step (summed over blocks: with threads, more than the
   // wall time).
   double segment_init_s = 0.0, segment_ba_s = 0.0, merge_s = 0.0, merge_ba_s = 0.0;
-  std::vector<IterationRecord> iterations;  // one record: the result, pixels
-  std::vector<Warning> warnings;
-  double time_s = 0.0;
+  // history: one record, the result (pixels)
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

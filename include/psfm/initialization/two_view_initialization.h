@@ -28,14 +28,12 @@ struct TwoViewInitializationOptions {
   bool Check(std::string* why) const;
 };
 
-struct TwoViewInitializationSummary {
-  Termination termination = Termination::kFailed;  // kClosedForm on success
-  std::string message;
+struct TwoViewInitializationSummary : SolverSummary {
+  // termination: kClosedForm on success
   FrameIndex first_frame = -1, second_frame = -1;
   int pair_shared_tracks = 0;
   int triangulated_tracks = 0;  // with a point at the end
   Mat3 F = Mat3::Zero();        // of the pair, in pixels (x2ᵀ F x1 = 0)
-  double time_s = 0.0;
 
   bool IsSolutionUsable() const { return termination != Termination::kFailed; }
   std::string BriefReport() const;

@@ -110,18 +110,14 @@ struct TurntableOptions {
   bool Check(std::string* why) const;
 };
 
-struct TurntableSummary {
+struct TurntableSummary : SolverSummary {
   bool success = false;
-  std::string message;  // why it failed, or how the refinement ended
-  Termination termination = Termination::kFailed;
+  // message: why it failed, or how the refinement ended
   TurntableFit fit;      // of the input, before refinement
-  int iterations = 0;
   ErrorStats input_stats;    // the projective input, own cameras
   ErrorStats initial_stats;  // the fitted model before refinement
   ErrorStats final_stats;
   std::vector<double> angles_deg;  // refined, per frame (reference frame 0); NaN where no camera
-  std::vector<IterationRecord> history;
-  double time_s = 0.0;
   std::vector<RadialDistortion> lenses;  // with TurntableOptions::lenses: as adjusted
 
   std::string BriefReport() const;

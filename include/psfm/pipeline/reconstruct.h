@@ -8,17 +8,23 @@
 #include <string>
 #include <vector>
 
+#include "psfm/ba/bundle_adjustment.h"
+#include "psfm/bilinear/bilinear.h"
 #include "psfm/core/iteration.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
-#include "psfm/screening/degeneracies.h"
-#include "psfm/screening/outliers.h"
 #include "psfm/eval/reprojection.h"
-#include "psfm/ba/bundle_adjustment.h"
+#include "psfm/factorization/affine_factorization.h"
 #include "psfm/factorization/projective_factorization.h"
+#include "psfm/initialization/blockwise_initialization.h"
+#include "psfm/initialization/incremental_initialization.h"
+#include "psfm/initialization/pose_initialization.h"
 #include "psfm/initialization/sequential_initialization.h"
+#include "psfm/initialization/two_view_initialization.h"
 #include "psfm/metric/self_calibration.h"
 #include "psfm/motion/turntable.h"
+#include "psfm/screening/degeneracies.h"
+#include "psfm/screening/outliers.h"
 
 namespace psfm {
 
@@ -52,8 +58,19 @@ struct ReconstructionOptions {
   // reconstructed on their own and merged, linear in the sequence), else
   // "incremental".
   std::string initialization = "auto";
-  // The "sequential" initialization's options (its num_threads is overridden).
+  // Each stage's own options, for the stages `method` and `initialization`
+  // run. What the fields above say is applied on top (max_iterations,
+  // num_threads, deterministic, callback wherever a stage has them; pose's
+  // max_starts and seed from `initialization` and `seed`; factorization's
+  // initial_depths from `initial_depths`).
   SequentialInitializationOptions sequential;
+  IncrementalInitializationOptions incremental;
+  BlockwiseInitializationOptions blockwise;
+  TwoViewInitializationOptions two_view;
+  PoseInitializationOptions pose;
+  AffineFactorizationOptions affine;
+  ProjectiveFactorizationOptions factorization;
+  BilinearOptions bilinear;
   // After the sequential initialization, bundle adjustment (and the inlier
   // refinement) stop at this relative decrease of the cost when
   // bundle_adjustment.function_tolerance is tighter (Ceres' own default; 0 =
