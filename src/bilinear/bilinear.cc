@@ -12,6 +12,7 @@
 #include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/kernels/bilinear_steps.h"
 #include "psfm/linalg/symmetric_eigen.h"
 #include "bilinear_kernels.h"
 
@@ -147,22 +148,7 @@ class BilinearProblem {
         alignas(64) double T[6 * 12];
         kernels_.camera_normal_products(&frame_pp_[6 * first], &frame_track_[first], points,
                                                count, T);
-        static constexpr int kPair[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
-        static constexpr int kSym[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
-        double S[10];
-        for (int a = 0; a < 10; ++a) S[a] = T[0 * 12 + a] + T[3 * 12 + a] + T[5 * 12 + a];
-        Mat12 A;
-        for (int r = 0; r < 3; ++r) {
-          for (int c = 0; c < 3; ++c) {
-            const double* Tpc = T + 12 * kPair[r][c];
-            for (int a = 0; a < 4; ++a) {
-              for (int b = 0; b < 4; ++b) {
-                const int ab = kSym[a][b];
-                A(4 * r + a, 4 * c + b) = (r == c ? S[ab] : 0.0) - Tpc[ab];
-              }
-            }
-          }
-        }
+        const Mat12 A = kernels::CameraNormalMatrix(T);
         const Vec12 warm = x->m[i];
         const SmallestEigenpair<12> e =
             ComputeSmallestEigenpair<12>(A, warm.allFinite() ? &warm : nullptr);
@@ -202,9 +188,7 @@ class BilinearProblem {
         double D10[10];
         kernels_.point_normal_products(&track_frame_[first], &track_pw_[4 * first],
                                               m.data()->data(), gram_.data(), count, D10);
-        Mat4 D;
-        D << D10[0], D10[1], D10[2], D10[3], D10[1], D10[4], D10[5], D10[6], D10[2], D10[5], D10[7],
-            D10[8], D10[3], D10[6], D10[8], D10[9];
+        const Mat4 D = kernels::PointNormalMatrix(D10);
         const Vec4 warm = x->P[j];
         const SmallestEigenpair<4> e =
             ComputeSmallestEigenpair<4>(D, warm.allFinite() ? &warm : nullptr);
@@ -405,7 +389,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   if (options.depth_reweighting) problem.Reweight(x);
   double cost = problem.Cost(x, true);
   double cost_px = problem.normalized_cost_px();
-  std::optional<int> warned_at;
+  CollapseWatch collapse_watch(options.trivial);
   // energies_current: the last Cost pass with energies was of x itself.
   auto record = [&](int iteration, bool with_errors, bool energies_current) {
     IterationRecord r;
@@ -430,11 +414,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     const CollapseMeasures collapse = MeasureCollapseFromEnergies(
         problem.frame_energies(), problem.point_energies(), normalized_cameras,
         options.trivial.point_quantile);
-    if (!warned_at && collapse.collapsed(options.trivial)) {
-      warned_at = iteration;
-      summary.warnings.push_back({"trivial_solution", "iteration " + std::to_string(iteration) +
-                                                          ": " + collapse.Describe(options.trivial)});
-    }
+    collapse_watch.Observe(iteration, collapse, &summary.warnings);
     summary.collapse = collapse;
     return options.callback ? options.callback(r) : CallbackReturn::kContinue;
   };

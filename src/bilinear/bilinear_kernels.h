@@ -11,12 +11,13 @@
 //    gathering from all over the frame-ordered arrays;
 //  - cameras as row-major 12-vectors, points as 4-vectors, contiguous.
 //
-// Two implementations of the same kernels: portable C++, and AVX2 + FMA
-// intrinsics (bilinear_kernels_avx2.cc, compiled for that target alone and
-// called only on a CPU that has it). Plain doubles cross the boundary, never
-// Eigen types, whose layout assumptions would differ between the two. The
-// implementations agree to rounding (they sum in other orders); on one
-// machine the choice is fixed, so results do not depend on the thread count.
+// The kernels themselves are kernels/bilinear_steps.h's back ends, portable
+// C++ and AVX2 + FMA intrinsics (src/kernels/avx2_backend.cc, compiled for
+// that target alone and called only on a CPU that has it); this table picks
+// one at run time. Plain doubles cross the boundary, never Eigen types, whose
+// layout assumptions would differ between the two. The implementations agree
+// to rounding (they sum in other orders); on one machine the choice is fixed,
+// so results do not depend on the thread count.
 #pragma once
 
 #include <cstdint>

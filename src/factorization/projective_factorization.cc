@@ -200,7 +200,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
   MatX M = svd.Left();                                       // 3m x 4, normalized coordinates
   Points4 P = svd.Right();                                   // 4 x n
 
-  std::optional<int> warned_at;
+  CollapseWatch collapse_watch(options.trivial);
   auto record = [&](int iteration, bool with_errors) {
     IterationRecord r;
     r.iteration = iteration;
@@ -220,11 +220,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
     summary.history.push_back(r);
     if (options.observer) options.observer(r, pixel_cameras, P);
     const CollapseMeasures collapse = MeasureCollapse(state.WeightedDepths(), normalized_cameras);
-    if (!warned_at && collapse.collapsed(options.trivial)) {
-      warned_at = iteration;
-      summary.warnings.push_back({"trivial_solution", "iteration " + std::to_string(iteration) +
-                                                          ": " + collapse.Describe(options.trivial)});
-    }
+    collapse_watch.Observe(iteration, collapse, &summary.warnings);
     summary.collapse = collapse;
     return options.callback ? options.callback(r) : CallbackReturn::kContinue;
   };

@@ -92,4 +92,12 @@ CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cam
   return MeasureCollapseFromEnergies(rows, cols, cameras, 0.0);
 }
 
+void CollapseWatch::Observe(int iteration, const CollapseMeasures& collapse,
+                            std::vector<Warning>* warnings) {
+  if (warned_at_ || !collapse.collapsed(options_)) return;
+  warned_at_ = iteration;
+  warnings->push_back({"trivial_solution",
+                       "iteration " + std::to_string(iteration) + ": " + collapse.Describe(options_)});
+}
+
 }  // namespace psfm

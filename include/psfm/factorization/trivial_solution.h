@@ -5,9 +5,11 @@
 // heading there must be reported, never presented as a good result.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "psfm/core/iteration.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
@@ -52,5 +54,20 @@ CollapseMeasures MeasureCollapse(const MatX& weighted_depths, const Cameras& cam
 CollapseMeasures MeasureCollapseFromEnergies(const std::vector<double>& frame_energies,
                                              const std::vector<double>& point_energies,
                                              const Cameras& cameras, double point_quantile);
+
+// Watches a run's iterates for a collapse, as Mahamud's iterative methods
+// (factorization, bilinear) do after every iteration: the first collapsed
+// iterate gives one "trivial_solution" warning; later ones add none.
+class CollapseWatch {
+ public:
+  explicit CollapseWatch(const TrivialSolutionOptions& options) : options_(options) {}
+  void Observe(int iteration, const CollapseMeasures& collapse, std::vector<Warning>* warnings);
+  // The iteration first warned about, if any.
+  const std::optional<int>& warned_at() const { return warned_at_; }
+
+ private:
+  TrivialSolutionOptions options_;
+  std::optional<int> warned_at_;
+};
 
 }  // namespace psfm

@@ -1,16 +1,15 @@
-// The bilinear kernels in AVX2 + FMA intrinsics (see bilinear_kernels.h).
+// Table IV's accumulations in AVX2 + FMA intrinsics (kernels/bilinear_steps.h).
 // Compiled with the target attribute per function rather than -mavx2 for the
 // file, so that nothing else in it (inline library code) is built for a CPU
 // the program may not run on; called only when the CPU reports both features.
-#include "bilinear_kernels.h"
+#include "psfm/kernels/bilinear_steps.h"
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define PSFM_HAVE_AVX2_KERNELS 1
 #include <immintrin.h>
 #endif
 
-namespace psfm {
-namespace bilinear_kernels {
+namespace psfm::kernels {
 
 #if PSFM_HAVE_AVX2_KERNELS
 namespace {
@@ -31,7 +30,7 @@ PSFM_AVX2 inline void DistinctProducts(__m256d v, __m256d* a, __m256d* b, __m256
 // Two passes over the frame, three rows of T each: 9 accumulators, 3
 // products and a broadcast fit the 16 registers, where all 18 accumulators at
 // once would spill to memory on every observation.
-PSFM_AVX2 void CameraNormalProducts(const double* weighted_pp, const std::int32_t* track,
+PSFM_AVX2 void Avx2CameraNormalProducts(const double* weighted_pp, const std::int32_t* track,
                                     const double* points, std::int64_t count, double* T) {
   for (int half = 0; half < 2; ++half) {
     __m256d acc[3][3];
@@ -55,7 +54,7 @@ PSFM_AVX2 void CameraNormalProducts(const double* weighted_pp, const std::int32_
   for (int c = 0; c < 6; ++c) T[12 * c + 10] = T[12 * c + 11] = 0.0;
 }
 
-PSFM_AVX2 void PointNormalProducts(const std::int32_t* frame, const double* pw,
+PSFM_AVX2 void Avx2PointNormalProducts(const std::int32_t* frame, const double* pw,
                                    const double* cameras, const double* G12, std::int64_t count,
                                    double* D10) {
   __m256d g0 = _mm256_setzero_pd(), g1 = g0, g2 = g0, r0 = g0, r1 = g0, r2 = g0;
@@ -84,7 +83,7 @@ PSFM_AVX2 void PointNormalProducts(const std::int32_t* frame, const double* pw,
   for (int a = 0; a < 10; ++a) D10[a] = out[a];
 }
 
-PSFM_AVX2 double FrameCost(const std::int32_t* track, const double* pw, const double* m,
+PSFM_AVX2 double Avx2FrameCost(const std::int32_t* track, const double* pw, const double* m,
                            const double* points, std::int64_t count, const std::int32_t* position,
                            double* energy, double* energy_sum, double* reprojection_sq) {
   // The columns of M (lane 3 zero), so that M P is four multiply-adds.
@@ -128,15 +127,43 @@ PSFM_AVX2 double FrameCost(const std::int32_t* track, const double* pw, const do
 }  // namespace
 #endif
 
-const Kernels* Avx2Kernels() {
+bool Avx2Backend::Available() {
 #if PSFM_HAVE_AVX2_KERNELS
   static const bool supported = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  static const Kernels kernels{&CameraNormalProducts, &PointNormalProducts, &FrameCost, "avx2"};
-  return supported ? &kernels : nullptr;
+  return supported;
 #else
-  return nullptr;
+  return false;
 #endif
 }
 
-}  // namespace bilinear_kernels
-}  // namespace psfm
+#if PSFM_HAVE_AVX2_KERNELS
+void Avx2Backend::CameraNormalProducts(const double* weighted_pp, const std::int32_t* track,
+                                       const double* points, std::int64_t count, double* T) {
+  Avx2CameraNormalProducts(weighted_pp, track, points, count, T);
+}
+
+void Avx2Backend::PointNormalProducts(const std::int32_t* frame, const double* pw,
+                                      const double* cameras, const double* G12, std::int64_t count,
+                                      double* D10) {
+  Avx2PointNormalProducts(frame, pw, cameras, G12, count, D10);
+}
+
+double Avx2Backend::FrameCost(const std::int32_t* track, const double* pw, const double* m,
+                              const double* points, std::int64_t count,
+                              const std::int32_t* position, double* energy, double* energy_sum,
+                              double* reprojection_sq) {
+  return Avx2FrameCost(track, pw, m, points, count, position, energy, energy_sum, reprojection_sq);
+}
+#else
+// Without the intrinsics: never Available(), so never called.
+void Avx2Backend::CameraNormalProducts(const double*, const std::int32_t*, const double*,
+                                       std::int64_t, double*) {}
+void Avx2Backend::PointNormalProducts(const std::int32_t*, const double*, const double*,
+                                      const double*, std::int64_t, double*) {}
+double Avx2Backend::FrameCost(const std::int32_t*, const double*, const double*, const double*,
+                              std::int64_t, const std::int32_t*, double*, double*, double*) {
+  return 0.0;
+}
+#endif
+
+}  // namespace psfm::kernels
