@@ -200,4 +200,57 @@ Result<Mat4> AlignCamerasProjective(const Cameras& from, const Cameras& to) {
   return Mat4(H / H.norm());
 }
 
+// Below this σ ratio the common points do not determine the homography.
+constexpr double kHomography3DTolerance = 1e-9;
+
+Result<Mat4> EstimateHomography3D(const std::vector<Vec4>& from, const std::vector<Vec4>& to) {
+  PSFM_CHECK(from.size() == to.size());
+  const std::size_t n = from.size();
+  if (n < 5) {
+    return Status::Failed("a homography of P^3 needs at least 5 common points, got " +
+                          std::to_string(n));
+  }
+  double spread_from = 0.0, spread_to = 0.0;
+  const Mat4 T_from = ProjectiveConditioning3D(from, &spread_from);
+  const Mat4 T_to = ProjectiveConditioning3D(to, &spread_to);
+  if (spread_from < kHomography3DTolerance || spread_to < kHomography3DTolerance) {
+    return Status::Failed("the " + std::to_string(n) +
+                          " common points are coplanar: they do not determine a homography of "
+                          "P^3");
+  }
+  static constexpr int kPairs[6][2] = {{0, 1}, {0, 2}, {0, 3}, {1, 2}, {1, 3}, {2, 3}};
+  Eigen::Matrix<double, Eigen::Dynamic, 16> A(6 * static_cast<Eigen::Index>(n), 16);
+  A.setZero();
+  for (std::size_t j = 0; j < n; ++j) {
+    const Vec4 a = (T_from * from[j]).normalized();
+    const Vec4 b = (T_to * to[j]).normalized();
+    if (!a.allFinite() || !b.allFinite()) {
+      return Status::Failed("homography of P^3: point " + std::to_string(j) +
+                            " is zero or not finite");
+    }
+    for (int e = 0; e < 6; ++e) {
+      const int i = kPairs[e][0], k = kPairs[e][1];
+      // b_i (H a)_k - b_k (H a)_i = 0.
+      const Eigen::Index r = 6 * static_cast<Eigen::Index>(j) + e;
+      A.block<1, 4>(r, 4 * k) += b(i) * a.transpose();
+      A.block<1, 4>(r, 4 * i) -= b(k) * a.transpose();
+    }
+  }
+  const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
+  const auto& sigma = svd.singular_values;
+  if (!(sigma(14) > kHomography3DTolerance * sigma(0))) {
+    return Status::Failed("homography of P^3: the " + std::to_string(n) +
+                          " common points do not determine it (degenerate configuration)");
+  }
+  const Eigen::Matrix<double, 16, 1> h = svd.V.col(15);
+  Mat4 H;
+  for (int r = 0; r < 4; ++r) H.row(r) = h.segment<4>(4 * r).transpose();
+  H = T_to.fullPivLu().solve(H * T_from);
+  const double norm = H.norm();
+  if (!(norm > 0.0) || !H.allFinite()) {
+    return Status::Failed("homography of P^3: non-finite result");
+  }
+  return Mat4(H / norm);
+}
+
 }  // namespace psfm

@@ -28,9 +28,11 @@ bool AddView(const Mat34& M, const Vec2& x, Eigen::Index view, TriangulationSyst
   return true;
 }
 
-Result<Vec4> SolveTriangulation(const TriangulationSystem& A, const Mat34* const* cameras) {
+Result<Vec4> SolveTriangulation(const TriangulationSystem& A, const Mat34* const* cameras,
+                                double* conditioning = nullptr) {
   const Svd svd = ComputeSvd(A, Eigen::ComputeFullV);
   const auto& sigma = svd.singular_values;
+  if (conditioning) *conditioning = sigma(2) / sigma(0);
   if (!(sigma(2) > kTriangulationRankTolerance * sigma(0))) {
     char ratio[32];
     std::snprintf(ratio, sizeof ratio, "%.3g", sigma(2) / sigma(0));
@@ -64,6 +66,24 @@ Result<Vec4> TriangulateLinear(const std::vector<Mat34>& cameras,
     pointers[i] = &cameras[i];
   }
   return SolveTriangulation(A, pointers.data());
+}
+
+bool TriangulateLinear(const std::vector<const Mat34*>& cameras,
+                       const std::vector<Vec2>& image_points, Vec4* X, double* conditioning) {
+  PSFM_CHECK_MSG(cameras.size() == image_points.size(),
+                 cameras.size() << " cameras for " << image_points.size() << " image points");
+  const Eigen::Index views = static_cast<Eigen::Index>(cameras.size());
+  if (views < 2) return false;
+  TriangulationSystem A(2 * views, 4);
+  for (Eigen::Index i = 0; i < views; ++i) {
+    if (!AddView(*cameras[i], image_points[i], i, &A)) return false;
+  }
+  double c = 0.0;
+  const Result<Vec4> solved = SolveTriangulation(A, cameras.data(), &c);
+  if (!solved.ok() || !solved->allFinite()) return false;
+  *X = *solved;
+  if (conditioning) *conditioning = c;
+  return true;
 }
 
 Points4 TriangulateTracks(const Tracks& tracks, const Cameras& cameras,

@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 
+#include "growth.h"
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/core/stopwatch.h"
@@ -16,6 +17,8 @@
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/projective_alignment.h"
+#include "psfm/geometry/triangulation.h"
 #include "psfm/linalg/low_rank.h"
 #include "psfm/linalg/svd.h"
 
@@ -334,7 +337,7 @@ void ExtendBlock(const Tracks& normalized, const Rectangle& rectangle, BlockMode
       image_points.emplace_back(o.x, o.y);
     }
     Vec4 X;
-    if (ii::TriangulateWithConditioning(views, image_points, &X, nullptr)) {
+    if (TriangulateLinear(views, image_points, &X, nullptr)) {
       model->tracks.push_back(t);
       model->points.push_back(X);
     }
@@ -584,7 +587,7 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
         from.push_back(model.points[j]);
         to.push_back(global_points.col(model.tracks[j]));
       }
-      const Result<Mat4> h = ii::EstimateHomography3D(from, to);
+      const Result<Mat4> h = EstimateHomography3D(from, to);
       if (!h.ok()) return h.status();
       const Eigen::FullPivLU<Mat4> lu(*h);
       if (!lu.isInvertible()) return Status::Failed("the registration is singular");

@@ -5,6 +5,7 @@
 #include <limits>
 #include <sstream>
 
+#include "growth.h"
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
 #include "psfm/core/frame_pairs.h"

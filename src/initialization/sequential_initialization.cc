@@ -12,6 +12,7 @@
 #include "psfm/core/parallel.h"
 #include "psfm/core/stopwatch.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/triangulation.h"
 
 namespace psfm {
 
@@ -129,8 +130,8 @@ double TrackSquaredError(const Tracks& sub, TrackIndex t, const Cameras& cameras
 // Linear triangulation of `sub`'s track t from its views, in each frame's
 // Hartley-conditioned coordinates (rows scaled to unit norm): false when
 // degenerate.
-bool TriangulateLinear(const Tracks& sub, const HartleyNormalization& normalization,
-                       const Cameras& normalized_cameras, TrackIndex t, Vec4* X) {
+bool TriangulateTrackLinear(const Tracks& sub, const HartleyNormalization& normalization,
+                            const Cameras& normalized_cameras, TrackIndex t, Vec4* X) {
   std::vector<const Mat34*> views;
   std::vector<Vec2> image;
   for (std::int32_t k : sub.track_observations(t)) {
@@ -139,7 +140,7 @@ bool TriangulateLinear(const Tracks& sub, const HartleyNormalization& normalizat
     image.push_back(normalization.NormalizePoint(o.frame, Vec2(o.x, o.y)));
   }
   double conditioning = 0.0;
-  return ii::TriangulateWithConditioning(views, image, X, &conditioning);
+  return TriangulateLinear(views, image, X, &conditioning);
 }
 
 struct SegmentResult {
@@ -354,8 +355,8 @@ MergeResult MergeBlocks(const SequentialInitializationOptions& options, const Tr
       candidates[n] = *G * b.points.col(static_cast<Eigen::Index>(ib));
       if (candidates[n].allFinite()) ++n;
     }
-    if (n < 2 && TriangulateLinear(sub, normalization, normalized, static_cast<TrackIndex>(t),
-                                   &candidates[n])) {
+    if (n < 2 && TriangulateTrackLinear(sub, normalization, normalized, static_cast<TrackIndex>(t),
+                                        &candidates[n])) {
       ++n;
     }
     Vec4 best = Vec4::Constant(kNaN);

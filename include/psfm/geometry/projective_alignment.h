@@ -3,6 +3,8 @@
 // truth, or with another projective reconstruction.
 #pragma once
 
+#include <vector>
+
 #include "psfm/core/status.h"
 #include "psfm/core/types.h"
 
@@ -32,5 +34,12 @@ Result<Mat4> AlignPointsProjective(const Points4& from, const Points3& to,
 // equations per camera of to_i H ∥ from_i (each camera scaled to unit norm).
 // At least 2 cameras; H has unit Frobenius norm. Failed when degenerate.
 Result<Mat4> AlignCamerasProjective(const Cameras& from, const Cameras& to);
+
+// The 4x4 homography H of P^3 with to_j ~ H from_j (homogeneous on both
+// sides, points anywhere in P^3): both sets conditioned by
+// ProjectiveConditioning3D and scaled to unit norm, then the DLT of the
+// equations to_j ∧ H from_j = 0 (6 a point, rank 3). At least 5 points; Failed
+// when the configuration does not determine H. H has unit Frobenius norm.
+Result<Mat4> EstimateHomography3D(const std::vector<Vec4>& from, const std::vector<Vec4>& to);
 
 }  // namespace psfm

@@ -25,6 +25,14 @@ inline constexpr double kTriangulationRankTolerance = 1e-9;
 Result<Vec4> TriangulateLinear(const std::vector<Mat34>& cameras,
                                const std::vector<Vec2>& image_points);
 
+// The same from camera pointers (the incremental and block-wise
+// initializations triangulate from the cameras they hold), also giving the
+// conditioning σ3/σ1 of the system when `conditioning` is not null: ~0 when
+// the rays (nearly) coincide, the measure their checks threshold. False (X
+// untouched) where the Result above would be Failed.
+bool TriangulateLinear(const std::vector<const Mat34*>& cameras,
+                       const std::vector<Vec2>& image_points, Vec4* X, double* conditioning);
+
 // A point for every track (4 x num_tracks); cameras has one camera per frame.
 // The columns of tracks that cannot be triangulated (fewer than 2 views, or
 // degenerate) are NaN, and their indices go to *failed (cleared first) if given.
