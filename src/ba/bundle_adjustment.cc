@@ -471,9 +471,7 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
                                             Points4* points,
                                             std::vector<RadialDistortion>* lenses) {
   if (lenses != nullptr && lenses->empty()) lenses = nullptr;
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
                      points->cols() == tracks.num_tracks() && points->rows() == 4,
                  "start has " << cameras->size() << " cameras and " << points->cols()

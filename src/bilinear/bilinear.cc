@@ -326,9 +326,7 @@ constexpr double kSafeguardFloorPx = 1e-6;
 
 BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks, Cameras* cameras,
                             Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
                      points->cols() == tracks.num_tracks(),
                  "start has " << cameras->size() << " cameras and " << points->cols()

@@ -23,6 +23,13 @@ std::string SolverSummary::BriefReport() const {
   return out.str();
 }
 
+std::string SolverSummary::ResultTail() const {
+  std::ostringstream out;
+  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
+  if (!message.empty()) out << " (" << message << ")";
+  return out.str();
+}
+
 std::string SolverSummary::FullReport() const {
   std::ostringstream out;
   out << BriefReport() << "\n";

@@ -24,17 +24,14 @@ std::string AffineFactorizationSummary::BriefReport() const {
   out << "affine factorization: " << ToString(termination) << ", " << complete_tracks
       << " complete tracks factorized, " << triangulated_tracks << " triangulated";
   if (failed_tracks) out << ", " << failed_tracks << " failed";
-  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
-  if (!message.empty()) out << " (" << message << ")";
+  out << ResultTail();
   return out.str();
 }
 
 AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptions& options,
                                                   const Tracks& tracks, Cameras* cameras,
                                                   Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   AffineFactorizationSummary summary;
   const int F = tracks.num_frames();

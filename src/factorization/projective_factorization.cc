@@ -42,8 +42,7 @@ std::string ProjectiveFactorizationSummary::BriefReport() const {
   std::ostringstream out;
   out << method << ": " << ToString(termination) << " after " << iterations << " iterations, E "
       << initial_cost << " -> " << final_cost;
-  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
-  if (!message.empty()) out << " (" << message << ")";
+  out << ResultTail();
   return out.str();
 }
 
@@ -136,9 +135,7 @@ Cameras NormalizedCameras(const MatX& M, int m) {
 
 ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizationOptions& options,
                                    const Tracks& tracks, Cameras* cameras, Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   ProjectiveFactorizationSummary summary;
   summary.method = variant == Variant::kSturmTriggs ? "sturm-triggs" : "factorization";

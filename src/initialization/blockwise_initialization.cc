@@ -379,19 +379,14 @@ std::string BlockwiseInitializationSummary::BriefReport() const {
   if (!unregistered_frames.empty()) out << ", " << unregistered_frames.size() << " unreached";
   out << ", " << triangulated_tracks << " tracks placed";
   if (failed_tracks) out << ", " << failed_tracks << " failed";
-  if (!history.empty()) {
-    out << ", normalized cost " << history.back().normalized_cost_px << " px";
-  }
-  if (!message.empty()) out << " (" << message << ")";
+  out << ResultTail();
   return out.str();
 }
 
 BlockwiseInitializationSummary RunBlockwiseInitialization(
     const BlockwiseInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
     Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   auto elapsed = [&]() {
     return SecondsSince(start);

@@ -260,19 +260,14 @@ std::string IncrementalInitializationSummary::BriefReport() const {
   if (!unregistered_frames.empty()) out << ", " << unregistered_frames.size() << " not";
   out << ", " << triangulated_tracks << " tracks triangulated";
   if (failed_tracks) out << ", " << failed_tracks << " failed";
-  if (!history.empty()) {
-    out << ", normalized cost " << history.back().normalized_cost_px << " px";
-  }
-  if (!message.empty()) out << " (" << message << ")";
+  out << ResultTail();
   return out.str();
 }
 
 IncrementalInitializationSummary RunIncrementalInitialization(
     const IncrementalInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
     Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   auto elapsed = [&]() {
     return SecondsSince(start);

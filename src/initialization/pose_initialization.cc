@@ -81,8 +81,7 @@ std::string PoseInitializationSummary::BriefReport() const {
   std::ostringstream out;
   out << "pOSE initialization: " << ToString(termination) << ", " << iterations
       << " iterations over " << (history.empty() ? 0 : history.size() - 1) << " values of eta";
-  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
-  if (!message.empty()) out << " (" << message << ")";
+  out << ResultTail();
   return out.str();
 }
 
@@ -328,9 +327,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
 PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions& options,
                                                 const Tracks& tracks, Cameras* cameras,
                                                 Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   PoseInitializationSummary best;
   Cameras best_cameras;

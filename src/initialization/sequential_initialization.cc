@@ -469,17 +469,14 @@ std::string SequentialInitializationSummary::BriefReport() const {
   out << "sequential initialization: " << ToString(termination) << ", " << segments
       << " segments of " << segment_frames << " frames, " << merges << " merges in " << levels
       << " levels";
-  if (!history.empty()) out << ", normalized cost " << history.back().normalized_cost_px << " px";
-  if (!message.empty()) out << " (" << message << ")";
+  out << ResultTail();
   return out.str();
 }
 
 SequentialInitializationSummary RunSequentialInitialization(
     const SequentialInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
     Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   SequentialInitializationSummary summary;
   cameras->clear();

@@ -36,9 +36,7 @@ std::string TwoViewInitializationSummary::BriefReport() const {
 TwoViewInitializationSummary RunTwoViewInitialization(const TwoViewInitializationOptions& options,
                                                       const Tracks& tracks, Cameras* cameras,
                                                       Points4* points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   TwoViewInitializationSummary summary;
   const int F = tracks.num_frames(), N = tracks.num_tracks();

@@ -279,9 +279,8 @@ void Fail(MetricUpgradeSummary* summary, MetricReconstruction* result, const std
 MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const Tracks& observed,
                                      const Cameras& cameras, const Points4& points,
                                      MetricReconstruction* result) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(result != nullptr);
+  CheckStageCall(__func__, options, result);
+  std::string why;  // of the steps below that can fail
   const auto start = SteadyNow();
   auto elapsed = [&] {
     return SecondsSince(start);

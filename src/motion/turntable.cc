@@ -399,9 +399,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     }
     return out;
   };
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(cameras != nullptr && points != nullptr);
+  CheckStageCall(__func__, options, cameras, points);
   PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
                      points->cols() == tracks.num_tracks(),
                  "RefineTurntable: " << cameras->size() << " cameras and " << points->cols()

@@ -641,9 +641,7 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
 
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& input,
                                   Reconstruction* reconstruction) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
-  PSFM_CHECK(reconstruction != nullptr);
+  CheckStageCall(__func__, options, reconstruction);
   {
     std::vector<FrameIndex> weak;
     for (FrameIndex f = 0; f < input.num_frames(); ++f) {

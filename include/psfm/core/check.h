@@ -40,3 +40,17 @@ namespace internal {
   } while (false)
 
 #define PSFM_CHECK(condition) PSFM_CHECK_MSG(condition, "")
+
+namespace psfm {
+
+// What every stage checks on entry, a usage error (tier one) naming the
+// stage (pass __func__) when it fails: its options are valid (Options::Check)
+// and each output pointer is set.
+template <typename Options, typename... Outputs>
+void CheckStageCall(const char* stage, const Options& options, const Outputs*... outputs) {
+  std::string why;
+  PSFM_CHECK_MSG(options.Check(&why), stage << ": " << why);
+  PSFM_CHECK_MSG(((outputs != nullptr) && ...), stage << ": an output pointer is null");
+}
+
+}  // namespace psfm

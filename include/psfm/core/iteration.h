@@ -73,6 +73,9 @@ struct SolverSummary {
   std::string BriefReport() const;
   // BriefReport, then one line per record and one per warning.
   std::string FullReport() const;
+  // How every BriefReport ends: ", normalized cost X px" of the last record
+  // (when there is one) and " (message)" (when there is one).
+  std::string ResultTail() const;
 };
 
 }  // namespace psfm
