@@ -72,8 +72,7 @@ bool ParseIterativePreconditioner(const std::string& name, IterativePrecondition
 
 bool BundleAdjustmentOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
-    if (why) *why = "BundleAdjustmentOptions: " + m;
-    return false;
+    return RefuseOptions(why, "BundleAdjustmentOptions: ", m);
   };
   auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0; };
   if (coarse_segment_frames < 0) return fail("coarse_segment_frames must be >= 0");

@@ -24,8 +24,7 @@ bool ParseInitialDepths(const std::string& name, InitialDepths* depths) {
 
 bool ProjectiveFactorizationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
-    if (why) *why = "ProjectiveFactorizationOptions: " + m;
-    return false;
+    return RefuseOptions(why, "ProjectiveFactorizationOptions: ", m);
   };
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (!(function_tolerance >= 0)) return fail("function_tolerance must be >= 0");

@@ -348,8 +348,7 @@ void ExtendBlock(const Tracks& normalized, const Rectangle& rectangle, BlockMode
 
 bool BlockwiseInitializationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
-    if (why) *why = "BlockwiseInitializationOptions::" + m;
-    return false;
+    return RefuseOptions(why, "BlockwiseInitializationOptions::", m);
   };
   if (min_tracks_per_block < 8) {
     return fail("min_tracks_per_block must be >= 8 (a rank-4 factorization with a margin)");

@@ -211,8 +211,7 @@ std::string Number(double v) {
 
 bool IncrementalInitializationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
-    if (why) *why = "IncrementalInitializationOptions::" + m;
-    return false;
+    return RefuseOptions(why, "IncrementalInitializationOptions::", m);
   };
   if (min_pair_tracks < 8) return fail("min_pair_tracks must be >= 8 (the 8-point algorithm)");
   if (max_pair_candidates < 1) return fail("max_pair_candidates must be >= 1");

@@ -18,8 +18,7 @@ namespace psfm {
 
 bool PoseInitializationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
-    if (why) *why = "PoseInitializationOptions: " + m;
-    return false;
+    return RefuseOptions(why, "PoseInitializationOptions: ", m);
   };
   if (eta_schedule.empty()) return fail("eta_schedule must not be empty");
   for (std::size_t k = 0; k < eta_schedule.size(); ++k) {

@@ -409,8 +409,7 @@ SequentialInitializationOptions::SequentialInitializationOptions() {
 
 bool SequentialInitializationOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) {
-    if (why) *why = "SequentialInitializationOptions::" + m;
-    return false;
+    return RefuseOptions(why, "SequentialInitializationOptions::", m);
   };
   if (segment_frames != 0 && segment_frames < 3) return fail("segment_frames must be 0 or >= 3");
   if (min_segment_frames < 3) return fail("min_segment_frames must be >= 3");

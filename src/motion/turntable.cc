@@ -175,10 +175,7 @@ Cameras TurntableModel::cameras() const {
 }
 
 bool TurntableOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    if (why) *why = "TurntableOptions: " + m;
-    return false;
-  };
+  auto fail = [&](const std::string& m) { return RefuseOptions(why, "TurntableOptions: ", m); };
   if (!(max_axis_residual > 0 && max_axis_residual <= 1)) return fail("max_axis_residual must be in (0, 1]");
   if (!(max_ellipse_residual > 0 && max_ellipse_residual <= 1)) {
     return fail("max_ellipse_residual must be in (0, 1]");

@@ -26,10 +26,7 @@ std::vector<std::string> ReconstructionOptions::Methods() {
 }
 
 bool ReconstructionOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    if (why) *why = m;
-    return false;
-  };
+  auto fail = [&](const std::string& m) { return RefuseOptions(why, "", m); };
   const std::vector<std::string> methods = Methods();
   if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
     std::string list;

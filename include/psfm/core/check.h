@@ -43,6 +43,13 @@ namespace internal {
 
 namespace psfm {
 
+// The refusal of an Options::Check: "<options><separator><message>" into
+// *why (when given), and false.
+inline bool RefuseOptions(std::string* why, const char* prefix, const std::string& message) {
+  if (why) *why = prefix + message;
+  return false;
+}
+
 // What every stage checks on entry, a usage error (tier one) naming the
 // stage (pass __func__) when it fails: its options are valid (Options::Check)
 // and each output pointer is set.
