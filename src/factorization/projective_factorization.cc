@@ -2,10 +2,7 @@
 
 #include <cmath>
 #include <limits>
-#include <optional>
 #include <sstream>
-
-#include <Eigen/Eigenvalues>
 
 #include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"

@@ -20,11 +20,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr TrackFormat kAllFormats[] = {TrackFormat::kAuto,    TrackFormat::kMatrix,
-                                       TrackFormat::kOxford,  TrackFormat::kBal,
-                                       TrackFormat::kBlender, TrackFormat::kColmap,
-                                       TrackFormat::kColmapDb, TrackFormat::kPsfm};
-
 // Enough to see every format's shape without reading a large file whole.
 constexpr std::size_t kSniffBytes = std::size_t{1} << 20;
 constexpr std::size_t kSniffLines = 200;
@@ -156,9 +151,7 @@ bool ParseTrackFormat(std::string_view name, TrackFormat* format) {
 }
 
 std::string TrackFormatNames() {
-  std::string out;
-  for (TrackFormat f : kAllFormats) out += (out.empty() ? "" : ", ") + std::string(ToString(f));
-  return out;
+  return JoinAlternatives(EnumNames<TrackFormat>(), ", ");
 }
 
 Result<TrackFormat> DetectTrackFormat(const std::string& path) {
