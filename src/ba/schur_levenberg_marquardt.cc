@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <unordered_map>
 #include <utility>
 
@@ -11,6 +12,7 @@
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
+#include "psfm/ba/ceres_loss.h"
 #include "psfm/core/check.h"
 #include "psfm/core/stopwatch.h"
 
@@ -34,19 +36,21 @@ constexpr double kMinRelativeDecrease = 1e-3;
 constexpr double kMinTrustRegionRadius = 1e-32;
 
 
-// ρ(s) and ρ'(s) of the robust loss on s = ‖r‖² (Ceres' definitions).
-struct Loss {
-  RobustLoss kind;
-  double a;
-  double Rho(double s) const { return RobustLossRho(kind, a, s); }
-  double Derivative(double s) const {
-    switch (kind) {
-      case RobustLoss::kNone: return 1.0;
-      case RobustLoss::kHuber: return s <= a * a ? 1.0 : a / std::sqrt(s);
-      case RobustLoss::kCauchy: return 1.0 / (1.0 + s / (a * a));
-    }
-    return 1.0;
+// ρ(s) and ρ'(s) of the robust loss on s = ‖r‖², by Ceres' own loss
+// functions (ba/ceres_loss.h): both back ends minimize the same cost.
+class Loss {
+ public:
+  Loss(RobustLoss kind, double a) : loss_(MakeCeresLoss(kind, a)) {}
+  double Rho(double s) const { return Evaluate(s)[0]; }
+  double Derivative(double s) const { return Evaluate(s)[1]; }
+
+ private:
+  std::array<double, 3> Evaluate(double s) const {
+    std::array<double, 3> rho = {s, 1.0, 0.0};  // least squares
+    if (loss_ != nullptr) loss_->Evaluate(s, rho.data());
+    return rho;
   }
+  std::shared_ptr<const ceres::LossFunction> loss_;
 };
 
 // An orthonormal basis of the tangent space of the unit sphere at P: the
