@@ -18,8 +18,12 @@
 #include "psfm/initialization/sequential_initialization.h"
 #include "psfm/initialization/two_view_initialization.h"
 #include "psfm/pipeline/repair.h"
+#include "stages.h"
 
 namespace psfm {
+
+using pipeline_internal::LensFit;
+using pipeline_internal::Stage;
 
 std::vector<std::string> ReconstructionOptions::Methods() {
   return {"auto", "ba", "affine", "sturm-triggs", "factorization", "bilinear"};
@@ -100,41 +104,12 @@ std::string ReconstructionSummary::FullReport() const {
 namespace {
 
 
-// The one record of a closed-form stage that keeps none of its own.
-IterationRecord RecordOf(const Tracks& tracks, const Reconstruction& reconstruction, double time_s) {
-  IterationRecord r;
-  const ErrorStats stats = ReprojectionStats(tracks, reconstruction.cameras, reconstruction.points);
-  r.normalized_cost_px = stats.normalized_cost_px;
-  r.mean_error_px = stats.mean_px;
-  r.max_error_px = stats.max_px;
-  r.time_s = time_s;
-  return r;
-}
-
 // The gauge as the route names it: "ortho, affine charts", "free", ...
 std::string GaugeDescription(const BundleAdjustmentOptions& b) {
   std::string text = ToString(b.gauge);
   if (b.gauge == Gauge::kOrtho) text += std::string(", ") + ToString(b.ortho_chart) + " charts";
   return text;
 }
-
-// The lenses the pipeline fits (issue "Real lenses", docs/distortion.md).
-// Stages that know no lens work on the observations undistorted by the
-// current lenses; bundle adjustment fits the lenses to `observed` (the
-// observations as the lens saw them, the inliers once outliers are removed),
-// and errors are measured there.
-struct LensFit {
-  DistortionModel model = DistortionModel::kNone;  // kNone: no lens is fitted
-  const Tracks* observed = nullptr;
-  std::vector<RadialDistortion> lenses;  // one per frame
-  std::vector<RadialDistortion> start;   // where they started
-  std::vector<FrameIndex> held;          // per frame: lenses the data cannot determine, or that folded
-  // Errors in the observed pixels: set when lenses are to be fitted, and kept
-  // should a refusal hold them all later, so that every stage is measured alike.
-  bool measure_observed = false;
-
-  bool active() const { return model != DistortionModel::kNone; }
-};
 
 // A later stage (turntable, metric upgrade) refitted the lenses: they become
 // the current ones, and *pinhole, the fitted tracks undistorted, follows them
@@ -215,187 +190,6 @@ ErrorStats StageStats(const Tracks& tracks, const Reconstruction& reconstruction
                              lens->lenses);
   }
   return ReprojectionStats(tracks, reconstruction.cameras, reconstruction.points);
-}
-
-// Runs the stage `method` names and describes it in the common terms. With
-// `lens` fitting lenses, bundle adjustment fits them too.
-StageSummary RunStage(const ReconstructionOptions& options, const std::string& method,
-                      const Tracks& tracks, Reconstruction* reconstruction,
-                      std::vector<Warning>* warnings, LensFit* lens = nullptr) {
-  StageSummary stage;
-  stage.method = method;
-  // Every stage's summary is a SolverSummary: one way to read them all.
-  auto take = [&](const SolverSummary& s) {
-    stage.termination = s.termination;
-    stage.message = s.message;
-    stage.time_s = s.time_s;
-    stage.iterations = s.iterations;
-    stage.history = s.history;
-    warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
-  };
-  // A closed-form stage reports its one record once it has it.
-  auto report_records = [&]() {
-    for (const IterationRecord& r : stage.history) {
-      if (options.callback) options.callback(r);
-    }
-  };
-  if (method == "random") {
-    stage.name = "initialization";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    const auto begin = SteadyNow();
-    // Cameras of the data's scale; points Gaussian in P^3 from their own
-    // stream of the seed (the same on every platform).
-    reconstruction->cameras = DrawRandomCameras(tracks, options.seed);
-    reconstruction->points = DrawRandomPoints(tracks.num_tracks(), options.seed ^ 0x706f696e7473ULL);
-    stage.termination = Termination::kClosedForm;
-    stage.time_s = SecondsSince(begin);
-    stage.history = {RecordOf(tracks, *reconstruction, stage.time_s)};
-    report_records();
-    return stage;
-  }
-  if (method == "pose") {
-    stage.name = "pose";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    PoseInitializationOptions p = options.pose;
-    // After a random start, restarts: the pOSE optimum that leads to the best
-    // projective one is the lowest reached (docs/initialization.md).
-    p.max_starts = options.initialization == "random" ? 8 : 1;
-    p.seed = options.seed * 1000003ULL + 1;
-    if (options.max_iterations >= 0) p.max_iterations = options.max_iterations;
-    p.num_threads = options.num_threads;
-    p.deterministic = options.deterministic;
-    p.callback = options.callback;
-    const PoseInitializationSummary s =
-        RunPoseInitialization(p, tracks, &reconstruction->cameras, &reconstruction->points);
-    take(s);
-    if (stage.message.empty() && s.starts > 1) {
-      stage.message = std::to_string(s.starts) + " starts, kept start " + std::to_string(s.best_start);
-    }
-    if (s.tracks_without_point > 0) {
-      warnings->push_back({"tracks_without_point",
-                           std::to_string(s.tracks_without_point) +
-                               " tracks got no point from the pOSE cameras"});
-    }
-    return stage;
-  }
-  if (method == "two-view") {
-    stage.name = "initialization";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    const TwoViewInitializationSummary s = RunTwoViewInitialization(
-        options.two_view, tracks, &reconstruction->cameras, &reconstruction->points);
-    take(s);
-    if (s.IsSolutionUsable()) stage.history = {RecordOf(tracks, *reconstruction, s.time_s)};
-    report_records();
-    return stage;
-  }
-  if (method == "bundle_adjustment") {
-    stage.name = "bundle_adjustment";
-    BundleAdjustmentOptions b = options.bundle_adjustment;
-    stage.method = ToString(b.gauge);
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    if (options.max_iterations >= 0) b.max_iterations = options.max_iterations;
-    b.num_threads = options.num_threads;
-    b.deterministic = options.deterministic;
-    b.callback = options.callback;
-    const bool fits_lenses = lens != nullptr && lens->active();
-    if (fits_lenses) {
-      b.distortion = lens->model;
-      b.held_lenses = lens->held;
-    }
-    const BundleAdjustmentSummary s =
-        fits_lenses ? RunBundleAdjustment(b, *lens->observed, &reconstruction->cameras,
-                                          &reconstruction->points, &lens->lenses)
-                    : RunBundleAdjustment(b, tracks, &reconstruction->cameras, &reconstruction->points);
-    take(s);
-    if (stage.message.empty()) stage.message = s.ceres_message;
-    stage.solver = ToString(s.linear_solver_used);
-    if (!s.preconditioner_used.empty()) stage.solver += ", " + s.preconditioner_used;
-    return stage;
-  }
-  if (method == "sequential") {
-    stage.name = "initialization";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    SequentialInitializationOptions q = options.sequential;
-    q.num_threads = options.num_threads;
-    const SequentialInitializationSummary s =
-        RunSequentialInitialization(q, tracks, &reconstruction->cameras, &reconstruction->points);
-    // The incremental initialization's sweeps cost O(p · F): 90 s at 300
-    // frames and 3·10⁵ observations, 37 min at 1000 frames (issue "Video-length
-    // sequences"). Beyond this many frames it is not a fallback but a hang.
-    constexpr int kMaxFallbackFrames = 400;
-    if (!s.IsSolutionUsable() && options.initialization == "auto" &&
-        tracks.num_frames() > kMaxFallbackFrames) {
-      take(s);
-      stage.message += "; the incremental initialization, whose cost grows with observations × "
-                       "frames, is not tried as a fallback on " +
-                       std::to_string(tracks.num_frames()) + " frames (more than " +
-                       std::to_string(kMaxFallbackFrames) +
-                       "): --init incremental forces it, or reconstruct the sequence in parts";
-      return stage;
-    }
-    if (!s.IsSolutionUsable() && options.initialization == "auto") {
-      // Chosen by auto, not by the user: the incremental initialization,
-      // slower on a video but the route of every other input, gets its turn.
-      warnings->push_back({"sequential_failed", s.message + "; the incremental initialization "
-                                                            "was used instead"});
-      StageSummary fallback = RunStage(options, "incremental", tracks, reconstruction, warnings);
-      fallback.time_s += s.time_s;
-      return fallback;
-    }
-    take(s);
-    if (s.IsSolutionUsable()) {
-      std::ostringstream m;
-      m << s.segments << " segments of " << s.segment_frames << " frames";
-      if (s.retried_segments > 0) m << " (" << s.retried_segments << " reconstructed again)";
-      m << ", " << s.merges
-        << " merges in " << s.levels << " levels, " << s.ba_iterations
-        << " bundle adjustment iterations (segments " << s.segment_init_s << " s + "
-        << s.segment_ba_s << " s adjusting, merges " << s.merge_s << " s + " << s.merge_ba_s
-        << " s adjusting)";
-      stage.message = m.str();
-    }
-    report_records();
-    return stage;
-  }
-  if (method == "affine" || method == "blockwise" || method == "incremental") {
-    stage.name = "initialization";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    if (method == "affine") {
-      take(RunAffineFactorization(options.affine, tracks, &reconstruction->cameras,
-                                  &reconstruction->points));
-    } else if (method == "blockwise") {
-      take(RunBlockwiseInitialization(options.blockwise, tracks, &reconstruction->cameras,
-                                      &reconstruction->points));
-    } else {
-      take(RunIncrementalInitialization(options.incremental, tracks, &reconstruction->cameras,
-                                        &reconstruction->points));
-    }
-    report_records();
-    return stage;
-  }
-  if (method == "bilinear") {
-    stage.name = "bilinear";
-    if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-    BilinearOptions b = options.bilinear;
-    if (options.max_iterations >= 0) b.max_iterations = options.max_iterations;
-    b.num_threads = options.num_threads;
-    b.callback = options.callback;
-    take(RunBilinear(b, tracks, &reconstruction->cameras, &reconstruction->points));
-    return stage;
-  }
-  // sturm-triggs, factorization
-  stage.name = "factorization";
-  if (options.on_stage_start) options.on_stage_start(stage.name, stage.method);
-  ProjectiveFactorizationOptions f = options.factorization;
-  if (options.max_iterations >= 0) f.max_iterations = options.max_iterations;
-  f.initial_depths = options.initial_depths;
-  f.callback = options.callback;
-  const ProjectiveFactorizationSummary s =
-      method == "sturm-triggs"
-          ? RunSturmTriggs(f, tracks, &reconstruction->cameras, &reconstruction->points)
-          : RunConvergentFactorization(f, tracks, &reconstruction->cameras, &reconstruction->points);
-  take(s);
-  return stage;
 }
 
 // ReconstructionOptions::outliers: detection on the current fit, removal, and
@@ -479,12 +273,12 @@ void RemoveOutliersAndRefine(const ReconstructionOptions& options, const Tracks&
     // With the user's loss (least squares unless one was chosen), not the
     // robust one the outliers were found with.
     const bool fits_lenses = lens != nullptr && lens->active();
-    StageSummary stage = RunStage(options, "bundle_adjustment", *inliers, reconstruction,
+    StageSummary stage = RunStage(options, Stage::kBundleAdjustment, *inliers, reconstruction,
                                   &summary->warnings, lens);
     if (fits_lenses && stage.termination != Termination::kFailed &&
         RefuseFoldingLenses(lens, &summary->warnings)) {
       const double time_s = stage.time_s;
-      stage = RunStage(options, "bundle_adjustment", *inliers, reconstruction, &summary->warnings, lens);
+      stage = RunStage(options, Stage::kBundleAdjustment, *inliers, reconstruction, &summary->warnings, lens);
       stage.time_s += time_s;
     }
     if (fits_lenses && stage.termination != Termination::kFailed) {
@@ -736,20 +530,22 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   if (initialization == "auto") {
     initialization = LooksLikeVideoSequence(tracks, &sequence_why) ? "sequential" : "incremental";
   }
-  std::vector<std::string> stages;
+  Stage initialization_stage = Stage::kIncremental;
+  PSFM_CHECK(ParseStage(initialization, &initialization_stage));
+  std::vector<Stage> stages;
   if (options.method == "auto") {
     const std::int64_t cells =
         static_cast<std::int64_t>(tracks.num_frames()) * tracks.num_tracks();
     const bool complete = tracks.num_observations() == cells;
     std::ostringstream route;
     if (options.initialization == "random") {
-      stages = {"random", "pose", "bundle_adjustment"};
+      stages = {Stage::kRandom, Stage::kPose, Stage::kBundleAdjustment};
       route << "auto: a random start (seed " << options.seed << "), so pOSE by variable "
             << "projection with a continuation toward the projective error (the bilinear "
             << "method has no basin that wide), then bundle adjustment ("
             << GaugeDescription(options.bundle_adjustment) << ")";
     } else if (complete) {
-      stages = {"factorization", "bundle_adjustment"};
+      stages = {Stage::kFactorization, Stage::kBundleAdjustment};
       route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
                "bundle adjustment (" << GaugeDescription(options.bundle_adjustment) << ")";
     } else {
@@ -766,26 +562,28 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
         // Both already minimize the reprojection error in pixels; the bilinear
         // E is algebraic and, from such a start, ended above it on every set
         // measured (docs/bilinear.md), so it would not earn its time.
-        stages = {initialization, "bundle_adjustment"};
+        stages = {initialization_stage, Stage::kBundleAdjustment};
         route << ", then bundle adjustment (" << GaugeDescription(options.bundle_adjustment)
               << "); the bilinear method is skipped: from a start that already minimizes "
                  "pixel errors its algebraic cost cannot lower them (--method bilinear runs it)";
       } else {
-        stages = {initialization, "bilinear", "bundle_adjustment"};
+        stages = {initialization_stage, Stage::kBilinear, Stage::kBundleAdjustment};
         route << ", the bilinear method (Mahamud Table IV), then bundle adjustment ("
               << GaugeDescription(options.bundle_adjustment) << ") from the better of the two";
       }
     }
     summary.route = route.str();
   } else if (options.method == "bilinear") {
-    stages = {initialization, "bilinear"};
+    stages = {initialization_stage, Stage::kBilinear};
   } else if (options.method == "ba") {
-    stages = {initialization, "bundle_adjustment"};
+    stages = {initialization_stage, Stage::kBundleAdjustment};
   } else {
-    stages = {options.method};
+    Stage method = Stage::kFactorization;
+    PSFM_CHECK(ParseStage(options.method, &method));
+    stages = {method};
   }
   if (summary.route.empty()) {
-    for (const std::string& s : stages) summary.route += (summary.route.empty() ? "" : ", ") + s;
+    for (Stage s : stages) summary.route += (summary.route.empty() ? "" : ", ") + std::string(ToString(s));
   }
   if (options.detect_degeneracies && tracks.num_frames() >= 2) {
     const DegeneracySummary degeneracies = DetectDegeneracies(tracks, options.degeneracies);
@@ -842,9 +640,9 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
   Reconstruction best;
   double best_cost = std::numeric_limits<double>::infinity();
   std::string best_stage;
-  for (const std::string& method : stages) {
+  for (Stage method : stages) {
     std::string started_from;
-    if (method == "bundle_adjustment" && !summary.stages.empty() &&
+    if (method == Stage::kBundleAdjustment && !summary.stages.empty() &&
         best_cost < summary.stages.back().stats.normalized_cost_px) {
       *reconstruction = best;
       started_from = best_stage;
@@ -857,19 +655,19 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
           RepairNonFinite(tracks, &reconstruction->cameras, &reconstruction->points);
       if (repair.cameras_resected + repair.points_triangulated + repair.cameras_left > 0) {
         summary.warnings.push_back(
-            {"nonfinite_repaired", "before " + method + ": " + repair.Describe(tracks)});
+            {"nonfinite_repaired", std::string("before ") + ToString(method) + ": " + repair.Describe(tracks)});
       }
     }
     StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
     stage.start = started_from;
-    if (lens.active() && method == "bundle_adjustment" && stage.termination != Termination::kFailed &&
+    if (lens.active() && method == Stage::kBundleAdjustment && stage.termination != Termination::kFailed &&
         RefuseFoldingLenses(&lens, &summary.warnings)) {
       const double time_s = stage.time_s;
       stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
       stage.time_s += time_s;
       stage.start = started_from;
     }
-    if (has_lenses && method == "bundle_adjustment" && stage.termination != Termination::kFailed) {
+    if (has_lenses && method == Stage::kBundleAdjustment && stage.termination != Termination::kFailed) {
       // The stages after this one see the observations through the new lenses.
       Result<Tracks> u = UndistortTracks(input, lens.lenses);
       if (u.ok()) {
