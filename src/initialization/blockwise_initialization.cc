@@ -344,6 +344,323 @@ void ExtendBlock(const Tracks& normalized, const Rectangle& rectangle, BlockMode
   }
 }
 
+// Step 1: the tracks seen at least twice, early and short-lived first.
+std::vector<TrackIndex> SortTracksBySpan(const Tracks& tracks) {
+  std::vector<TrackIndex> sorted;
+  for (TrackIndex t = 0; t < tracks.num_tracks(); ++t) {
+    if (tracks.track_length(t) >= 2) sorted.push_back(t);
+  }
+  auto first_frame = [&](TrackIndex t) {
+    return tracks.observation(tracks.track_observations(t).front()).frame;
+  };
+  auto last_frame = [&](TrackIndex t) {
+    return tracks.observation(tracks.track_observations(t).back()).frame;
+  };
+  std::stable_sort(sorted.begin(), sorted.end(), [&](TrackIndex x, TrackIndex y) {
+    const FrameIndex fx = first_frame(x), fy = first_frame(y);
+    if (fx != fy) return fx < fy;
+    return last_frame(x) < last_frame(y);
+  });
+  return sorted;
+}
+
+// Steps 2–4: blocks of options.block_size sorted tracks overlapping by
+// options.overlap, each reconstructed on its largest complete rectangle
+// (rank-4 Tomasi–Kanade, optionally refined, extended to the block's other
+// tracks). usable[b]: the block's model is finite.
+void ReconstructBlocks(const BlockwiseInitializationOptions& options, const Tracks& tracks,
+                       const Tracks& normalized, const std::vector<TrackIndex>& sorted,
+                       BlockwiseInitializationSummary* summary, std::vector<BlockModel>* models,
+                       std::vector<char>* usable) {
+  const int M = static_cast<int>(sorted.size());
+  std::vector<int> starts;
+  if (M <= options.block_size) {
+    starts.push_back(0);
+  } else {
+    const int stride = options.block_size - options.overlap;
+    for (int s = 0; s + options.block_size < M; s += stride) starts.push_back(s);
+    starts.push_back(M - options.block_size);
+  }
+  const int B = static_cast<int>(starts.size());
+  summary->blocks.resize(B);
+  models->assign(B, BlockModel());
+  usable->assign(B, 0);
+  const bool exhaustive = tracks.num_frames() <= options.max_exhaustive_frames;
+  for (int b = 0; b < B; ++b) {
+    BlockwiseBlock& block = summary->blocks[b];
+    BlockModel& model = (*models)[b];
+    block.first_sorted = starts[b];
+    const int end = std::min(M, starts[b] + options.block_size);
+    block.num_tracks = end - starts[b];
+    const std::vector<TrackIndex> members(sorted.begin() + starts[b], sorted.begin() + end);
+    // Step 3: the largest complete rectangle.
+    Rectangle rectangle = exhaustive ? ExhaustiveRectangle(tracks, members, options)
+                                     : IntervalRectangle(tracks, members, options);
+    if (rectangle.tracks.empty()) {
+      block.note = "no complete rectangle of " + std::to_string(options.min_frames_per_block) +
+                   " frames x " + std::to_string(options.min_tracks_per_block) + " tracks";
+      continue;
+    }
+    std::sort(rectangle.tracks.begin(), rectangle.tracks.end());
+    block.rectangle_frames = rectangle.frames;
+    block.rectangle_tracks = rectangle.tracks;
+    // Step 4: rank-4 Tomasi–Kanade.
+    FactorizeRectangle(normalized, rectangle, &model, &block.singular_value_ratio);
+    char& ok = (*usable)[b];
+    ok = 1;
+    for (const Mat34& Mb : model.cameras) ok = ok && Mb.allFinite();
+    for (const Vec4& X : model.points) ok = ok && X.allFinite();
+    if (!ok) {
+      block.note = "the factorization of its rectangle is not finite";
+      continue;
+    }
+    if (options.block_projective_iterations > 0) {
+      RefineRectangle(normalized, rectangle, options.block_projective_iterations, &model);
+    }
+    ExtendBlock(normalized, rectangle, &model);
+  }
+}
+
+// Step 5: the blocks' models registered into one frame, from the largest
+// rectangle outwards, each next block the one sharing the most placed tracks.
+class BlockRegistrar {
+ public:
+  BlockRegistrar(const BlockwiseInitializationOptions& options, const Tracks& normalized,
+                 const std::vector<double>& scales, const std::vector<BlockModel>& models,
+                 std::vector<char>* usable, BlockwiseInitializationSummary* summary)
+      : options_(options),
+        normalized_(normalized),
+        scales_(scales),
+        models_(models),
+        usable_(*usable),
+        summary_(*summary),
+        cameras_(normalized.num_frames(), Mat34::Constant(kNaN)),
+        points_(Points4::Constant(4, normalized.num_tracks(), kNaN)) {}
+
+  // False when no block is usable.
+  bool PlaceReference() {
+    int reference = -1;
+    for (int b = 0; b < num_blocks(); ++b) {
+      if (!usable_[b]) continue;
+      if (reference < 0 || Area(b) > Area(reference)) reference = b;
+    }
+    if (reference < 0) return false;
+    summary_.reference_block = reference;
+    summary_.blocks[reference].registration_error_px = 0.0;
+    Place(reference, Mat4::Identity(), Mat4::Identity());
+    return true;
+  }
+
+  void RegisterTheOthers() {
+    while (true) {
+      int next = -1, next_shared = 0;
+      for (int b = 0; b < num_blocks(); ++b) {
+        if (!usable_[b] || summary_.blocks[b].registered) continue;
+        const int shared = SharedTracks(b);
+        if (shared > next_shared) {
+          next = b;
+          next_shared = shared;
+        }
+      }
+      if (next < 0 || next_shared < options_.min_registration_tracks) break;
+      Register(next);
+    }
+  }
+
+  // The placed tracks among block b's.
+  int SharedTracks(int b) const {
+    int shared = 0;
+    for (TrackIndex t : models_[b].tracks) shared += points_.col(t).allFinite() ? 1 : 0;
+    return shared;
+  }
+
+  Cameras& cameras() { return cameras_; }
+  Points4& points() { return points_; }
+
+ private:
+  int num_blocks() const { return static_cast<int>(models_.size()); }
+  std::int64_t Area(int b) const {
+    return static_cast<std::int64_t>(summary_.blocks[b].rectangle_frames.size()) *
+           static_cast<std::int64_t>(summary_.blocks[b].rectangle_tracks.size());
+  }
+
+  // Block b's cameras and points into the global frame, where not yet placed.
+  void Place(int b, const Mat4& H, const Mat4& H_inverse) {
+    const BlockwiseBlock& block = summary_.blocks[b];
+    const BlockModel& model = models_[b];
+    for (std::size_t i = 0; i < block.rectangle_frames.size(); ++i) {
+      Mat34& M = cameras_[block.rectangle_frames[i]];
+      if (!M.allFinite()) M = NormalizedCamera(model.cameras[i] * H_inverse);
+    }
+    for (int j = 0; j < model.rectangle_points; ++j) {
+      auto X = points_.col(model.tracks[j]);
+      if (!X.allFinite()) X = (H * model.points[j]).normalized();
+    }
+    summary_.blocks[b].registered = true;
+    ++summary_.registered_blocks;
+  }
+
+  // The median (over the common tracks, positions in the model's tracks) of
+  // each track's mean reprojection error in the block's frames, with the
+  // registered cameras; *track_error: each track's.
+  double MedianError(int b, const std::vector<int>& common, const Mat4& H_inverse,
+                     std::vector<double>* track_error) const {
+    const BlockwiseBlock& block = summary_.blocks[b];
+    const BlockModel& model = models_[b];
+    track_error->assign(common.size(), 0.0);
+    for (std::size_t c = 0; c < common.size(); ++c) {
+      const TrackIndex t = model.tracks[common[c]];
+      const Vec4 X = points_.col(t);
+      double sum = 0.0;
+      int views = 0;
+      for (std::size_t i = 0; i < block.rectangle_frames.size(); ++i) {
+        const FrameIndex f = block.rectangle_frames[i];
+        const Observation* o = normalized_.Find(f, t);
+        if (!o) continue;
+        const Mat34 M = model.cameras[i] * H_inverse;
+        const Vec2 r = Project(M, X) - Vec2(o->x, o->y);
+        sum += r.allFinite() ? r.norm() / scales_[f] : std::numeric_limits<double>::infinity();
+        ++views;
+      }
+      (*track_error)[c] = sum / static_cast<double>(std::max(views, 1));
+    }
+    std::vector<double> sorted_errors = *track_error;
+    std::nth_element(sorted_errors.begin(), sorted_errors.begin() + sorted_errors.size() / 2,
+                     sorted_errors.end());
+    return sorted_errors[sorted_errors.size() / 2];
+  }
+
+  // H maps the block's frame to the global one (X_global ~ H X_block), so its
+  // cameras become M H^-1; from the common tracks.
+  Status Estimate(int b, const std::vector<int>& common, Mat4* H, Mat4* H_inverse) const {
+    const BlockModel& model = models_[b];
+    if (options_.registration == BlockRegistration::kReprojection) {
+      std::vector<TrackIndex> common_tracks;
+      for (int j : common) common_tracks.push_back(model.tracks[j]);
+      const Result<Mat4> g = RegisterByReprojection(normalized_, summary_.blocks[b].rectangle_frames,
+                                                    model.cameras, common_tracks, points_);
+      if (!g.ok()) return g.status();
+      const Eigen::FullPivLU<Mat4> lu(*g);
+      if (!lu.isInvertible()) return Status::Failed("the registration is singular");
+      *H_inverse = *g;
+      *H = lu.inverse();
+      return Status::Ok();
+    }
+    std::vector<Vec4> from, to;
+    for (int j : common) {
+      from.push_back(model.points[j]);
+      to.push_back(points_.col(model.tracks[j]));
+    }
+    const Result<Mat4> h = EstimateHomography3D(from, to);
+    if (!h.ok()) return h.status();
+    const Eigen::FullPivLU<Mat4> lu(*h);
+    if (!lu.isInvertible()) return Status::Failed("the registration is singular");
+    *H = *h;
+    *H_inverse = lu.inverse();
+    return Status::Ok();
+  }
+
+  // Registers block b on its common tracks, with one trimming step: common
+  // tracks far worse than the median (outliers, or the unit-depth model
+  // failing on them) are left out and H re-estimated. A block that fails is
+  // no longer usable.
+  void Register(int b) {
+    BlockwiseBlock& block = summary_.blocks[b];
+    const BlockModel& model = models_[b];
+    std::vector<int> common;  // positions in the model's tracks
+    for (std::size_t j = 0; j < model.tracks.size(); ++j) {
+      if (points_.col(model.tracks[j]).allFinite()) common.push_back(static_cast<int>(j));
+    }
+    std::vector<double> track_error;
+    Mat4 H, H_inverse;
+    const Status status = Estimate(b, common, &H, &H_inverse);
+    double median = std::numeric_limits<double>::infinity();
+    if (status.ok()) {
+      median = MedianError(b, common, H_inverse, &track_error);
+      std::vector<int> kept;
+      for (std::size_t c = 0; c < common.size(); ++c) {
+        if (track_error[c] <= 3.0 * median + 1e-12) kept.push_back(common[c]);
+      }
+      if (kept.size() < common.size() &&
+          static_cast<int>(kept.size()) >= options_.min_registration_tracks) {
+        Mat4 H2, H2_inverse;
+        if (Estimate(b, kept, &H2, &H2_inverse).ok()) {
+          common = kept;
+          H = H2;
+          H_inverse = H2_inverse;
+          median = MedianError(b, common, H_inverse, &track_error);
+        }
+      }
+    }
+    if (!status.ok() || !std::isfinite(median)) {
+      usable_[b] = 0;
+      block.note = "registration failed: " +
+                   (status.ok() ? std::string("non-finite reprojection") : status.message());
+      return;
+    }
+    block.registration_tracks = static_cast<int>(common.size());
+    block.registration_error_px = median;
+    Place(b, H, H_inverse);
+  }
+
+  const BlockwiseInitializationOptions& options_;
+  const Tracks& normalized_;
+  const std::vector<double>& scales_;
+  const std::vector<BlockModel>& models_;
+  std::vector<char>& usable_;
+  BlockwiseInitializationSummary& summary_;
+  Cameras cameras_;
+  Points4 points_;
+};
+
+// The warnings on the registered blocks: the unit-depth model's worst fit,
+// and the blocks left out (with why); *unused: those blocks.
+void WarnAboutBlocks(const BlockwiseInitializationOptions& options,
+                     const BlockRegistrar& registrar, BlockwiseInitializationSummary* summary,
+                     std::vector<int>* unused) {
+  const int B = static_cast<int>(summary->blocks.size());
+  for (int b = 0; b < B; ++b) {
+    BlockwiseBlock& block = summary->blocks[b];
+    if (block.registered) continue;
+    unused->push_back(b);
+    if (block.note.empty()) {
+      block.note = "shares " + std::to_string(registrar.SharedTracks(b)) +
+                   " tracks with the registered blocks, fewer than " +
+                   std::to_string(options.min_registration_tracks);
+    }
+  }
+  // How far the registered rectangles are from the rank-4 unit-depth model.
+  int worst = -1;
+  for (int b = 0; b < B; ++b) {
+    if (!summary->blocks[b].registered) continue;
+    if (worst < 0 ||
+        summary->blocks[b].singular_value_ratio > summary->blocks[worst].singular_value_ratio) {
+      worst = b;
+    }
+  }
+  if (worst >= 0 && options.block_projective_iterations == 0 &&
+      summary->blocks[worst].singular_value_ratio > kAffineModelWarning) {
+    std::ostringstream m;
+    m.precision(3);
+    m << "the unit-depth (affine) model fits the blocks poorly: sigma5/sigma4 of the normalized "
+         "data matrix reaches "
+      << summary->blocks[worst].singular_value_ratio << " in block " << worst
+      << " (strong perspective); BlockwiseInitializationOptions::block_projective_iterations "
+         "or the incremental initialization start closer";
+    summary->warnings.push_back({"affine_model", m.str()});
+  }
+  if (!unused->empty()) {
+    std::ostringstream m;
+    m << unused->size() << " of " << B << " blocks were not used (";
+    for (std::size_t i = 0; i < unused->size() && i < 5; ++i) {
+      m << (i ? "; " : "") << "block " << (*unused)[i] << ": " << summary->blocks[(*unused)[i]].note;
+    }
+    if (unused->size() > 5) m << "; …";
+    m << "); their frames and tracks are left to resection and triangulation";
+    summary->warnings.push_back({"unused_blocks", m.str()});
+  }
+}
+
 }  // namespace
 
 bool BlockwiseInitializationOptions::Check(std::string* why) const {
@@ -407,272 +724,33 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   const Tracks normalized = normalization.Apply(tracks);
   const std::vector<double> scales = ii::PixelScales(normalization);
 
-  // --- 1. sort: early and short-lived first
-  std::vector<TrackIndex> sorted;
-  for (TrackIndex t = 0; t < N; ++t) {
-    if (tracks.track_length(t) >= 2) sorted.push_back(t);
-  }
-  auto first_frame = [&](TrackIndex t) {
-    return tracks.observation(tracks.track_observations(t).front()).frame;
-  };
-  auto last_frame = [&](TrackIndex t) {
-    return tracks.observation(tracks.track_observations(t).back()).frame;
-  };
-  std::stable_sort(sorted.begin(), sorted.end(), [&](TrackIndex x, TrackIndex y) {
-    const FrameIndex fx = first_frame(x), fy = first_frame(y);
-    if (fx != fy) return fx < fy;
-    return last_frame(x) < last_frame(y);
-  });
+  const std::vector<TrackIndex> sorted = SortTracksBySpan(tracks);
+  std::vector<BlockModel> models;
+  std::vector<char> usable;
+  ReconstructBlocks(options, tracks, normalized, sorted, &summary, &models, &usable);
+  const int B = static_cast<int>(models.size());
 
-  // --- 2. blocks
-  const int M = static_cast<int>(sorted.size());
-  std::vector<int> starts;
-  if (M <= options.block_size) {
-    starts.push_back(0);
-  } else {
-    const int stride = options.block_size - options.overlap;
-    for (int s = 0; s + options.block_size < M; s += stride) starts.push_back(s);
-    starts.push_back(M - options.block_size);
+  BlockRegistrar registrar(options, normalized, scales, models, &usable, &summary);
+  if (!registrar.PlaceReference()) {
+    summary.message = method + ": none of the " + std::to_string(B) + " blocks of " +
+                      std::to_string(options.block_size) +
+                      " tracks has a complete rectangle of at least " +
+                      std::to_string(options.min_frames_per_block) + " frames x " +
+                      std::to_string(options.min_tracks_per_block) +
+                      " tracks (the tracks are too short or too scattered); use larger blocks, "
+                      "fewer frames per block, or the incremental initialization";
+    summary.time_s = elapsed();
+    return summary;
   }
-  const int B = static_cast<int>(starts.size());
-  summary.blocks.resize(B);
-  std::vector<BlockModel> models(B);
-  std::vector<char> usable(B, 0);
-  const bool exhaustive = F <= options.max_exhaustive_frames;
-  for (int b = 0; b < B; ++b) {
-    BlockwiseBlock& block = summary.blocks[b];
-    block.first_sorted = starts[b];
-    const int end = std::min(M, starts[b] + options.block_size);
-    block.num_tracks = end - starts[b];
-    const std::vector<TrackIndex> members(sorted.begin() + starts[b], sorted.begin() + end);
-    // --- 3. the largest complete rectangle
-    Rectangle rectangle = exhaustive ? ExhaustiveRectangle(tracks, members, options)
-                                     : IntervalRectangle(tracks, members, options);
-    if (rectangle.tracks.empty()) {
-      block.note = "no complete rectangle of " + std::to_string(options.min_frames_per_block) +
-                   " frames x " + std::to_string(options.min_tracks_per_block) + " tracks";
-      continue;
-    }
-    std::sort(rectangle.tracks.begin(), rectangle.tracks.end());
-    block.rectangle_frames = rectangle.frames;
-    block.rectangle_tracks = rectangle.tracks;
-    // --- 4. rank-4 Tomasi–Kanade
-    FactorizeRectangle(normalized, rectangle, &models[b], &block.singular_value_ratio);
-    usable[b] = 1;
-    for (const Mat34& Mb : models[b].cameras) usable[b] = usable[b] && Mb.allFinite();
-    for (const Vec4& X : models[b].points) usable[b] = usable[b] && X.allFinite();
-    if (!usable[b]) {
-      block.note = "the factorization of its rectangle is not finite";
-      continue;
-    }
-    if (options.block_projective_iterations > 0) {
-      RefineRectangle(normalized, rectangle, options.block_projective_iterations, &models[b]);
-    }
-    ExtendBlock(normalized, rectangle, &models[b]);
-  }
-
-  // --- 5. registration, from the largest rectangle outwards
-  Cameras global_cameras(F, Mat34::Constant(kNaN));
-  Points4 global_points = Points4::Constant(4, N, kNaN);
-  std::vector<char> done(B, 0);
-  auto place = [&](int b, const Mat4& H, const Mat4& H_inverse) {
-    const BlockwiseBlock& block = summary.blocks[b];
-    const BlockModel& model = models[b];
-    for (std::size_t i = 0; i < block.rectangle_frames.size(); ++i) {
-      Mat34& M = global_cameras[block.rectangle_frames[i]];
-      if (!M.allFinite()) M = NormalizedCamera(model.cameras[i] * H_inverse);
-    }
-    for (int j = 0; j < model.rectangle_points; ++j) {
-      auto X = global_points.col(model.tracks[j]);
-      if (!X.allFinite()) X = (H * model.points[j]).normalized();
-    }
-    done[b] = 1;
-    summary.blocks[b].registered = true;
-    ++summary.registered_blocks;
-  };
-  {
-    int reference = -1;
-    for (int b = 0; b < B; ++b) {
-      if (!usable[b]) continue;
-      const std::int64_t area = static_cast<std::int64_t>(summary.blocks[b].rectangle_frames.size()) *
-                                static_cast<std::int64_t>(summary.blocks[b].rectangle_tracks.size());
-      if (reference < 0 ||
-          area > static_cast<std::int64_t>(summary.blocks[reference].rectangle_frames.size()) *
-                     static_cast<std::int64_t>(summary.blocks[reference].rectangle_tracks.size())) {
-        reference = b;
-      }
-    }
-    if (reference < 0) {
-      summary.message = method + ": none of the " + std::to_string(B) + " blocks of " +
-                        std::to_string(options.block_size) +
-                        " tracks has a complete rectangle of at least " +
-                        std::to_string(options.min_frames_per_block) + " frames x " +
-                        std::to_string(options.min_tracks_per_block) +
-                        " tracks (the tracks are too short or too scattered); use larger blocks, "
-                        "fewer frames per block, or the incremental initialization";
-      summary.time_s = elapsed();
-      return summary;
-    }
-    summary.reference_block = reference;
-    summary.blocks[reference].registration_error_px = 0.0;
-    place(reference, Mat4::Identity(), Mat4::Identity());
-  }
-  while (true) {
-    int next = -1, next_shared = 0;
-    for (int b = 0; b < B; ++b) {
-      if (!usable[b] || done[b]) continue;
-      int shared = 0;
-      for (TrackIndex t : models[b].tracks) shared += global_points.col(t).allFinite() ? 1 : 0;
-      if (shared > next_shared) {
-        next = b;
-        next_shared = shared;
-      }
-    }
-    if (next < 0 || next_shared < options.min_registration_tracks) break;
-    BlockwiseBlock& block = summary.blocks[next];
-    const BlockModel& model = models[next];
-    std::vector<int> common;  // positions in the model's tracks
-    for (std::size_t j = 0; j < model.tracks.size(); ++j) {
-      if (global_points.col(model.tracks[j]).allFinite()) common.push_back(static_cast<int>(j));
-    }
-    // The median (over the common tracks) of each track's mean reprojection
-    // error in the block's frames, with the registered cameras.
-    std::vector<double> track_error;
-    auto errors = [&](const Mat4& H_inverse) {
-      track_error.assign(common.size(), 0.0);
-      for (std::size_t c = 0; c < common.size(); ++c) {
-        const TrackIndex t = model.tracks[common[c]];
-        const Vec4 X = global_points.col(t);
-        double sum = 0.0;
-        int views = 0;
-        for (std::size_t i = 0; i < block.rectangle_frames.size(); ++i) {
-          const FrameIndex f = block.rectangle_frames[i];
-          const Observation* o = normalized.Find(f, t);
-          if (!o) continue;
-          const Mat34 M = model.cameras[i] * H_inverse;
-          const Vec2 r = Project(M, X) - Vec2(o->x, o->y);
-          sum += r.allFinite() ? r.norm() / scales[f] : std::numeric_limits<double>::infinity();
-          ++views;
-        }
-        track_error[c] = sum / static_cast<double>(std::max(views, 1));
-      }
-      std::vector<double> sorted_errors = track_error;
-      std::nth_element(sorted_errors.begin(), sorted_errors.begin() + sorted_errors.size() / 2,
-                       sorted_errors.end());
-      return sorted_errors[sorted_errors.size() / 2];
-    };
-    // H maps the block's frame to the global one (X_global ~ H X_block), so
-    // its cameras become M H^-1.
-    auto estimate = [&](Mat4* H, Mat4* H_inverse) -> Status {
-      if (options.registration == BlockRegistration::kReprojection) {
-        std::vector<TrackIndex> common_tracks;
-        for (int j : common) common_tracks.push_back(model.tracks[j]);
-        const Result<Mat4> g = RegisterByReprojection(normalized, block.rectangle_frames,
-                                                      model.cameras, common_tracks, global_points);
-        if (!g.ok()) return g.status();
-        const Eigen::FullPivLU<Mat4> lu(*g);
-        if (!lu.isInvertible()) return Status::Failed("the registration is singular");
-        *H_inverse = *g;
-        *H = lu.inverse();
-        return Status::Ok();
-      }
-      std::vector<Vec4> from, to;
-      for (int j : common) {
-        from.push_back(model.points[j]);
-        to.push_back(global_points.col(model.tracks[j]));
-      }
-      const Result<Mat4> h = EstimateHomography3D(from, to);
-      if (!h.ok()) return h.status();
-      const Eigen::FullPivLU<Mat4> lu(*h);
-      if (!lu.isInvertible()) return Status::Failed("the registration is singular");
-      *H = *h;
-      *H_inverse = lu.inverse();
-      return Status::Ok();
-    };
-    Mat4 H, H_inverse;
-    Status status = estimate(&H, &H_inverse);
-    double median = std::numeric_limits<double>::infinity();
-    if (status.ok()) {
-      median = errors(H_inverse);
-      // One trimming step: common tracks far worse than the median (outliers,
-      // or the unit-depth model failing on them) are left out and H
-      // re-estimated.
-      std::vector<int> kept;
-      for (std::size_t c = 0; c < common.size(); ++c) {
-        if (track_error[c] <= 3.0 * median + 1e-12) kept.push_back(common[c]);
-      }
-      if (kept.size() < common.size() &&
-          static_cast<int>(kept.size()) >= options.min_registration_tracks) {
-        const std::vector<int> all = common;
-        common = kept;
-        Mat4 H2, H2_inverse;
-        if (estimate(&H2, &H2_inverse).ok()) {
-          H = H2;
-          H_inverse = H2_inverse;
-          median = errors(H_inverse);
-        } else {
-          common = all;
-        }
-      }
-    }
-    if (!status.ok() || !std::isfinite(median)) {
-      usable[next] = 0;
-      block.note = "registration failed: " +
-                   (status.ok() ? std::string("non-finite reprojection") : status.message());
-      continue;
-    }
-    block.registration_tracks = static_cast<int>(common.size());
-    block.registration_error_px = median;
-    place(next, H, H_inverse);
-  }
+  registrar.RegisterTheOthers();
   std::vector<int> unused;
-  for (int b = 0; b < B; ++b) {
-    if (summary.blocks[b].registered) continue;
-    unused.push_back(b);
-    if (summary.blocks[b].note.empty()) {
-      int shared = 0;
-      for (TrackIndex t : models[b].tracks) shared += global_points.col(t).allFinite() ? 1 : 0;
-      summary.blocks[b].note = "shares " + std::to_string(shared) +
-                               " tracks with the registered blocks, fewer than " +
-                               std::to_string(options.min_registration_tracks);
-    }
-  }
-  {
-    // How far the registered rectangles are from the rank-4 unit-depth model.
-    int worst = -1;
-    for (int b = 0; b < B; ++b) {
-      if (!summary.blocks[b].registered) continue;
-      if (worst < 0 || summary.blocks[b].singular_value_ratio >
-                           summary.blocks[worst].singular_value_ratio) {
-        worst = b;
-      }
-    }
-    if (worst >= 0 && options.block_projective_iterations == 0 &&
-        summary.blocks[worst].singular_value_ratio > kAffineModelWarning) {
-      std::ostringstream m;
-      m.precision(3);
-      m << "the unit-depth (affine) model fits the blocks poorly: sigma5/sigma4 of the normalized "
-           "data matrix reaches "
-        << summary.blocks[worst].singular_value_ratio << " in block " << worst
-        << " (strong perspective); BlockwiseInitializationOptions::block_projective_iterations "
-           "or the incremental initialization start closer";
-      summary.warnings.push_back({"affine_model", m.str()});
-    }
-  }
-  if (!unused.empty()) {
-    std::ostringstream m;
-    m << unused.size() << " of " << B << " blocks were not used (";
-    for (std::size_t i = 0; i < unused.size() && i < 5; ++i) {
-      m << (i ? "; " : "") << "block " << unused[i] << ": " << summary.blocks[unused[i]].note;
-    }
-    if (unused.size() > 5) m << "; …";
-    m << "); their frames and tracks are left to resection and triangulation";
-    summary.warnings.push_back({"unused_blocks", m.str()});
-  }
+  WarnAboutBlocks(options, registrar, &summary, &unused);
+  Cameras& global_cameras = registrar.cameras();
+  Points4& global_points = registrar.points();
   for (FrameIndex f = 0; f < F; ++f) summary.factorized_frames += global_cameras[f].allFinite();
   for (TrackIndex t = 0; t < N; ++t) summary.factorized_tracks += global_points.col(t).allFinite();
 
-  // --- 6. resection and triangulation of what the blocks do not cover
+  // Step 6: resection and triangulation of what the blocks do not cover.
   ii::GrowthOptions growth;
   growth.robust_resection = false;
   growth.min_triangulation_conditioning = 0.0;
