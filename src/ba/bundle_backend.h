@@ -18,14 +18,8 @@
 
 namespace psfm::ba_internal {
 
-// The trust region and stopping rules both loops share.
-struct BackendSettings {
-  int max_iterations = 0;
-  double function_tolerance = 0.0;
-  double gradient_tolerance = 0.0;
-  double parameter_tolerance = 0.0;
-  double initial_trust_region_radius = 0.0;
-  double max_trust_region_radius = 0.0;
+// The trust region and stopping rules both loops share, and the recorder.
+struct BackendSettings : TrustRegionSettings {
   // After every iteration k ≥ 1 with its cost, the AdjustedProblem's cameras
   // and points holding the iterate (the cameras only when
   // options.record_normalized_cost: following the charts costs O(F)); false
@@ -35,17 +29,7 @@ struct BackendSettings {
 
 // How a back end's run ended. kFailed: `message` says why (the parameters
 // are then undefined; the caller restores the start).
-struct BackendRun {
-  Termination termination = Termination::kFailed;
-  std::string message;
-  double final_cost = 0.0;
-  int iterations = 0;
-  int successful_steps = 0;
-  int unsuccessful_steps = 0;
-  double jacobian_time_s = 0.0;
-  double residual_time_s = 0.0;
-  double linear_solver_time_s = 0.0;
-  int linear_solver_iterations = 0;
+struct BackendRun : LmRunReport {
   std::string ceres_message;  // empty for psfm's loop
   std::string ceres_report;
 };

@@ -28,41 +28,24 @@ namespace psfm::ba_internal::schur {
 template <int B>
 class GaugeCoarseSpace {
  public:
-  static constexpr int kLensSlots = B - 12;  // at slots 12 and 13
-  using MatB = Eigen::Matrix<double, B, B>;
-  using VecB = Eigen::Matrix<double, B, 1>;
-  using Mat2xB = Eigen::Matrix<double, 2, B>;
   using MatBx16 = Eigen::Matrix<double, B, 16>;
 
   GaugeCoarseSpace(const SchurResiduals<B>& residuals, const ReducedCameraSystem<B>& system)
       : residuals_(residuals),
+        system_(system),
         problem_(residuals.problem()),
         terms_(*residuals.problem().terms),
         F_(static_cast<int>(residuals.problem().cameras->size())),
         N_(static_cast<int>(residuals.problem().points->cols())),
-        segments_(residuals.segments()),
-        kind_(residuals.kind()),
-        held_(residuals.held()),
-        moving_point_(residuals.moving_point()),
-        camera_scale_(residuals.camera_scale()),
-        point_scale_(residuals.point_scale()),
-        Jc_(residuals.Jc()),
-        Jp_(residuals.Jp()),
-        JP_(residuals.JP()),
-        norm_jacobian_(residuals.norm_jacobian()),
-        G_(residuals.G()),
-        B_(residuals.basis()),
-        point_terms_begin_(residuals.point_terms_begin()),
-        point_terms_(residuals.point_terms()),
-        U_damping_(system.U_damping()),
-        V_inverse_(system.V_inverse()) {}
+        layout_(residuals.layout()),
+        linear_(residuals.linearization()) {}
 
   int size() const { return B * F_; }
 
   // The coarse basis Z (16 columns: M_i ↦ M_i E_ab, scale removed, in the
   // scaled coordinates) and the pseudo-inverse of Zᵀ S Z at the current damping.
   void Build() {
-    if (segments_ > 1) {
+    if (layout_.segments > 1) {
       BuildSegmentedCoarseSpace();
       return;
     }
@@ -70,15 +53,15 @@ class GaugeCoarseSpace {
     const Points4& P = *problem_.points;
     Z_.setZero(size(), 16);
     for (FrameIndex f = 0; f < F_; ++f) {
-      if (kind_[f] == CameraKind::kConstant) continue;
+      if (layout_.kind[f] == CameraKind::kConstant) continue;
       Z_.template block<B, 16>(B * f, 0) = CameraCoarseRows(f, m[f]);
     }
     Mat16 E = Mat16::Zero();
     for (FrameIndex f = 0; f < F_; ++f) {
-      if (kind_[f] == CameraKind::kConstant) continue;
+      if (layout_.kind[f] == CameraKind::kConstant) continue;
       const MatBx16 Zf = Z_.template block<B, 16>(B * f, 0);
-      E.noalias() += Zf.transpose() * U_damping_[f].asDiagonal() * Zf;
-      const Eigen::Matrix<double, 1, 16> n = norm_jacobian_[f].transpose() * Zf;
+      E.noalias() += Zf.transpose() * system_.U_damping()[f].asDiagonal() * Zf;
+      const Eigen::Matrix<double, 1, 16> n = linear_.norm_jacobian[f].transpose() * Zf;
       E.noalias() += n.transpose() * n;
     }
     // Observations of kOther cameras: their rows of J_c Z, per point.
@@ -87,29 +70,29 @@ class GaugeCoarseSpace {
     std::vector<Mat3x16, Eigen::aligned_allocator<Mat3x16>> special_A;
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      if (kind_[t.frame] != CameraKind::kOther) continue;
+      if (layout_.kind[t.frame] != CameraKind::kOther) continue;
       if (special[t.track] < 0) {
         special[t.track] = static_cast<int>(special_H.size());
         special_H.push_back(Mat16::Zero());
         special_A.push_back(Mat3x16::Zero());
       }
-      const Eigen::Matrix<double, 2, 16> JZ = Jc_[k] * Z_.template block<B, 16>(B * t.frame, 0);
+      const Eigen::Matrix<double, 2, 16> JZ = linear_.Jc[k] * Z_.template block<B, 16>(B * t.frame, 0);
       special_H[special[t.track]].noalias() += JZ.transpose() * JZ;
-      special_A[special[t.track]].noalias() += Jp_[k].transpose() * JZ;
+      special_A[special[t.track]].noalias() += linear_.Jp[k].transpose() * JZ;
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (!moving_point_[t]) continue;
+      if (!layout_.moving_point[t]) continue;
       const Vec4 p = P.col(t);
       // Σ (J_P ⊗ pᵀ)ᵀ (J_P ⊗ pᵀ) = G ⊗ p pᵀ and Σ J_pᵀ (J_P ⊗ pᵀ) = (Sᵀ Bᵀ G) ⊗ pᵀ.
       const Mat4 ppT = p * p.transpose();
-      const Mat3x4 C = point_scale_[t].asDiagonal() * B_[t].transpose() * G_[t];
+      const Mat3x4 C = linear_.point_scale[t].asDiagonal() * linear_.basis[t].transpose() * linear_.G[t];
       Mat16 H;
       Mat3x16 A;
       for (int a = 0; a < 4; ++a) {
         for (int b = 0; b < 4; ++b) {
           A.col(4 * a + b) = C.col(a) * p(b);
           for (int c = 0; c < 4; ++c) {
-            for (int d = 0; d < 4; ++d) H(4 * a + b, 4 * c + d) = G_[t](a, c) * ppT(b, d);
+            for (int d = 0; d < 4; ++d) H(4 * a + b, 4 * c + d) = linear_.G[t](a, c) * ppT(b, d);
           }
         }
       }
@@ -117,7 +100,7 @@ class GaugeCoarseSpace {
         H += special_H[special[t]];
         A += special_A[special[t]];
       }
-      E.noalias() += H - A.transpose() * V_inverse_[t] * A;
+      E.noalias() += H - A.transpose() * system_.V_inverse()[t] * A;
     }
     coarse_ = E;
     const Eigen::SelfAdjointEigenSolver<Mat16> eigen(0.5 * (E + E.transpose()));
@@ -133,9 +116,9 @@ class GaugeCoarseSpace {
 
   // z += Z (Zᵀ S Z)⁺ Zᵀ r once Build ran (nothing before).
   void AddCorrection(const VectorXd& r, VectorXd* z) const {
-    if (use_coarse_ && segments_ > 1) {
+    if (use_coarse_ && layout_.segments > 1) {
       const std::vector<int>& segment = problem_.coarse_segment;
-      VectorXd c = VectorXd::Zero(16 * segments_);
+      VectorXd c = VectorXd::Zero(16 * layout_.segments);
       for (FrameIndex f = 0; f < F_; ++f) {
         c.segment<16>(16 * segment[f]).noalias() += Zf_[f].transpose() * r.template segment<B>(B * f);
       }
@@ -153,15 +136,15 @@ class GaugeCoarseSpace {
 
   // For tests: Z (12 F × 16 segments) and Zᵀ S Z by the formula, dense.
   Eigen::MatrixXd Z() const {
-    if (segments_ == 1) return Z_;
-    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(size(), 16 * segments_);
+    if (layout_.segments == 1) return Z_;
+    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(size(), 16 * layout_.segments);
     for (FrameIndex f = 0; f < F_; ++f) {
       Z.template block<B, 16>(B * f, 16 * problem_.coarse_segment[f]) = Zf_[f];
     }
     return Z;
   }
   Eigen::MatrixXd coarse() const {
-    if (segments_ == 1) return coarse_;
+    if (layout_.segments == 1) return coarse_;
     Eigen::MatrixXd E = segmented_coarse_;
     E.diagonal().array() -= 1e-10 * E.diagonal().cwiseAbs().maxCoeff() / (1.0 + 1e-10);
     return E;
@@ -182,10 +165,10 @@ class GaugeCoarseSpace {
     const CameraBlocks& m = *problem_.cameras;
     const Points4& P = *problem_.points;
     const std::vector<int>& segment = problem_.coarse_segment;
-    const int S = segments_;
+    const int S = layout_.segments;
     Zf_.assign(F_, MatBx16::Zero());
     for (FrameIndex f = 0; f < F_; ++f) {
-      if (kind_[f] != CameraKind::kConstant) Zf_[f] = CameraCoarseRows(f, m[f]);
+      if (layout_.kind[f] != CameraKind::kConstant) Zf_[f] = CameraCoarseRows(f, m[f]);
     }
     AlignedVector<Mat16> diagonal(static_cast<std::size_t>(S), Mat16::Zero());
     std::unordered_map<std::int64_t, Mat16, std::hash<std::int64_t>, std::equal_to<std::int64_t>,
@@ -204,10 +187,10 @@ class GaugeCoarseSpace {
       }
     };
     for (FrameIndex f = 0; f < F_; ++f) {
-      if (kind_[f] == CameraKind::kConstant) continue;
+      if (layout_.kind[f] == CameraKind::kConstant) continue;
       const MatBx16& Z = Zf_[f];
-      Mat16 block = Z.transpose() * U_damping_[f].asDiagonal() * Z;
-      const Eigen::Matrix<double, 1, 16> n = norm_jacobian_[f].transpose() * Z;
+      Mat16 block = Z.transpose() * system_.U_damping()[f].asDiagonal() * Z;
+      const Eigen::Matrix<double, 1, 16> n = linear_.norm_jacobian[f].transpose() * Z;
       block.noalias() += n.transpose() * n;
       diagonal[segment[f]] += block;
     }
@@ -222,7 +205,7 @@ class GaugeCoarseSpace {
     };
     std::vector<Part, Eigen::aligned_allocator<Part>> parts;
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (!moving_point_[t]) continue;
+      if (!layout_.moving_point[t]) continue;
       parts.clear();
       auto part = [&](int s) -> Part& {
         for (Part& q : parts) {
@@ -231,22 +214,22 @@ class GaugeCoarseSpace {
         parts.push_back({s, Mat4::Zero(), Mat16::Zero(), Mat3x16::Zero()});
         return parts.back();
       };
-      for (std::int64_t i = point_terms_begin_[t]; i < point_terms_begin_[t + 1]; ++i) {
-        const std::int64_t k = point_terms_[static_cast<std::size_t>(i)];
+      for (std::int64_t i = layout_.point_terms_begin[t]; i < layout_.point_terms_begin[t + 1]; ++i) {
+        const std::int64_t k = layout_.point_terms[static_cast<std::size_t>(i)];
         const FrameIndex f = terms_[static_cast<std::size_t>(k)].frame;
-        if (kind_[f] == CameraKind::kScaleHeld) {
-          part(segment[f]).G.noalias() += JP_[k].transpose() * JP_[k];
-        } else if (kind_[f] == CameraKind::kOther) {
-          const Eigen::Matrix<double, 2, 16> JZ = Jc_[k] * Zf_[f];
+        if (layout_.kind[f] == CameraKind::kScaleHeld) {
+          part(segment[f]).G.noalias() += linear_.JP[k].transpose() * linear_.JP[k];
+        } else if (layout_.kind[f] == CameraKind::kOther) {
+          const Eigen::Matrix<double, 2, 16> JZ = linear_.Jc[k] * Zf_[f];
           Part& q = part(segment[f]);
           q.H.noalias() += JZ.transpose() * JZ;
-          q.A.noalias() += Jp_[k].transpose() * JZ;
+          q.A.noalias() += linear_.Jp[k].transpose() * JZ;
         }
       }
       const Vec4 p = P.col(t);
       const Mat4 ppT = p * p.transpose();
       for (Part& q : parts) {
-        const Mat3x4 C = point_scale_[t].asDiagonal() * B_[t].transpose() * q.G;
+        const Mat3x4 C = linear_.point_scale[t].asDiagonal() * linear_.basis[t].transpose() * q.G;
         for (int a = 0; a < 4; ++a) {
           for (int b = 0; b < 4; ++b) {
             q.A.col(4 * a + b) += C.col(a) * p(b);
@@ -257,7 +240,7 @@ class GaugeCoarseSpace {
         }
       }
       for (std::size_t i = 0; i < parts.size(); ++i) {
-        const Eigen::Matrix<double, 3, 16> VA = V_inverse_[t] * parts[i].A;
+        const Eigen::Matrix<double, 3, 16> VA = system_.V_inverse()[t] * parts[i].A;
         diagonal[parts[i].segment] += parts[i].H - parts[i].A.transpose() * VA;
         for (std::size_t j = 0; j < parts.size(); ++j) {
           if (j == i) continue;
@@ -306,13 +289,13 @@ class GaugeCoarseSpace {
       for (int b = 0; b < 4; ++b) {
         Vec12 d = Vec12::Zero();
         for (int r = 0; r < 3; ++r) d(4 * r + b) = m(4 * r + a);
-        if (kind_[f] == CameraKind::kScaleHeld) {
-          d -= held_[f] >= 0 ? Vec12(d(held_[f]) / m(held_[f]) * m)
+        if (layout_.kind[f] == CameraKind::kScaleHeld) {
+          d -= layout_.held[f] >= 0 ? Vec12(d(layout_.held[f]) / m(layout_.held[f]) * m)
                              : Vec12(d.dot(m) / m.squaredNorm() * m);
         }
         for (std::size_t e = 0; e < free.size(); ++e) {
           const auto i = static_cast<Eigen::Index>(e);
-          rows(i, 4 * a + b) = d(free[e]) / camera_scale_[f](i);
+          rows(i, 4 * a + b) = d(free[e]) / linear_.camera_scale[f](i);
         }
       }
     }
@@ -320,26 +303,12 @@ class GaugeCoarseSpace {
   }
 
   const SchurResiduals<B>& residuals_;
+  const ReducedCameraSystem<B>& system_;
   const SchurLmProblem& problem_;
   const std::vector<ReprojectionTerm>& terms_;
   const int F_, N_;
-  const int segments_;
-  // The linearization's and the damped system's, read in place.
-  const std::vector<CameraKind>& kind_;
-  const std::vector<int>& held_;
-  const std::vector<char>& moving_point_;
-  const AlignedVector<VecB>& camera_scale_;
-  const AlignedVector<Vec3>& point_scale_;
-  const AlignedVector<Mat2xB>& Jc_;
-  const AlignedVector<Mat2x3>& Jp_;
-  const AlignedVector<Mat2x4>& JP_;
-  const AlignedVector<VecB>& norm_jacobian_;
-  const AlignedVector<Mat4>& G_;
-  const AlignedVector<Mat4x3>& B_;
-  const std::vector<std::int64_t>& point_terms_begin_;
-  const std::vector<std::int64_t>& point_terms_;
-  const AlignedVector<VecB>& U_damping_;
-  const AlignedVector<Mat3>& V_inverse_;
+  const SchurLayout& layout_;
+  const SchurLinearization<B>& linear_;
 
   AlignedVector<MatBx16> Zf_;  // segmented: each camera's 16 coarse columns
   Eigen::SparseMatrix<double> segmented_coarse_;

@@ -22,26 +22,16 @@ constexpr double kMaxDiagonal = 1e32;
 template <int B>
 class ReducedCameraSystem {
  public:
-  static constexpr int kLensSlots = B - 12;  // at slots 12 and 13
-  using MatB = Eigen::Matrix<double, B, B>;
-  using VecB = Eigen::Matrix<double, B, 1>;
-  using Mat2xB = Eigen::Matrix<double, 2, B>;
-  using MatBx16 = Eigen::Matrix<double, B, 16>;
+  using MatB = typename SchurLinearization<B>::MatB;
+  using VecB = typename SchurLinearization<B>::VecB;
 
   explicit ReducedCameraSystem(const SchurResiduals<B>& residuals)
       : problem_(residuals.problem()),
         terms_(*residuals.problem().terms),
         F_(static_cast<int>(residuals.problem().cameras->size())),
         N_(static_cast<int>(residuals.problem().points->cols())),
-        moving_point_(residuals.moving_point()),
-        lens_moves_(residuals.lens_moves()),
-        Jc_(residuals.Jc()),
-        Jp_(residuals.Jp()),
-        U0_(residuals.U0()),
-        gc_(residuals.gc()),
-        norm_jacobian_(residuals.norm_jacobian()),
-        V0_(residuals.V0()),
-        gp_(residuals.gp()) {
+        layout_(residuals.layout()),
+        linear_(residuals.linearization()) {
     U_.resize(F_);
     U_inverse_.resize(F_);
     V_inverse_.resize(N_);
@@ -55,13 +45,13 @@ class ReducedCameraSystem {
     U_damping_.resize(F_);
     for (FrameIndex f = 0; f < F_; ++f) {
       const int K = static_cast<int>(problem_.free_entries[f].size());
-      MatB U = U0_[f];
+      MatB U = linear_.U0[f];
       U_damping_[f].setZero();
       for (int e = 0; e < B; ++e) {
         // The camera's free entries, and its lens unless the camera is held
         // (the first ORTHO or PARFREE one keeps its lens free too).
-        if (e < K || (e >= 12 && lens_moves_[f])) {
-          U_damping_[f](e) = lambda * std::clamp(U0_[f](e, e), kMinDiagonal, kMaxDiagonal);
+        if (e < K || (e >= 12 && layout_.lens_moves[f])) {
+          U_damping_[f](e) = lambda * std::clamp(linear_.U0[f](e, e), kMinDiagonal, kMaxDiagonal);
           U(e, e) += U_damping_[f](e);
         } else {
           U.row(e).setZero();
@@ -75,9 +65,9 @@ class ReducedCameraSystem {
                                                    : MatB(MatB::Identity());
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (!moving_point_[t]) continue;
-      Mat3 V = V0_[t];
-      for (int e = 0; e < 3; ++e) V(e, e) += lambda * std::clamp(V0_[t](e, e), kMinDiagonal, kMaxDiagonal);
+      if (!layout_.moving_point[t]) continue;
+      Mat3 V = linear_.V0[t];
+      for (int e = 0; e < 3; ++e) V(e, e) += lambda * std::clamp(linear_.V0[t](e, e), kMinDiagonal, kMaxDiagonal);
       V_inverse_[t] = V.inverse();
     }
   }
@@ -90,24 +80,24 @@ class ReducedCameraSystem {
     s.assign(N_, Vec3::Zero());
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      s[t.track].noalias() += Jp_[k].transpose() * (Jc_[k] * x.template segment<B>(B * t.frame));
+      s[t.track].noalias() += linear_.Jp[k].transpose() * (linear_.Jc[k] * x.template segment<B>(B * t.frame));
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (moving_point_[t]) s[t] = V_inverse_[t] * s[t];
+      if (layout_.moving_point[t]) s[t] = V_inverse_[t] * s[t];
     }
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      y->template segment<B>(B * t.frame).noalias() -= Jc_[k].transpose() * (Jp_[k] * s[t.track]);
+      y->template segment<B>(B * t.frame).noalias() -= linear_.Jc[k].transpose() * (linear_.Jp[k] * s[t.track]);
     }
   }
 
   VectorXd Rhs() const {
     VectorXd b(size());
-    for (FrameIndex f = 0; f < F_; ++f) b.template segment<B>(B * f) = -gc_[f];
+    for (FrameIndex f = 0; f < F_; ++f) b.template segment<B>(B * f) = -linear_.gc[f];
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
       b.template segment<B>(B * t.frame).noalias() +=
-          Jc_[k].transpose() * (Jp_[k] * (V_inverse_[t.track] * gp_[t.track]));
+          linear_.Jc[k].transpose() * (linear_.Jp[k] * (V_inverse_[t.track] * linear_.gp[t.track]));
     }
     return b;
   }
@@ -115,13 +105,13 @@ class ReducedCameraSystem {
   // dp = V⁻¹ (−g_p − Wᵀ dc).
   void BackSubstitute(const VectorXd& dc, std::vector<Vec3>* dp) const {
     dp->assign(N_, Vec3::Zero());
-    for (TrackIndex t = 0; t < N_; ++t) (*dp)[t] = -gp_[t];
+    for (TrackIndex t = 0; t < N_; ++t) (*dp)[t] = -linear_.gp[t];
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      (*dp)[t.track].noalias() -= Jp_[k].transpose() * (Jc_[k] * dc.template segment<B>(B * t.frame));
+      (*dp)[t.track].noalias() -= linear_.Jp[k].transpose() * (linear_.Jc[k] * dc.template segment<B>(B * t.frame));
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      (*dp)[t] = moving_point_[t] ? Vec3(V_inverse_[t] * (*dp)[t]) : Vec3::Zero();
+      (*dp)[t] = layout_.moving_point[t] ? Vec3(V_inverse_[t] * (*dp)[t]) : Vec3::Zero();
     }
   }
 
@@ -129,14 +119,14 @@ class ReducedCameraSystem {
   double ModelCostChange(const VectorXd& dc, const std::vector<Vec3>& dp) const {
     double gd = 0.0, quadratic = 0.0;
     for (FrameIndex f = 0; f < F_; ++f) {
-      gd += gc_[f].dot(dc.template segment<B>(B * f));
-      const double n = norm_jacobian_[f].dot(dc.template segment<B>(B * f));
+      gd += linear_.gc[f].dot(dc.template segment<B>(B * f));
+      const double n = linear_.norm_jacobian[f].dot(dc.template segment<B>(B * f));
       quadratic += n * n;
     }
-    for (TrackIndex t = 0; t < N_; ++t) gd += gp_[t].dot(dp[t]);
+    for (TrackIndex t = 0; t < N_; ++t) gd += linear_.gp[t].dot(dp[t]);
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
-      quadratic += (Jc_[k] * dc.template segment<B>(B * t.frame) + Jp_[k] * dp[t.track]).squaredNorm();
+      quadratic += (linear_.Jc[k] * dc.template segment<B>(B * t.frame) + linear_.Jp[k] * dp[t.track]).squaredNorm();
     }
     return -(gd + 0.5 * quadratic);
   }
@@ -156,16 +146,8 @@ class ReducedCameraSystem {
   const SchurLmProblem& problem_;
   const std::vector<ReprojectionTerm>& terms_;
   const int F_, N_;
-  // The linearization's, read in place.
-  const std::vector<char>& moving_point_;
-  const std::vector<char>& lens_moves_;
-  const AlignedVector<Mat2xB>& Jc_;
-  const AlignedVector<Mat2x3>& Jp_;
-  const AlignedVector<MatB>& U0_;
-  const AlignedVector<VecB>& gc_;
-  const AlignedVector<VecB>& norm_jacobian_;
-  const AlignedVector<Mat3>& V0_;
-  const AlignedVector<Vec3>& gp_;
+  const SchurLayout& layout_;
+  const SchurLinearization<B>& linear_;
 
   AlignedVector<MatB> U_, U_inverse_;
   AlignedVector<VecB> U_damping_;

@@ -86,30 +86,14 @@ class SchurLmBackend final : public BundleBackend {
 
   BackendRun Solve(const BackendSettings& settings) override {
     SchurLmOptions lm;
-    lm.max_iterations = settings.max_iterations;
-    lm.function_tolerance = settings.function_tolerance;
-    lm.gradient_tolerance = settings.gradient_tolerance;
-    lm.parameter_tolerance = settings.parameter_tolerance;
-    lm.initial_trust_region_radius = settings.initial_trust_region_radius;
-    lm.max_trust_region_radius = settings.max_trust_region_radius;
+    static_cast<TrustRegionSettings&>(lm) = settings;
     lm.point_iterations = options_.embedded_point_iterations;
     lm.callback = settings.record;
-    const SchurLmSummary summary = SolveSchurLevenbergMarquardt(lm, &problem_);
     BackendRun run;
-    run.jacobian_time_s = summary.jacobian_time_s;
-    run.residual_time_s = summary.residual_time_s;
-    run.linear_solver_time_s = summary.linear_solver_time_s;
-    run.linear_solver_iterations = summary.linear_solver_iterations;
-    run.iterations = summary.iterations;
-    run.successful_steps = summary.successful_steps;
-    run.unsuccessful_steps = summary.unsuccessful_steps;
-    run.termination = summary.termination;
+    static_cast<LmRunReport&>(run) = SolveSchurLevenbergMarquardt(lm, &problem_);
     if (run.termination == Termination::kFailed) {
-      run.message = "psfm's Levenberg–Marquardt failed: " + summary.message;
-      return run;
+      run.message = "psfm's Levenberg–Marquardt failed: " + run.message;
     }
-    run.final_cost = summary.final_cost;
-    run.message = summary.message;
     return run;
   }
 

@@ -76,13 +76,18 @@ struct SchurLmProblem {
   std::vector<int> coarse_segment;
 };
 
-struct SchurLmOptions {
+// The trust region and stopping rules of a Levenberg–Marquardt loop, with
+// Ceres' meanings (both back ends of bundle_backend.h read them).
+struct TrustRegionSettings {
   int max_iterations = 200;
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-12;
   double parameter_tolerance = 1e-10;
   double initial_trust_region_radius = 1e4;
   double max_trust_region_radius = 1e10;
+};
+
+struct SchurLmOptions : TrustRegionSettings {
   double eta = 0.1;  // CG's forcing: Nash–Sofer test i (Q_i − Q_{i−1}) / Q_i < η
   int max_cg_iterations = 500;
   // Add the gauge coarse space when some camera holds entries (a fixed gauge).
@@ -99,18 +104,23 @@ struct SchurLmOptions {
   std::function<bool(int iteration, double cost)> callback;
 };
 
-struct SchurLmSummary {
+// How a Levenberg–Marquardt run ended and where its time went (both back
+// ends of bundle_backend.h report it).
+struct LmRunReport {
   Termination termination = Termination::kFailed;
   std::string message;
   int iterations = 0;
   int successful_steps = 0;
   int unsuccessful_steps = 0;
-  double initial_cost = 0.0;  // ½ Σ ρ(‖r‖²) (+ ½ Σ norm residuals²), px²
-  double final_cost = 0.0;
+  double final_cost = 0.0;  // ½ Σ ρ(‖r‖²) (+ ½ Σ norm residuals²), px²
   double jacobian_time_s = 0.0;
   double residual_time_s = 0.0;
   double linear_solver_time_s = 0.0;
   int linear_solver_iterations = 0;
+};
+
+struct SchurLmSummary : LmRunReport {
+  double initial_cost = 0.0;
   bool used_coarse_space = false;
 };
 

@@ -93,16 +93,52 @@ enum class CameraKind {
 // The (k1, k2) of every frame.
 using LensBlocks = std::vector<std::array<double, 2>>;
 
+// Which cameras, lenses and points of a SchurLmProblem move.
+struct SchurLayout {
+  std::vector<CameraKind> kind;  // per camera
+  std::vector<int> held;         // per camera with 11 free entries: the held one (-1: none)
+  bool has_held_entries = false;
+  std::vector<char> moving_point;
+  std::vector<char> observed;    // frames with terms
+  std::vector<char> lens_moves;  // frames whose lens slots move (B = 14, observed, not held)
+  int segments = 1;
+  // The terms of each point, contiguous (SchurResiduals::GroupTermsByPoint,
+  // on demand): point_terms[point_terms_begin[t] … point_terms_begin[t + 1]).
+  mutable std::vector<std::int64_t> point_terms_begin, point_terms;
+};
+
+// One linearization of the residuals, Jacobi-scaled (the scaling taken from
+// the first): what ReducedCameraSystem and GaugeCoarseSpace read.
+template <int B>
+struct SchurLinearization {
+  using MatB = Eigen::Matrix<double, B, B>;
+  using VecB = Eigen::Matrix<double, B, 1>;
+  using Mat2xB = Eigen::Matrix<double, 2, B>;
+
+  bool scaled = false;
+  AlignedVector<VecB> camera_scale;
+  AlignedVector<Vec3> point_scale;
+  AlignedVector<Mat2xB> Jc;
+  AlignedVector<Mat2x3> Jp;
+  AlignedVector<Mat2x4> JP;  // unscaled, in the homogeneous point
+  AlignedVector<Vec2> r;
+  AlignedVector<MatB> U0;
+  AlignedVector<VecB> gc, norm_jacobian;
+  std::vector<double> norm_residual;
+  AlignedVector<Mat3> V0;
+  AlignedVector<Vec3> gp;
+  AlignedVector<Mat4> G;
+  AlignedVector<Mat4x3> basis;  // of the unit sphere's tangent space at each point
+};
+
 // The residuals of a SchurLmProblem and their linearization, cameras padded
 // to 12 slots, then (B = 14) the two of their lens's k1, k2.
 template <int B>
 class SchurResiduals {
  public:
   static constexpr int kLensSlots = B - 12;  // at slots 12 and 13
-  using MatB = Eigen::Matrix<double, B, B>;
-  using VecB = Eigen::Matrix<double, B, 1>;
-  using Mat2xB = Eigen::Matrix<double, 2, B>;
-  using MatBx16 = Eigen::Matrix<double, B, 16>;
+  using VecB = typename SchurLinearization<B>::VecB;
+  using Mat2xB = typename SchurLinearization<B>::Mat2xB;
 
   explicit SchurResiduals(const SchurLmProblem& problem)
       : problem_(problem),
@@ -110,12 +146,12 @@ class SchurResiduals {
         F_(static_cast<int>(problem.cameras->size())),
         N_(static_cast<int>(problem.points->cols())),
         loss_{problem.loss, problem.loss_scale} {
-    kind_.resize(F_);
-    held_.assign(F_, -1);
+    layout_.kind.resize(F_);
+    layout_.held.assign(F_, -1);
     for (FrameIndex f = 0; f < F_; ++f) {
       const std::vector<int>& free = problem.free_entries[f];
       const int K = static_cast<int>(free.size());
-      kind_[f] = K == 0 ? CameraKind::kConstant
+      layout_.kind[f] = K == 0 ? CameraKind::kConstant
                  : K >= 11 ? CameraKind::kScaleHeld
                            : CameraKind::kOther;
       if (K == 11) {
@@ -123,33 +159,33 @@ class SchurResiduals {
           if (k < K && free[k] == e) {
             ++k;
           } else {
-            held_[f] = e;
+            layout_.held[f] = e;
           }
         }
       }
-      has_held_entries_ = has_held_entries_ || K < 12;
+      layout_.has_held_entries = layout_.has_held_entries || K < 12;
     }
-    moving_point_.assign(N_, 0);
-    observed_.assign(F_, 0);
+    layout_.moving_point.assign(N_, 0);
+    layout_.observed.assign(F_, 0);
     for (const ReprojectionTerm& t : terms_) {
-      moving_point_[t.track] = 1;
-      observed_[t.frame] = 1;
+      layout_.moving_point[t.track] = 1;
+      layout_.observed[t.frame] = 1;
     }
     if (kLensSlots > 0) {
       PSFM_CHECK(problem.lens_k != nullptr && static_cast<int>(problem.lens_k->size()) == F_ &&
                  static_cast<int>(problem.lens_centre.size()) == F_);
     }
-    lens_moves_.assign(F_, 0);
+    layout_.lens_moves.assign(F_, 0);
     for (FrameIndex f = 0; f < F_ && kLensSlots > 0; ++f) {
-      lens_moves_[f] = observed_[f] && (problem.lens_held.empty() || !problem.lens_held[f]);
+      layout_.lens_moves[f] = layout_.observed[f] && (problem.lens_held.empty() || !problem.lens_held[f]);
     }
     if (!problem.coarse_segment.empty()) {
       PSFM_CHECK(static_cast<int>(problem.coarse_segment.size()) == F_);
-      segments_ = 1 + *std::max_element(problem.coarse_segment.begin(), problem.coarse_segment.end());
+      layout_.segments = 1 + *std::max_element(problem.coarse_segment.begin(), problem.coarse_segment.end());
     }
   }
 
-  bool has_held_entries() const { return has_held_entries_; }
+  bool has_held_entries() const { return layout_.has_held_entries; }
   int size() const { return B * F_; }
 
   // The projection q of frame f seen through its lens (k), in place, with
@@ -207,7 +243,7 @@ class SchurResiduals {
   // Jacobians, gradient and undamped blocks at the problem's iterate. The
   // Jacobi column scaling is taken from the first call (as Ceres does).
   void Linearize() {
-    if (Jc_.size() != terms_.size()) Allocate();
+    if (linear_.Jc.size() != terms_.size()) Allocate();
     LinearizeAllocated();
   }
 
@@ -217,28 +253,28 @@ class SchurResiduals {
     for (FrameIndex f = 0; f < F_; ++f) {
       for (std::size_t e = 0; e < problem_.free_entries[f].size(); ++e) {
         const auto i = static_cast<Eigen::Index>(e);
-        g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
+        g = std::max(g, std::abs(linear_.gc[f](i) / linear_.camera_scale[f](i)));
       }
-      if (lens_moves_[f]) {
-        for (int i = 12; i < B; ++i) g = std::max(g, std::abs(gc_[f](i) / camera_scale_[f](i)));
+      if (layout_.lens_moves[f]) {
+        for (int i = 12; i < B; ++i) g = std::max(g, std::abs(linear_.gc[f](i) / linear_.camera_scale[f](i)));
       }
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (moving_point_[t]) g = std::max(g, (gp_[t].array() / point_scale_[t].array()).abs().maxCoeff());
+      if (layout_.moving_point[t]) g = std::max(g, (linear_.gp[t].array() / linear_.point_scale[t].array()).abs().maxCoeff());
     }
     return g;
   }
 
-  // The terms of each point, contiguous (point_terms_ from point_terms_begin_[t]).
+  // The terms of each point, contiguous (layout_.point_terms from layout_.point_terms_begin[t]).
   void GroupTermsByPoint() const {
-    if (!point_terms_begin_.empty()) return;
-    point_terms_begin_.assign(N_ + 1, 0);
-    for (const ReprojectionTerm& t : terms_) ++point_terms_begin_[t.track + 1];
-    for (TrackIndex t = 0; t < N_; ++t) point_terms_begin_[t + 1] += point_terms_begin_[t];
-    point_terms_.resize(terms_.size());
-    std::vector<std::int64_t> next(point_terms_begin_.begin(), point_terms_begin_.end() - 1);
+    if (!layout_.point_terms_begin.empty()) return;
+    layout_.point_terms_begin.assign(N_ + 1, 0);
+    for (const ReprojectionTerm& t : terms_) ++layout_.point_terms_begin[t.track + 1];
+    for (TrackIndex t = 0; t < N_; ++t) layout_.point_terms_begin[t + 1] += layout_.point_terms_begin[t];
+    layout_.point_terms.resize(terms_.size());
+    std::vector<std::int64_t> next(layout_.point_terms_begin.begin(), layout_.point_terms_begin.end() - 1);
     for (std::size_t k = 0; k < terms_.size(); ++k) {
-      point_terms_[next[terms_[k].track]++] = static_cast<std::int64_t>(k);
+      layout_.point_terms[next[terms_[k].track]++] = static_cast<std::int64_t>(k);
     }
   }
 
@@ -254,8 +290,8 @@ class SchurResiduals {
     const std::vector<double>& scale = *problem_.scale;
     auto point_cost = [&](TrackIndex track, const Vec4& X) {
       double sum = 0.0;
-      for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
-        const ReprojectionTerm& t = terms_[point_terms_[i]];
+      for (std::int64_t i = layout_.point_terms_begin[track]; i < layout_.point_terms_begin[track + 1]; ++i) {
+        const ReprojectionTerm& t = terms_[layout_.point_terms[i]];
         Projection q = Project(m[t.frame], X);
         Distort(t.frame, k, &q, nullptr);
         const double dx = (q.x - t.x) / scale[t.frame], dy = (q.y - t.y) / scale[t.frame];
@@ -264,15 +300,15 @@ class SchurResiduals {
       return std::isfinite(sum) ? sum : std::numeric_limits<double>::infinity();
     };
     for (TrackIndex track = 0; track < N_; ++track) {
-      if (!moving_point_[track]) continue;
+      if (!layout_.moving_point[track]) continue;
       Vec4 X = P->col(track);
       double cost = point_cost(track, X);
       for (int it = 0; it < iterations; ++it) {
         const Mat4x3 basis = TangentBasis(X);
         Mat3 H = Mat3::Zero();
         Vec3 g = Vec3::Zero();
-        for (std::int64_t i = point_terms_begin_[track]; i < point_terms_begin_[track + 1]; ++i) {
-          const ReprojectionTerm& t = terms_[point_terms_[i]];
+        for (std::int64_t i = layout_.point_terms_begin[track]; i < layout_.point_terms_begin[track + 1]; ++i) {
+          const ReprojectionTerm& t = terms_[layout_.point_terms[i]];
           const Vec12& c = m[t.frame];
           const Projection q = Project(c, X);
           Projection d = q;
@@ -307,21 +343,21 @@ class SchurResiduals {
       const std::vector<int>& free = problem_.free_entries[f];
       for (std::size_t e = 0; e < free.size(); ++e) {
         const auto i = static_cast<Eigen::Index>(e);
-        const double d = camera_scale_[f](i) * dc(B * f + i);
+        const double d = linear_.camera_scale[f](i) * dc(B * f + i);
         (*m)[f](free[e]) += d;
         squared += d * d;
       }
-      for (int i = 12; i < B && lens_moves_[f]; ++i) {
-        const double d = camera_scale_[f](i) * dc(B * f + i);
+      for (int i = 12; i < B && layout_.lens_moves[f]; ++i) {
+        const double d = linear_.camera_scale[f](i) * dc(B * f + i);
         (*k)[f][static_cast<std::size_t>(i - 12)] += d;
         squared += d * d;
       }
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (!moving_point_[t]) continue;
-      const Vec3 d = point_scale_[t].cwiseProduct(dp[t]);
+      if (!layout_.moving_point[t]) continue;
+      const Vec3 d = linear_.point_scale[t].cwiseProduct(dp[t]);
       squared += d.squaredNorm();
-      P->col(t) = (P->col(t) + B_[t] * d).normalized();
+      P->col(t) = (P->col(t) + linear_.basis[t] * d).normalized();
     }
     *step_norm = std::sqrt(squared);
   }
@@ -331,50 +367,30 @@ class SchurResiduals {
     for (FrameIndex f = 0; f < F_; ++f) {
       if (!problem_.free_entries[f].empty()) squared += (*problem_.cameras)[f].squaredNorm();
     }
-    for (TrackIndex t = 0; t < N_; ++t) squared += moving_point_[t] ? 1.0 : 0.0;
+    for (TrackIndex t = 0; t < N_; ++t) squared += layout_.moving_point[t] ? 1.0 : 0.0;
     if (kLensSlots > 0) {
       for (const std::array<double, 2>& k : *problem_.lens_k) squared += k[0] * k[0] + k[1] * k[1];
     }
     return std::sqrt(squared);
   }
 
-  // What the other two jobs read: the problem's layout and the current
-  // linearization (valid after Linearize).
+  // What the other two jobs read (the linearization once Linearize ran).
   const SchurLmProblem& problem() const { return problem_; }
-  const std::vector<CameraKind>& kind() const { return kind_; }
-  const std::vector<int>& held() const { return held_; }
-  const std::vector<char>& moving_point() const { return moving_point_; }
-  const std::vector<char>& lens_moves() const { return lens_moves_; }
-  int segments() const { return segments_; }
-  const AlignedVector<VecB>& camera_scale() const { return camera_scale_; }
-  const AlignedVector<Vec3>& point_scale() const { return point_scale_; }
-  const AlignedVector<Mat2xB>& Jc() const { return Jc_; }
-  const AlignedVector<Mat2x3>& Jp() const { return Jp_; }
-  const AlignedVector<Mat2x4>& JP() const { return JP_; }
-  const AlignedVector<MatB>& U0() const { return U0_; }
-  const AlignedVector<VecB>& gc() const { return gc_; }
-  const AlignedVector<VecB>& norm_jacobian() const { return norm_jacobian_; }
-  const AlignedVector<Mat3>& V0() const { return V0_; }
-  const AlignedVector<Vec3>& gp() const { return gp_; }
-  const AlignedVector<Mat4>& G() const { return G_; }
-  const AlignedVector<Mat4x3>& basis() const { return B_; }
-  // With GroupTermsByPoint: the terms of point t are
-  // point_terms()[point_terms_begin()[t] … point_terms_begin()[t + 1]).
-  const std::vector<std::int64_t>& point_terms_begin() const { return point_terms_begin_; }
-  const std::vector<std::int64_t>& point_terms() const { return point_terms_; }
+  const SchurLayout& layout() const { return layout_; }
+  const SchurLinearization<B>& linearization() const { return linear_; }
 
  private:
   void Allocate() {
-    Jc_.resize(terms_.size());
-    Jp_.resize(terms_.size());
-    r_.resize(terms_.size());
-    U0_.resize(F_);
-    gc_.resize(F_);
-    V0_.resize(N_);
-    gp_.resize(N_);
-    G_.resize(N_);
-    B_.resize(N_);
-    JP_.resize(terms_.size());
+    linear_.Jc.resize(terms_.size());
+    linear_.Jp.resize(terms_.size());
+    linear_.r.resize(terms_.size());
+    linear_.U0.resize(F_);
+    linear_.gc.resize(F_);
+    linear_.V0.resize(N_);
+    linear_.gp.resize(N_);
+    linear_.G.resize(N_);
+    linear_.basis.resize(N_);
+    linear_.JP.resize(terms_.size());
   }
 
   void LinearizeAllocated() {
@@ -382,10 +398,10 @@ class SchurResiduals {
     const Points4& P = *problem_.points;
     const std::vector<double>& scale = *problem_.scale;
     for (TrackIndex t = 0; t < N_; ++t) {
-      if (moving_point_[t]) B_[t] = TangentBasis(P.col(t));
+      if (layout_.moving_point[t]) linear_.basis[t] = TangentBasis(P.col(t));
     }
     // Unscaled Jacobians first (the scaling needs their column norms once).
-    AlignedVector<Mat2x4>& JP = JP_;
+    AlignedVector<Mat2x4>& JP = linear_.JP;
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const ReprojectionTerm& t = terms_[k];
       const Vec12& c = m[t.frame];
@@ -411,72 +427,72 @@ class SchurResiduals {
         JP[k] = Chain(lens, JP[k]);
       }
       const std::vector<int>& free = problem_.free_entries[t.frame];
-      Mat2xB& Jc = Jc_[k];
+      Mat2xB& Jc = linear_.Jc[k];
       Jc.setZero();
       for (std::size_t e = 0; e < free.size(); ++e) Jc.col(e) = J_m.col(free[e]);
       if constexpr (kLensSlots > 0) {
         Jc.template rightCols<2>() = (weight / scale[t.frame]) * lens.dk;
       }
-      Jp_[k] = JP[k] * B_[t.track];
-      r_[k] = r;
+      linear_.Jp[k] = JP[k] * linear_.basis[t.track];
+      linear_.r[k] = r;
     }
-    if (!scaled_) {
-      camera_scale_.assign(F_, VecB::Zero());
-      point_scale_.assign(N_, Vec3::Zero());
+    if (!linear_.scaled) {
+      linear_.camera_scale.assign(F_, VecB::Zero());
+      linear_.point_scale.assign(N_, Vec3::Zero());
       for (std::size_t k = 0; k < terms_.size(); ++k) {
-        camera_scale_[terms_[k].frame] += Jc_[k].colwise().squaredNorm().transpose();
-        point_scale_[terms_[k].track] += Jp_[k].colwise().squaredNorm().transpose();
+        linear_.camera_scale[terms_[k].frame] += linear_.Jc[k].colwise().squaredNorm().transpose();
+        linear_.point_scale[terms_[k].track] += linear_.Jp[k].colwise().squaredNorm().transpose();
       }
       for (FrameIndex f = 0; f < F_; ++f) {
         const double w = NormWeight(f);
         if (w != 0.0) {
           for (std::size_t e = 0; e < problem_.free_entries[f].size(); ++e) {
             const double j = 2.0 * w * m[f](problem_.free_entries[f][e]);
-            camera_scale_[f](static_cast<Eigen::Index>(e)) += j * j;
+            linear_.camera_scale[f](static_cast<Eigen::Index>(e)) += j * j;
           }
         }
         for (int e = 0; e < B; ++e) {
-          camera_scale_[f](e) = 1.0 / (1.0 + std::sqrt(camera_scale_[f](e)));
+          linear_.camera_scale[f](e) = 1.0 / (1.0 + std::sqrt(linear_.camera_scale[f](e)));
         }
       }
-      for (Vec3& s : point_scale_) {
+      for (Vec3& s : linear_.point_scale) {
         for (int e = 0; e < 3; ++e) s(e) = 1.0 / (1.0 + std::sqrt(s(e)));
       }
-      scaled_ = true;
+      linear_.scaled = true;
     }
     for (FrameIndex f = 0; f < F_; ++f) {
-      U0_[f].setZero();
-      gc_[f].setZero();
+      linear_.U0[f].setZero();
+      linear_.gc[f].setZero();
     }
     for (TrackIndex t = 0; t < N_; ++t) {
-      V0_[t].setZero();
-      gp_[t].setZero();
-      G_[t].setZero();
+      linear_.V0[t].setZero();
+      linear_.gp[t].setZero();
+      linear_.G[t].setZero();
     }
     for (std::size_t k = 0; k < terms_.size(); ++k) {
       const FrameIndex f = terms_[k].frame;
       const TrackIndex t = terms_[k].track;
-      Jc_[k] = Jc_[k] * camera_scale_[f].asDiagonal();
-      Jp_[k] = Jp_[k] * point_scale_[t].asDiagonal();
-      U0_[f].noalias() += Jc_[k].transpose() * Jc_[k];
-      gc_[f].noalias() += Jc_[k].transpose() * r_[k];
-      V0_[t].noalias() += Jp_[k].transpose() * Jp_[k];
-      gp_[t].noalias() += Jp_[k].transpose() * r_[k];
-      if (kind_[f] == CameraKind::kScaleHeld) G_[t].noalias() += JP[k].transpose() * JP[k];
+      linear_.Jc[k] = linear_.Jc[k] * linear_.camera_scale[f].asDiagonal();
+      linear_.Jp[k] = linear_.Jp[k] * linear_.point_scale[t].asDiagonal();
+      linear_.U0[f].noalias() += linear_.Jc[k].transpose() * linear_.Jc[k];
+      linear_.gc[f].noalias() += linear_.Jc[k].transpose() * linear_.r[k];
+      linear_.V0[t].noalias() += linear_.Jp[k].transpose() * linear_.Jp[k];
+      linear_.gp[t].noalias() += linear_.Jp[k].transpose() * linear_.r[k];
+      if (layout_.kind[f] == CameraKind::kScaleHeld) linear_.G[t].noalias() += JP[k].transpose() * JP[k];
     }
-    norm_jacobian_.assign(F_, VecB::Zero());
-    norm_residual_.assign(F_, 0.0);
+    linear_.norm_jacobian.assign(F_, VecB::Zero());
+    linear_.norm_residual.assign(F_, 0.0);
     for (FrameIndex f = 0; f < F_; ++f) {
       const double w = NormWeight(f);
       if (w == 0.0) continue;
       const std::vector<int>& free = problem_.free_entries[f];
       for (std::size_t e = 0; e < free.size(); ++e) {
-        norm_jacobian_[f](static_cast<Eigen::Index>(e)) =
-            2.0 * w * m[f](free[e]) * camera_scale_[f](static_cast<Eigen::Index>(e));
+        linear_.norm_jacobian[f](static_cast<Eigen::Index>(e)) =
+            2.0 * w * m[f](free[e]) * linear_.camera_scale[f](static_cast<Eigen::Index>(e));
       }
-      norm_residual_[f] = w * (m[f].squaredNorm() - 1.0);
-      U0_[f].noalias() += norm_jacobian_[f] * norm_jacobian_[f].transpose();
-      gc_[f] += norm_residual_[f] * norm_jacobian_[f];
+      linear_.norm_residual[f] = w * (m[f].squaredNorm() - 1.0);
+      linear_.U0[f].noalias() += linear_.norm_jacobian[f] * linear_.norm_jacobian[f].transpose();
+      linear_.gc[f] += linear_.norm_residual[f] * linear_.norm_jacobian[f];
     }
   }
 
@@ -488,30 +504,8 @@ class SchurResiduals {
   const std::vector<ReprojectionTerm>& terms_;
   const int F_, N_;
   const Loss loss_;
-  std::vector<CameraKind> kind_;
-  std::vector<int> held_;
-  bool has_held_entries_ = false;
-  std::vector<char> moving_point_;
-  std::vector<char> observed_;    // frames with terms
-  std::vector<char> lens_moves_;  // frames whose lens slots move (B = 14, observed, not held)
-  int segments_ = 1;
-
-  bool scaled_ = false;
-  AlignedVector<VecB> camera_scale_;
-  AlignedVector<Vec3> point_scale_;
-
-  AlignedVector<Mat2xB> Jc_;
-  AlignedVector<Mat2x3> Jp_;
-  AlignedVector<Mat2x4> JP_;  // unscaled, in the homogeneous point
-  AlignedVector<Vec2> r_;
-  AlignedVector<MatB> U0_;
-  AlignedVector<VecB> gc_, norm_jacobian_;
-  std::vector<double> norm_residual_;
-  AlignedVector<Mat3> V0_;
-  AlignedVector<Vec3> gp_;
-  AlignedVector<Mat4> G_;
-  AlignedVector<Mat4x3> B_;
-  mutable std::vector<std::int64_t> point_terms_begin_, point_terms_;
+  SchurLayout layout_;
+  SchurLinearization<B> linear_;
 };
 
 }  // namespace psfm::ba_internal::schur
