@@ -704,20 +704,12 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
     Points4* points) {
   CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
-  auto elapsed = [&]() {
-    return SecondsSince(start);
-  };
+  auto elapsed = [&]() { return SecondsSince(start); };
   BlockwiseInitializationSummary summary;
-  cameras->clear();
-  points->resize(4, 0);
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   const std::string method = "block-wise initialization";
-
-  const Status input = ii::CheckInitializationInput(tracks, options.min_tracks_per_block, method,
-                                                    &summary.unregistered_frames);
-  if (!input.ok()) {
-    summary.message = input.message();
-    summary.time_s = elapsed();
+  if (!ii::StartInitialization(tracks, options.min_tracks_per_block, method, start, cameras,
+                               points, &summary.unregistered_frames, &summary)) {
     return summary;
   }
   const HartleyNormalization normalization = HartleyNormalization::Compute(tracks);
@@ -803,20 +795,7 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
     summary.time_s = elapsed();
     return summary;
   }
-  if (const Status placed = ii::CheckPlacedTracks(tracks, failed, method); !placed.ok()) {
-    summary.message = placed.message();
-    summary.time_s = elapsed();
-    return summary;
-  }
-  if (summary.failed_tracks > 0) {
-    summary.warnings.push_back(
-        {"failed_tracks", std::to_string(summary.failed_tracks) +
-                              " tracks could not be triangulated (NaN columns): " +
-                              ii::ListIndices(failed)});
-  }
-  summary.termination = Termination::kClosedForm;
-  summary.time_s = elapsed();
-  summary.history.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
+  ii::FinishInitialization(tracks, failed, method, start, *cameras, *points, &summary);
   return summary;
 }
 

@@ -268,20 +268,12 @@ IncrementalInitializationSummary RunIncrementalInitialization(
     Points4* points) {
   CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
-  auto elapsed = [&]() {
-    return SecondsSince(start);
-  };
+  auto elapsed = [&]() { return SecondsSince(start); };
   IncrementalInitializationSummary summary;
-  cameras->clear();
-  points->resize(4, 0);
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   const std::string method = "incremental initialization";
-
-  const Status input = ii::CheckInitializationInput(tracks, options.min_pair_tracks, method,
-                                                    &summary.unregistered_frames);
-  if (!input.ok()) {
-    summary.message = input.message();
-    summary.time_s = elapsed();
+  if (!ii::StartInitialization(tracks, options.min_pair_tracks, method, start, cameras, points,
+                               &summary.unregistered_frames, &summary)) {
     return summary;
   }
 
@@ -462,16 +454,8 @@ IncrementalInitializationSummary RunIncrementalInitialization(
     summary.time_s = elapsed();
     return summary;
   }
-  if (const Status placed = ii::CheckPlacedTracks(tracks, failed, method); !placed.ok()) {
-    summary.message = placed.message();
-    summary.time_s = elapsed();
+  if (!ii::FinishInitialization(tracks, failed, method, start, *cameras, *points, &summary)) {
     return summary;
-  }
-  if (summary.failed_tracks > 0) {
-    summary.warnings.push_back(
-        {"failed_tracks", std::to_string(summary.failed_tracks) +
-                              " tracks could not be triangulated (NaN columns): " +
-                              ii::ListIndices(failed)});
   }
   if (summary.resection_outliers > 0) {
     summary.warnings.push_back(
@@ -479,9 +463,6 @@ IncrementalInitializationSummary RunIncrementalInitialization(
                          " observations were left out of the final robust resections (more than " +
                          Number(options.resection_threshold_px) + " px off)"});
   }
-  summary.termination = Termination::kClosedForm;
-  summary.time_s = elapsed();
-  summary.history.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
   return summary;
 }
 

@@ -273,6 +273,37 @@ Status CheckPlacedTracks(const Tracks& tracks, const std::vector<TrackIndex>& fa
                         "degenerate");
 }
 
+bool StartInitialization(const Tracks& tracks, int min_tracks, const std::string& method,
+                         SteadyTime start, Cameras* cameras, Points4* points,
+                         std::vector<FrameIndex>* weak_frames, SolverSummary* summary) {
+  cameras->clear();
+  points->resize(4, 0);
+  const Status input = CheckInitializationInput(tracks, min_tracks, method, weak_frames);
+  if (input.ok()) return true;
+  summary->message = input.message();
+  summary->time_s = SecondsSince(start);
+  return false;
+}
+
+bool FinishInitialization(const Tracks& tracks, const std::vector<TrackIndex>& failed,
+                          const std::string& method, SteadyTime start, const Cameras& cameras,
+                          const Points4& points, SolverSummary* summary) {
+  if (const Status placed = CheckPlacedTracks(tracks, failed, method); !placed.ok()) {
+    summary->message = placed.message();
+    summary->time_s = SecondsSince(start);
+    return false;
+  }
+  if (!failed.empty()) {
+    summary->warnings.push_back({"failed_tracks", std::to_string(failed.size()) +
+                                                      " tracks could not be triangulated (NaN "
+                                                      "columns): " + ListIndices(failed)});
+  }
+  summary->termination = Termination::kClosedForm;
+  summary->time_s = SecondsSince(start);
+  summary->history.push_back(MakeRecord(tracks, cameras, points, summary->time_s));
+  return true;
+}
+
 std::vector<double> PixelScales(const HartleyNormalization& normalization) {
   std::vector<double> scales(normalization.num_frames());
   for (FrameIndex f = 0; f < normalization.num_frames(); ++f) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "psfm/core/iteration.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
@@ -77,6 +78,21 @@ std::string DescribeUnreachedFrames(const Tracks& tracks, const Points4& points,
 // centres, a degenerate configuration) and the result is no start.
 Status CheckPlacedTracks(const Tracks& tracks, const std::vector<TrackIndex>& failed,
                          const std::string& method);
+
+// The start the initializations share: the outputs emptied and the input
+// checked (CheckInitializationInput, its weak frames into *weak_frames);
+// false, with the summary's message and time, when it is refused.
+bool StartInitialization(const Tracks& tracks, int min_tracks, const std::string& method,
+                         SteadyTime start, Cameras* cameras, Points4* points,
+                         std::vector<FrameIndex>* weak_frames, SolverSummary* summary);
+
+// The end they share once cameras and points are in pixels: false, with the
+// message and time, when the failed tracks leave no start (CheckPlacedTracks);
+// else a failed_tracks warning for the others, kClosedForm, the time and the
+// one record.
+bool FinishInitialization(const Tracks& tracks, const std::vector<TrackIndex>& failed,
+                          const std::string& method, SteadyTime start, const Cameras& cameras,
+                          const Points4& points, SolverSummary* summary);
 
 // Per-frame scale of the normalization (normalized = scale · pixels + shift):
 // an error e in normalized coordinates is e / scale pixels.

@@ -478,8 +478,6 @@ SequentialInitializationSummary RunSequentialInitialization(
   CheckStageCall(__func__, options, cameras, points);
   const auto start = SteadyNow();
   SequentialInitializationSummary summary;
-  cameras->clear();
-  points->resize(4, 0);
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   const std::string method = "sequential initialization";
   auto fail = [&](const std::string& message) {
@@ -489,14 +487,9 @@ SequentialInitializationSummary RunSequentialInitialization(
     points->resize(4, 0);
     return summary;
   };
-  {
-    std::vector<FrameIndex> weak;
-    const Status input = ii::CheckInitializationInput(tracks, 16, method, &weak);
-    if (!input.ok()) {
-      summary.message = input.message();
-      summary.time_s = SecondsSince(start);
-      return summary;
-    }
+  std::vector<FrameIndex> weak;
+  if (!ii::StartInitialization(tracks, 16, method, start, cameras, points, &weak, &summary)) {
+    return summary;
   }
   const int L = SequentialSegmentFrames(options, tracks);
   summary.segment_frames = L;
@@ -615,17 +608,10 @@ SequentialInitializationSummary RunSequentialInitialization(
     if (tracks.track_length(t) >= 2 && !points->col(t).allFinite()) failed.push_back(t);
   }
   summary.failed_tracks = static_cast<int>(failed.size());
-  if (const Status placed = ii::CheckPlacedTracks(tracks, failed, method); !placed.ok()) {
-    return fail(placed.message());
+  if (!ii::FinishInitialization(tracks, failed, method, start, *cameras, *points, &summary)) {
+    cameras->clear();
+    points->resize(4, 0);
   }
-  if (!failed.empty()) {
-    summary.warnings.push_back({"failed_tracks", std::to_string(failed.size()) +
-                                                     " tracks could not be triangulated (NaN "
-                                                     "columns): " + ii::ListIndices(failed)});
-  }
-  summary.termination = Termination::kClosedForm;
-  summary.time_s = SecondsSince(start);
-  summary.history.push_back(ii::MakeRecord(tracks, *cameras, *points, summary.time_s));
   return summary;
 }
 
