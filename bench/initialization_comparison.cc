@@ -95,12 +95,12 @@ std::vector<std::pair<std::string, Runner>> Methods(bool variants) {
   if (variants) {
     // The textbook loop: linear resection and triangulation only.
     psfm::IncrementalInitializationOptions linear;
-    linear.geometric_refinement = false;
-    linear.retriangulate_seen = false;
-    linear.sweep_interval = 0;
+    linear.growth.geometric_refinement = false;
+    linear.growth.retriangulate_seen = false;
+    linear.growth.sweep_interval = 0;
     methods.emplace_back("incremental-linear", Incremental(linear));
     psfm::IncrementalInitializationOptions nonrobust;
-    nonrobust.robust_resection = false;
+    nonrobust.growth.robust_resection = false;
     methods.emplace_back("incremental-nonrobust", Incremental(nonrobust));
   }
   return methods;

@@ -743,10 +743,16 @@ BlockwiseInitializationSummary RunBlockwiseInitialization(
   for (TrackIndex t = 0; t < N; ++t) summary.factorized_tracks += global_points.col(t).allFinite();
 
   // Step 6: resection and triangulation of what the blocks do not cover.
-  ii::GrowthOptions growth;
-  growth.robust_resection = false;
-  growth.min_triangulation_conditioning = 0.0;
-  growth.geometric = options.geometric_refinement;
+  // The blocks are registered already: plain least squares, no checks, no
+  // sweeps.
+  ii::GrowthRun growth;
+  growth.options.robust_resection = false;
+  growth.options.resection_threshold_px = 4.0;
+  growth.options.min_triangulation_conditioning = 0.0;
+  growth.options.max_triangulation_error_px = std::numeric_limits<double>::infinity();
+  growth.options.geometric_refinement = options.geometric_refinement;
+  growth.options.retriangulate_seen = false;
+  growth.options.sweep_interval = 0;
   const ii::GrowthReport grown =
       ii::Grow(normalized, normalization, growth, &global_cameras, &global_points);
   summary.resected_frames = static_cast<int>(grown.added_frames.size());

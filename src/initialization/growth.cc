@@ -161,7 +161,7 @@ double CameraCost(const std::vector<Vec2>& x, const std::vector<Vec4>& P, const 
 }  // namespace
 
 Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4& points,
-                          double pixel_scale, const GrowthOptions& options, Sampler* sampler,
+                          double pixel_scale, const GrowthRun& run, Sampler* sampler,
                           int* inliers, const Mat34* current) {
   std::vector<Vec2> x;
   std::vector<Vec4> P;
@@ -173,7 +173,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
   }
   const int n = static_cast<int>(x.size());
   if (inliers) *inliers = 0;
-  const int min_points = std::max(options.min_resection_points, kMinResectionPoints);
+  const int min_points = std::max(run.options.min_resection_points, kMinResectionPoints);
   if (n < min_points) {
     return Status::Failed("frame " + std::to_string(f) + " sees " + std::to_string(n) +
                           " reconstructed points, fewer than " + std::to_string(min_points));
@@ -187,7 +187,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     return M;
   };
   auto polish = [&](const std::vector<char>* mask, Mat34* M) {
-    if (!options.geometric) return;
+    if (!run.options.geometric_refinement) return;
     std::vector<Vec2> xi;
     std::vector<Vec4> Pi;
     for (int j = 0; j < n; ++j) {
@@ -197,12 +197,12 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     }
     RefineCamera(Pi, xi, 1.0 / pixel_scale, M);
   };
-  if (!options.robust_resection || n == kMinResectionPoints) {
+  if (!run.options.robust_resection || n == kMinResectionPoints) {
     Result<Mat34> M = ResectLinear(x, P);
     if (!M.ok()) return M;
     Mat34 A = *M;
     polish(nullptr, &A);
-    if (options.geometric && current && current->allFinite()) {
+    if (run.options.geometric_refinement && current && current->allFinite()) {
       Mat34 B = *current;
       polish(nullptr, &B);
       if (CameraCost(x, P, B) < CameraCost(x, P, A)) A = B;
@@ -210,7 +210,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     if (inliers) *inliers = n;
     return finish(A);
   }
-  const double threshold = options.resection_threshold_px * pixel_scale;
+  const double threshold = run.options.resection_threshold_px * pixel_scale;
   const double threshold2 = threshold * threshold;
   auto count_inliers = [&](const Mat34& M, std::vector<char>* mask) {
     int count = 0;
@@ -232,7 +232,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     std::vector<int> sample;
     std::vector<Vec2> xs(kMinResectionPoints);
     std::vector<Vec4> Ps(kMinResectionPoints);
-    const int cap = std::max(options.ransac_max_iterations, 1);
+    const int cap = std::max(run.ransac_max_iterations, 1);
     int limit = cap;
     for (int it = 0; it < limit; ++it) {
       sampler->Sample(n, kMinResectionPoints, &sample);
@@ -247,8 +247,8 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
         best = count;
         best_mask.swap(mask);
         limit = std::clamp(RansacIterations(static_cast<double>(best) / n, kMinResectionPoints,
-                                            options.ransac_confidence, cap),
-                           std::min(options.ransac_min_iterations, cap), cap);
+                                            run.ransac_confidence, cap),
+                           std::min(run.ransac_min_iterations, cap), cap);
       }
     }
   }
@@ -278,7 +278,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     if (!M.ok()) break;
     Mat34 A = *M;
     polish(&best_mask, &A);
-    if (options.geometric && current && current->allFinite() && round == 0) {
+    if (run.options.geometric_refinement && current && current->allFinite() && round == 0) {
       Mat34 B = *current;
       polish(&best_mask, &B);
       if (CameraCost(xi, Pi, B) < CameraCost(xi, Pi, A)) A = B;
@@ -298,7 +298,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
 
 bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cameras,
                       const std::vector<char>& registered, const std::vector<double>& scales,
-                      const GrowthOptions& options, bool drop_outliers, Vec4* X,
+                      const GrowthRun& run, bool drop_outliers, Vec4* X,
                       double* conditioning, double* max_error_px, const Vec4* previous) {
   std::vector<const Mat34*> views;
   std::vector<Vec2> image_points;
@@ -314,7 +314,7 @@ bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cam
     Vec4 P;
     double c = 0.0;
     if (!TriangulateLinear(views, image_points, &P, &c)) return false;
-    if (options.geometric) {
+    if (run.options.geometric_refinement) {
       RefinePoint(views, image_points, weights, &P);
       if (previous && previous->allFinite()) {
         // The linear solution can start in another basin than the current
@@ -337,7 +337,7 @@ bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cam
         worst_view = i;
       }
     }
-    if (drop_outliers && views.size() > 2 && worst > options.outlier_threshold_px) {
+    if (drop_outliers && views.size() > 2 && worst > run.options.outlier_threshold_px) {
       views.erase(views.begin() + static_cast<std::ptrdiff_t>(worst_view));
       image_points.erase(image_points.begin() + static_cast<std::ptrdiff_t>(worst_view));
       weights.erase(weights.begin() + static_cast<std::ptrdiff_t>(worst_view));
@@ -351,7 +351,7 @@ bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cam
 }
 
 GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normalization,
-                  const GrowthOptions& options, Cameras* cameras, Points4* points) {
+                  const GrowthRun& run, Cameras* cameras, Points4* points) {
   const int F = normalized.num_frames(), N = normalized.num_tracks();
   PSFM_CHECK(static_cast<int>(cameras->size()) == F && points->cols() == N);
   GrowthReport report;
@@ -359,18 +359,18 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
   std::vector<char> registered = RegisteredFrames(*cameras);
   std::vector<char> placed(N, 0);
   for (TrackIndex t = 0; t < N; ++t) placed[t] = points->col(t).allFinite() ? 1 : 0;
-  Sampler sampler(options.seed);
+  Sampler sampler(run.seed);
 
   auto try_triangulate = [&](TrackIndex t) {
     Vec4 X;
     double conditioning = 0.0, error = 0.0;
     const Vec4 previous = points->col(t);
-    if (!TriangulateTrack(normalized, t, *cameras, registered, scales, options, false, &X,
+    if (!TriangulateTrack(normalized, t, *cameras, registered, scales, run, false, &X,
                           &conditioning, &error, &previous)) {
       return false;
     }
-    if (conditioning < options.min_triangulation_conditioning ||
-        !(error <= options.max_triangulation_error_px)) {
+    if (conditioning < run.options.min_triangulation_conditioning ||
+        !(error <= run.options.max_triangulation_error_px)) {
       ++report.rejected_triangulations;
       return false;
     }
@@ -395,7 +395,7 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
       pixels[f] = registered[f] ? normalization.DenormalizeCamera(f, (*cameras)[f])
                                 : Mat34::Constant(kNaN);
     }
-    options.refine(&pixels, points, registered);
+    run.refine(&pixels, points, registered);
     PSFM_CHECK_MSG(static_cast<int>(pixels.size()) == F && points->cols() == N,
                    "the refine callback must keep one camera per frame and one point per track");
     for (FrameIndex f = 0; f < F; ++f) {
@@ -406,9 +406,9 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
     for (TrackIndex t = 0; t < N; ++t) placed[t] = points->col(t).allFinite() ? 1 : 0;
     recount();
   };
-  if (options.refine) run_refine();
+  if (run.refine) run_refine();
   std::vector<int> attempted(F, -1);
-  const int min_points = std::max(options.min_resection_points, kMinResectionPoints);
+  const int min_points = std::max(run.options.min_resection_points, kMinResectionPoints);
   int since_sweep = 0;
   while (true) {
     FrameIndex next = -1;
@@ -419,7 +419,7 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
     if (next < 0) break;
     attempted[next] = counts[next];
     const Result<Mat34> M =
-        ResectFrame(normalized, next, *points, scales[next], options, &sampler, nullptr);
+        ResectFrame(normalized, next, *points, scales[next], run, &sampler, nullptr);
     if (!M.ok()) {
       ++report.failed_resections;
       continue;
@@ -429,7 +429,7 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
     report.added_frames.push_back(next);
     for (const Observation& o : normalized.frame_observations(next)) {
       if (placed[o.track]) {
-        if (options.retriangulate_seen) try_triangulate(o.track);
+        if (run.options.retriangulate_seen) try_triangulate(o.track);
         continue;
       }
       if (!try_triangulate(o.track)) continue;
@@ -437,12 +437,12 @@ GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normaliz
         ++counts[normalized.observation(k).frame];
       }
     }
-    if (options.sweep_interval > 0 && ++since_sweep >= options.sweep_interval) {
+    if (run.options.sweep_interval > 0 && ++since_sweep >= run.options.sweep_interval) {
       since_sweep = 0;
       ++report.sweeps;
-      ResectAndTriangulateAll(normalized, normalization, options, cameras, points, true);
+      ResectAndTriangulateAll(normalized, normalization, run, cameras, points, true);
     }
-    if (options.refine) run_refine();
+    if (run.refine) run_refine();
   }
   return report;
 }
@@ -476,12 +476,12 @@ void TriangulateAll(const Tracks& normalized, const Cameras& cameras, Points4* p
 
 FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
                                         const HartleyNormalization& normalization,
-                                        const GrowthOptions& options, Cameras* cameras,
+                                        const GrowthRun& run, Cameras* cameras,
                                         Points4* points, bool keep_failed) {
   FinalPassReport report;
   const std::vector<double> scales = PixelScales(normalization);
   const std::vector<char> registered = RegisteredFrames(*cameras);
-  Sampler sampler(MixSeed(options.seed, 0x66696e616cULL));
+  Sampler sampler(MixSeed(run.seed, 0x66696e616cULL));
   Cameras updated = *cameras;
   for (FrameIndex f = 0; f < normalized.num_frames(); ++f) {
     if (!registered[f]) continue;
@@ -489,7 +489,7 @@ FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
     for (const Observation& o : normalized.frame_observations(f)) {
       seen += points->col(o.track).allFinite() ? 1 : 0;
     }
-    const Result<Mat34> M = ResectFrame(normalized, f, *points, scales[f], options, &sampler,
+    const Result<Mat34> M = ResectFrame(normalized, f, *points, scales[f], run, &sampler,
                                         &inliers, &(*cameras)[f]);
     if (M.ok()) {
       updated[f] = *M;
@@ -502,7 +502,7 @@ FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
   for (TrackIndex t = 0; t < normalized.num_tracks(); ++t) {
     Vec4 X;
     const Vec4 previous = points->col(t);
-    if (TriangulateTrack(normalized, t, *cameras, registered, scales, options, true, &X, nullptr,
+    if (TriangulateTrack(normalized, t, *cameras, registered, scales, run, true, &X, nullptr,
                          nullptr, &previous)) {
       points->col(t) = X;
     } else if (!keep_failed || !points->col(t).allFinite()) {

@@ -16,42 +16,22 @@
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/initialization/growth_options.h"
 
 namespace psfm::initialization_internal {
 
 using RefineCallback =
     std::function<void(Cameras* cameras, Points4* points, const std::vector<char>& registered)>;
 
-struct GrowthOptions {
-  int min_resection_points = kMinResectionPoints;
-  // RANSAC over 6-point samples (reprojection error <= resection_threshold_px
-  // in pixels) then least squares on the inliers; otherwise least squares on
-  // every point the frame sees.
-  bool robust_resection = false;
-  double resection_threshold_px = 4.0;
+// One growth: the user's options (or the block-wise initialization's), the
+// RANSAC settings of the robust resections and the seed of their samples
+// (the initialization's own), and the callback between additions.
+struct GrowthRun {
+  GrowthOptions options;
   int ransac_max_iterations = 1000;
   int ransac_min_iterations = 20;
   double ransac_confidence = 0.999;
   std::uint64_t seed = 0;
-  // Polish every linear resection and triangulation by Levenberg–Marquardt on
-  // its reprojection error in pixels (the camera, or the point, alone).
-  bool geometric = false;
-  // A track is placed during growth only when its triangulation has
-  // conditioning σ3/σ1 >= this and every view reprojects within
-  // max_triangulation_error_px (pixels).
-  double min_triangulation_conditioning = 0.0;
-  double max_triangulation_error_px = std::numeric_limits<double>::infinity();
-  // Triangulations in sweeps and in the final pass drop, one at a time and
-  // worst first, views that reproject farther than this (pixels) while more
-  // than two remain.
-  double outlier_threshold_px = std::numeric_limits<double>::infinity();
-  // After a frame is added, triangulate again (same checks; the old point is
-  // kept when they fail) the placed points it sees, from all their views.
-  bool retriangulate_seen = false;
-  // After every this many frames added, one resection–intersection sweep over
-  // everything registered (ResectAndTriangulateAll, keeping old points that
-  // fail); 0 = never.
-  int sweep_interval = 0;
   // Called (cameras in pixels, NaN for frames without one; points, NaN for
   // tracks without one) after the first triangulation and after every frame
   // the growth adds.
@@ -74,24 +54,24 @@ struct GrowthReport {
 // ties: the lower index) is resected and the tracks it makes triangulable are
 // triangulated, until no frame can be added.
 GrowthReport Grow(const Tracks& normalized, const HartleyNormalization& normalization,
-                  const GrowthOptions& options, Cameras* cameras, Points4* points);
+                  const GrowthRun& run, Cameras* cameras, Points4* points);
 
 // Resects frame f from the placed points it sees (robustly or not, as the
-// options say; polished when options.geometric). With a finite `current`
+// options say; polished when options.geometric_refinement). With a finite `current`
 // camera and robust resection, the inliers are first taken from it (no
 // sampling) when they are at least half the points. *inliers gets the number
 // of points kept.
 Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4& points,
-                          double pixel_scale, const GrowthOptions& options, Sampler* sampler,
+                          double pixel_scale, const GrowthRun& run, Sampler* sampler,
                           int* inliers, const Mat34* current = nullptr);
 
 // Triangulates track t from its registered views: linear, polished when
-// options.geometric (also from `previous`, if finite, keeping the better),
+// options.geometric_refinement (also from `previous`, if finite, keeping the better),
 // views beyond options.outlier_threshold_px dropped when drop_outliers. False
 // when fewer than 2 views or degenerate.
 bool TriangulateTrack(const Tracks& normalized, TrackIndex t, const Cameras& cameras,
                       const std::vector<char>& registered, const std::vector<double>& scales,
-                      const GrowthOptions& options, bool drop_outliers, Vec4* X,
+                      const GrowthRun& run, bool drop_outliers, Vec4* X,
                       double* conditioning, double* max_error_px,
                       const Vec4* previous = nullptr);
 
@@ -114,7 +94,7 @@ struct FinalPassReport {
 // be triangulated keep their point when keep_failed, else become NaN columns.
 FinalPassReport ResectAndTriangulateAll(const Tracks& normalized,
                                         const HartleyNormalization& normalization,
-                                        const GrowthOptions& options, Cameras* cameras,
+                                        const GrowthRun& run, Cameras* cameras,
                                         Points4* points, bool keep_failed = false);
 
 // Triangulates every track from its registered views without checks; NaN

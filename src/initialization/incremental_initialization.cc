@@ -228,22 +228,7 @@ bool IncrementalInitializationOptions::Check(std::string* why) const {
   if (!(ransac_confidence > 0.0 && ransac_confidence < 1.0)) {
     return fail("ransac_confidence must be in (0, 1)");
   }
-  if (min_resection_points < ii::kMinResectionPoints) {
-    return fail("min_resection_points must be >= 6 (11 degrees of freedom per camera)");
-  }
-  if (!(resection_threshold_px > 0.0) || !std::isfinite(resection_threshold_px)) {
-    return fail("resection_threshold_px must be > 0 and finite");
-  }
-  if (!(min_triangulation_conditioning >= 0.0 && min_triangulation_conditioning < 1.0)) {
-    return fail("min_triangulation_conditioning must be in [0, 1)");
-  }
-  if (!(max_triangulation_error_px > 0.0)) {
-    return fail("max_triangulation_error_px must be > 0 (infinity disables the check)");
-  }
-  if (sweep_interval < 0) return fail("sweep_interval must be >= 0");
-  if (!(outlier_threshold_px > 0.0)) {
-    return fail("outlier_threshold_px must be > 0 (infinity disables it)");
-  }
+  if (!growth.Check(why, "IncrementalInitializationOptions::growth.")) return false;
   if (final_sweeps < 0) return fail("final_sweeps must be >= 0");
   return true;
 }
@@ -380,21 +365,13 @@ IncrementalInitializationSummary RunIncrementalInitialization(
   Points4 P = Points4::Constant(4, N, kNaN);
 
   // --- growth
-  ii::GrowthOptions growth;
-  growth.min_resection_points = options.min_resection_points;
-  growth.robust_resection = options.robust_resection;
-  growth.resection_threshold_px = options.resection_threshold_px;
+  ii::GrowthRun growth;
+  growth.options = options.growth;
   growth.ransac_max_iterations = options.ransac_max_iterations;
   growth.ransac_min_iterations = options.ransac_min_iterations;
   growth.ransac_confidence = options.ransac_confidence;
   growth.seed = ii::MixSeed(options.seed, 0x67726f77ULL);
-  growth.min_triangulation_conditioning = options.min_triangulation_conditioning;
-  growth.max_triangulation_error_px = options.max_triangulation_error_px;
   growth.refine = options.refine;
-  growth.geometric = options.geometric_refinement;
-  growth.retriangulate_seen = options.retriangulate_seen;
-  growth.sweep_interval = options.sweep_interval;
-  growth.outlier_threshold_px = options.outlier_threshold_px;
   const ii::GrowthReport grown = ii::Grow(normalized, normalization, growth, &normalized_cameras, &P);
   summary.registration_order = {best->a, best->b};
   summary.registration_order.insert(summary.registration_order.end(), grown.added_frames.begin(),
@@ -450,7 +427,7 @@ IncrementalInitializationSummary RunIncrementalInitialization(
                       "initial pair " + std::to_string(best->a) + "-" + std::to_string(best->b) +
                       ": " +
                       ii::DescribeUnreachedFrames(tracks, *points, summary.unregistered_frames,
-                                                  options.min_resection_points);
+                                                  options.growth.min_resection_points);
     summary.time_s = elapsed();
     return summary;
   }
@@ -461,7 +438,7 @@ IncrementalInitializationSummary RunIncrementalInitialization(
     summary.warnings.push_back(
         {"outliers", std::to_string(summary.resection_outliers) +
                          " observations were left out of the final robust resections (more than " +
-                         Number(options.resection_threshold_px) + " px off)"});
+                         Number(options.growth.resection_threshold_px) + " px off)"});
   }
   return summary;
 }

@@ -402,9 +402,9 @@ SequentialInitializationOptions::SequentialInitializationOptions() {
   // instead of sweeps.
   segment.max_pair_candidates = 4;
   segment.spread_pair_candidates = 4;
-  segment.sweep_interval = 0;
-  segment.geometric_refinement = false;
-  segment.retriangulate_seen = false;
+  segment.growth.sweep_interval = 0;
+  segment.growth.geometric_refinement = false;
+  segment.growth.retriangulate_seen = false;
 }
 
 bool SequentialInitializationOptions::Check(std::string* why) const {

@@ -240,7 +240,7 @@ TEST(IncrementalInitialization, GrossOutliersAreKeptOutOfTheCameras) {
   options.outlier_fraction = 0.05;
   const SyntheticScene scene = MakeRingScene(options, 1);
   IncrementalInitializationOptions init;
-  init.outlier_threshold_px = 16.0;
+  init.growth.outlier_threshold_px = 16.0;
   Cameras cameras;
   Points4 points;
   const IncrementalInitializationSummary s =
@@ -314,7 +314,7 @@ TEST(IncrementalInitialization, OptionsCheck) {
   std::string why;
   IncrementalInitializationOptions options;
   EXPECT_TRUE(options.Check(&why));
-  options.min_resection_points = 5;
+  options.growth.min_resection_points = 5;
   EXPECT_FALSE(options.Check(&why));
   EXPECT_THAT(why, HasSubstr("min_resection_points"));
   Cameras c;

@@ -37,6 +37,7 @@
 #include <vector>
 
 #include "psfm/core/iteration.h"
+#include "psfm/initialization/growth_options.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 
@@ -75,41 +76,9 @@ struct IncrementalInitializationOptions {
   double ransac_confidence = 0.999;
   std::uint64_t seed = 1;
 
-  // --- growth
-  // A frame is resected when it sees at least this many reconstructed points.
-  int min_resection_points = 6;
-  // RANSAC over 6-point samples around the linear resection, inliers within
-  // resection_threshold_px (pixels); off = least squares on every point. The
-  // threshold is generous on purpose: it is there to keep gross outliers out,
-  // and the errors a drifting reconstruction accumulates on long sequences
-  // (several pixels) must stay in.
-  bool robust_resection = true;
-  double resection_threshold_px = 16.0;
-  // A track is triangulated during growth only when the linear system's
-  // σ3/σ1 >= this (rays that nearly coincide are left for later views) and it
-  // reprojects within max_triangulation_error_px in every registered view.
-  double min_triangulation_conditioning = 1e-4;
-  double max_triangulation_error_px = 8.0;
-  // Polish every linear resection (on its inliers) and every linear
-  // triangulation by a few Levenberg–Marquardt steps on its reprojection error
-  // in pixels, the camera (or the point) alone: the algebraic DLT error weights
-  // observations by their projective depths, the reprojection error does not.
-  bool geometric_refinement = true;
-  // After a frame is added, triangulate again the reconstructed points it sees
-  // (from all their registered views; the old point is kept when the checks
-  // above fail).
-  bool retriangulate_seen = true;
-  // After every this many added frames, one resection–intersection sweep over
-  // everything registered: every frame re-resected, every point
-  // re-triangulated. Bounds the drift of long sequences (and spreads the error
-  // of closing a loop) at O(observations) a sweep; 0 = never.
-  int sweep_interval = 5;
-  // In sweeps (the final ones too), a triangulation drops (one at a time,
-  // worst first, while more than two remain) the views farther than this from
-  // the point (pixels); infinity = least squares on every view. Worth setting
-  // (e.g. 16) on data with gross outliers: they then no longer pull the
-  // points; on clean data it raises the least-squares cost of the start.
-  double outlier_threshold_px = std::numeric_limits<double>::infinity();
+  // --- growth: resection and triangulation of the frames and tracks the
+  // initial pair does not cover (growth_options.h).
+  GrowthOptions growth;
   // Sweeps once every frame is registered (the final re-resection of every
   // frame and re-triangulation of every track); 0 = none.
   int final_sweeps = 1;
