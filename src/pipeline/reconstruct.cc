@@ -45,17 +45,21 @@ bool ReconstructionOptions::Check(std::string* why) const {
     return fail("unknown initialization '" + initialization +
                 "' (auto, incremental, sequential, blockwise, two-view, random)");
   }
-  std::string ba_why;
-  if (!bundle_adjustment.Check(&ba_why)) return fail(ba_why);
-  if (!outliers.Check(&ba_why)) return fail(ba_why);
-  if (!sequential.Check(&ba_why)) return fail(ba_why);
+  // Every stage's own options, before the run: the pipeline-wide fields
+  // (iterations, threads, callback) applied over them do not make them valid.
+  std::string stage_why;
+  const bool stages_valid =
+      incremental.Check(&stage_why) && sequential.Check(&stage_why) &&
+      blockwise.Check(&stage_why) && two_view.Check(&stage_why) && pose.Check(&stage_why) &&
+      affine.Check(&stage_why) && factorization.Check(&stage_why) &&
+      bilinear.Check(&stage_why) && bundle_adjustment.Check(&stage_why) &&
+      outliers.Check(&stage_why) && degeneracies.Check(&stage_why) &&
+      metric_upgrade.Check(&stage_why) && turntable.Check(&stage_why);
+  if (!stages_valid) return fail(stage_why);
   if (!(sequence_function_tolerance >= 0.0 && sequence_function_tolerance < 1.0)) {
     return fail("sequence_function_tolerance must be in [0, 1)");
   }
-  if (!degeneracies.Check(&ba_why)) return fail(ba_why);
-  if (!metric_upgrade.Check(&ba_why)) return fail(ba_why);
   if (motion != MotionModel::kGeneral && motion != MotionModel::kTurntable) return fail("unknown motion");
-  if (!turntable.Check(&ba_why)) return fail(ba_why);
   DistortionModel model;
   if (distortion != "auto" && !ParseDistortionModel(distortion, &model)) {
     return fail("unknown distortion '" + distortion + "' (auto, none, shared, per-frame)");

@@ -1,5 +1,9 @@
 #include "psfm/pipeline/reconstruct.h"
 
+#include <functional>
+#include <utility>
+#include <vector>
+
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/synthetic/scenes.h"
@@ -141,6 +145,26 @@ TEST(Reconstruct, OptionsCheckNamesTheProblem) {
   EXPECT_FALSE(options.Check(&why));
   Reconstruction r;
   EXPECT_THROW(Reconstruct(options, Tracks(), &r), UsageError);
+}
+
+// Each stage's options are checked with the pipeline's, before any stage
+// runs, and the refusal names the stage's field.
+TEST(Reconstruct, OptionsCheckCoversEveryStagesOptions) {
+  const std::vector<std::pair<std::function<void(ReconstructionOptions*)>, std::string>> bad = {
+      {[](ReconstructionOptions* o) { o->incremental.growth.min_resection_points = 3; },
+       "growth.min_resection_points"},
+      {[](ReconstructionOptions* o) { o->blockwise.block_size = 0; }, "Blockwise"},
+      {[](ReconstructionOptions* o) { o->two_view.first_frame = -2; }, "TwoView"},
+      {[](ReconstructionOptions* o) { o->bilinear.max_iterations = -5; }, "Bilinear"},
+      {[](ReconstructionOptions* o) { o->factorization.max_iterations = -5; }, "Factorization"},
+  };
+  for (const auto& [spoil, named] : bad) {
+    ReconstructionOptions options;
+    spoil(&options);
+    std::string why;
+    EXPECT_FALSE(options.Check(&why)) << named;
+    EXPECT_THAT(why, ::testing::HasSubstr(named));
+  }
 }
 
 }  // namespace
