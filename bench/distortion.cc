@@ -123,13 +123,7 @@ int main(int argc, char** argv) {
   std::string models = "per-frame,shared,none";
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+    auto value = [&] { return psfm_bench::FlagValue(argc, argv, &i); };
     if (a == "--frames") frames = std::atoi(value());
     else if (a == "--k1") k1 = std::atof(value());
     else if (a == "--k1-spread") k1_spread = std::atof(value());

@@ -75,13 +75,7 @@ int main(int argc, char** argv) {
   int final_iterations = -1;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) {
-        std::fprintf(stderr, "%s needs a value\n", a.c_str());
-        std::exit(2);
-      }
-      return argv[++i];
-    };
+    auto value = [&] { return psfm_bench::FlagValue(argc, argv, &i); };
     if (a == "--frames") frames = std::atoi(value());
     else if (a == "--per-frame") per_frame = std::atoi(value());
     else if (a == "--track-length") track_length = std::atof(value());

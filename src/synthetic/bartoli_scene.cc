@@ -42,11 +42,10 @@ SyntheticScene MakeBartoliScene(const BartoliSceneOptions& options, std::uint64_
   SceneRandom geometry(seed, Stream::kGeometry);
   SceneRandom noise(seed, Stream::kNoise);
 
-  SyntheticScene scene;
-  scene.image_width = scene.image_height = options.image_size;
-  scene.noise_px = options.noise_px;
-  scene.points.resize(3, options.num_points);
-  for (int j = 0; j < options.num_points; ++j) scene.points.col(j) = geometry.InBall(options.sphere_radius);
+  SyntheticScene scene =
+      synthetic_internal::SceneWithPointsInBall(options.image_size, options.image_size,
+                                                options.noise_px, options.num_points,
+                                                options.sphere_radius, &geometry);
 
   // Centres on the circle of radius d in the x-z plane, symmetric about -z;
   // image rows grow along +y (upright cameras, no roll).

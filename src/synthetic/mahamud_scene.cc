@@ -49,11 +49,10 @@ SyntheticScene MakeMahamudScene(const MahamudSceneOptions& options, std::uint64_
   SceneRandom noise(seed, Stream::kNoise);
   SceneRandom test_noise(seed, Stream::kTestNoise);
 
-  SyntheticScene scene;
-  scene.image_width = scene.image_height = options.image_size;
-  scene.noise_px = options.noise_px;
-  scene.points.resize(3, options.num_points);
-  for (int j = 0; j < options.num_points; ++j) scene.points.col(j) = geometry.InBall(options.sphere_radius);
+  SyntheticScene scene =
+      synthetic_internal::SceneWithPointsInBall(options.image_size, options.image_size,
+                                                options.noise_px, options.num_points,
+                                                options.sphere_radius, &geometry);
 
   const Mat3 K = synthetic_internal::Intrinsics(options.focal_px, options.image_size);
   // Uniform on the cap of half-angle α around +z: cos θ uniform in [cos α, 1].

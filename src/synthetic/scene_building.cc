@@ -6,6 +6,17 @@
 
 namespace psfm::synthetic_internal {
 
+SyntheticScene SceneWithPointsInBall(int image_width, int image_height, double noise_px,
+                                     int num_points, double radius, SceneRandom* geometry) {
+  SyntheticScene scene;
+  scene.image_width = image_width;
+  scene.image_height = image_height;
+  scene.noise_px = noise_px;
+  scene.points.resize(3, num_points);
+  for (int j = 0; j < num_points; ++j) scene.points.col(j) = geometry->InBall(radius);
+  return scene;
+}
+
 Mat3 Intrinsics(double focal_px, int image_size) {
   Mat3 K = Mat3::Identity();
   K(0, 0) = K(1, 1) = focal_px;

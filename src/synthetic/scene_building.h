@@ -8,9 +8,16 @@
 
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
+#include "psfm/synthetic/scenes.h"
 #include "scene_random.h"
 
 namespace psfm::synthetic_internal {
+
+// A scene of image_width x image_height pixels and noise_px, with
+// num_points points drawn uniformly in the ball of `radius` about the origin
+// (from `geometry`, in order).
+SyntheticScene SceneWithPointsInBall(int image_width, int image_height, double noise_px,
+                                     int num_points, double radius, SceneRandom* geometry);
 
 // K with focal length f (square pixels, no skew) and the principal point at
 // the centre of a size x size image.

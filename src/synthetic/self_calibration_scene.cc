@@ -43,12 +43,10 @@ SyntheticScene MakeSelfCalibrationScene(const SelfCalibrationSceneOptions& optio
   SceneRandom geometry(seed, Stream::kGeometry);
   SceneRandom noise(seed, Stream::kNoise);
   constexpr double kDeg = SceneRandom::kPi / 180.0;
-  SyntheticScene scene;
-  scene.image_width = options.image_width;
-  scene.image_height = options.image_height;
-  scene.noise_px = options.noise_px;
-  scene.points.resize(3, options.num_points);
-  for (int j = 0; j < options.num_points; ++j) scene.points.col(j) = geometry.InBall(options.sphere_radius);
+  SyntheticScene scene =
+      synthetic_internal::SceneWithPointsInBall(options.image_width, options.image_height,
+                                                options.noise_px, options.num_points,
+                                                options.sphere_radius, &geometry);
   for (int i = 0; i < options.num_frames; ++i) {
     const double f = options.focal_px * (1.0 + geometry.Uniform(-1, 1) * options.focal_variation);
     Mat3 K = Mat3::Identity();
