@@ -1,8 +1,10 @@
 #include "args.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
+#include "psfm/core/check.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm::cli {
@@ -109,6 +111,31 @@ std::string ArgParser::Usage() const {
   }
   out << "  -h, --help              this text\n";
   return out.str();
+}
+
+std::string ChoicesHelp(const std::vector<std::string>& names, const std::string& default_name,
+                        const std::vector<ChoiceNote>& notes) {
+  auto note_of = [&](const std::string& name) -> const ChoiceNote* {
+    for (const ChoiceNote& n : notes) {
+      if (n.name == name) return &n;
+    }
+    return nullptr;
+  };
+  for (const ChoiceNote& n : notes) {
+    PSFM_CHECK_MSG(std::find(names.begin(), names.end(), n.name) != names.end(),
+                   "a help note for '" << n.name << "', which is not a choice");
+  }
+  PSFM_CHECK_MSG(std::find(names.begin(), names.end(), default_name) != names.end(),
+                 "the default '" << default_name << "' is not a choice");
+  std::vector<std::string> items;
+  const ChoiceNote* note = note_of(default_name);
+  items.push_back(default_name + " (default" + (note ? note->joiner + note->note : "") + ")");
+  for (const std::string& name : names) {
+    if (name == default_name) continue;
+    note = note_of(name);
+    items.push_back(note ? name + " (" + note->note + ")" : name);
+  }
+  return JoinAlternatives(items);
 }
 
 }  // namespace psfm::cli

@@ -56,4 +56,25 @@ bool ParseEnumOption(const std::string& command, const std::string& flag, const 
   return false;
 }
 
+// A choice's note in a help text: "NAME (note)", or for the default
+// "NAME (default)" and "NAME (default<joiner>note)".
+struct ChoiceNote {
+  std::string name;
+  std::string note;
+  std::string joiner = "; ";
+};
+
+// An option's choices for its help text, marked from the option's default
+// value so that the help cannot drift from it: the default first, then the
+// others in the order of `names`, "a (default), b or c". A note naming no
+// choice is a programming error (PSFM_CHECK), caught by any run.
+std::string ChoicesHelp(const std::vector<std::string>& names, const std::string& default_name,
+                        const std::vector<ChoiceNote>& notes = {});
+
+// The same for an option enum, by its table (core/enum_names.h).
+template <typename E>
+std::string EnumChoicesHelp(E default_value, const std::vector<ChoiceNote>& notes = {}) {
+  return ChoicesHelp(EnumNames<E>(), EnumToName(default_value), notes);
+}
+
 }  // namespace psfm::cli

@@ -1,7 +1,6 @@
 #include "cli.h"
 
 #include <array>
-#include <filesystem>
 #include <iomanip>
 #include <map>
 #include <optional>
@@ -13,16 +12,12 @@
 #include "progress.h"
 #include "psfm/core/track_filter.h"
 #include "psfm/core/validation.h"
-#include "psfm/io/cameras_format.h"
-#include "psfm/io/lens_format.h"
-#include "psfm/io/colmap_writer.h"
 #include "psfm/io/json.h"
 #include "psfm/io/number_format.h"
-#include "psfm/io/ply_writer.h"
 #include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
-#include "psfm/presentation/pictures.h"
 #include "psfm/pipeline/reconstruct.h"
+#include "psfm/presentation/outputs.h"
 #include "psfm/presentation/report.h"
 
 namespace psfm::cli {
@@ -45,31 +40,34 @@ struct LoadedInput {
   ValidationSummary validation;
 };
 
-// Options every subcommand that reads tracks shares.
+// Options every subcommand that reads tracks shares; their defaults are the
+// library's.
 struct InputOptions {
-  std::string format = "auto";
+  std::string format = ToString(io::TrackFormat::kAuto);
   bool drop_invalid = false;
-  int min_track_length = 2;
+  int min_track_length = ValidationOptions().min_track_length;
   // reconstruct: frames too weak to resect go (warning dropped_frames), so
   // that they do not stop the rest; info only reports them.
   bool drop_weak_frames = false;
   // colmap-db: which matches make the tracks, and what a conflict does.
-  std::string matches = "verified";
-  std::string track_conflicts = "split";
+  std::string matches = ToString(io::ColmapDatabaseOptions().matches);
+  std::string track_conflicts = ToString(io::ColmapDatabaseOptions().conflicts);
 
   void Register(ArgParser* parser) {
     parser->AddString("format", &format, "F",
-                      "input format: " + io::TrackFormatNames() + " (default auto)");
+                      "input format: " + io::TrackFormatNames() + " (default " + format + ")");
     parser->AddString("matches", &matches, "M",
                       "colmap-db: verified (two_view_geometries' inliers) or raw (every "
-                      "match; default verified)");
+                      "match; default " + matches + ")");
     parser->AddString("track-conflicts", &track_conflicts, "C",
                       "colmap-db: a track that reaches two keypoints of one image is split "
-                      "(its strongest image pairs joined first) or dropped (default split)");
+                      "(its strongest image pairs joined first) or dropped (default " +
+                          track_conflicts + ")");
     parser->AddFlag("drop-invalid", &drop_invalid,
                     "drop non-finite and duplicate observations (counted) instead of failing");
     parser->AddInt("min-track-length", &min_track_length, "K",
-                   "drop tracks seen in fewer than K frames (default 2)");
+                   "drop tracks seen in fewer than K frames (default " +
+                       std::to_string(min_track_length) + ")");
   }
 };
 
@@ -119,22 +117,6 @@ std::optional<LoadedInput> Load(const std::string& path, const InputOptions& opt
   loaded.raw = std::move(raw).value();
   loaded.tracks = std::move(tracks).value();
   return loaded;
-}
-
-// outliers.txt: every observation --remove-outliers took out, by the labels
-// of the input, so that a script can look them up in its own track file.
-Status WriteRemovedObservations(const std::string& path, const Tracks& tracks,
-                                const std::vector<std::int64_t>& removed) {
-  std::string text =
-      "# observations psfm reconstruct --remove-outliers removed (report.json's outliers)\n"
-      "# FRAME_LABEL TRACK_LABEL X Y\n";
-  for (std::int64_t k : removed) {
-    const Observation& o = tracks.observation(k);
-    text += std::to_string(tracks.frame_info(o.frame).label) + " " +
-            std::to_string(tracks.track_label(o.track)) + " " + io::FormatDouble(o.x) + " " +
-            io::FormatDouble(o.y) + "\n";
-  }
-  return io::WriteStringToFile(path, text);
 }
 
 std::string Percent(double fraction) {
@@ -247,117 +229,244 @@ int RunInfo(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   return kExitOk;
 }
 
-int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+namespace {
+
+// What `psfm reconstruct`'s command line asks for. The enum options stay the
+// text given until ParseReconstructArgs checks them, each by its table.
+struct ReconstructArgs {
+  InputOptions input;
+  ReconstructionOptions options;
+  OutputOptions output;  // out_dir, report_path, colmap_dir from here; the rest from the input
+  std::string input_path;
+  bool quiet = false, verbose = false;
+  bool keep_outliers = false, metric = false, nondeterministic = false;
+  int seed = static_cast<int>(ReconstructionOptions().seed);
+  int drop_last = 0;
+  std::array<int, 2> image_size = {0, 0};
+  std::string ground_truth, ground_truth_points;
+  std::string gauge, ortho_chart, loss, linear_solver, preconditioner, initial_depths;
+  std::string motion, focal_length, metric_loss, image_size_text;
+};
+
+// The route and its start. The Register functions add the options in the
+// order --help lists them.
+void RegisterRouteOptions(ArgParser* parser, ReconstructArgs* a) {
+  ReconstructionOptions& o = a->options;
+  std::string methods;
+  for (const std::string& m : ReconstructionOptions::Methods()) methods += (methods.empty() ? "" : ", ") + m;
+  parser->AddString("method", &o.method, "M", "reconstruction method: " + methods + " (default " + o.method + ": the best route for the data, ending in bundle adjustment; affine, sturm-triggs and factorization need complete tracks)");
+  parser->AddInt("iterations", &o.max_iterations, "N", "iteration cap of the iterative stages");
+  parser->AddString("init", &o.initialization, "I",
+                    "start of the bilinear method and of bundle adjustment: " +
+                        ChoicesHelp({"auto", "incremental", "sequential", "blockwise", "two-view", "random"},
+                                    o.initialization,
+                                    {{"auto", "sequential for video-like sequences, else incremental", ": "},
+                                     {"random", "with --seed"}}));
+  const SequentialInitializationOptions& sequential = o.sequential;
+  parser->AddInt("segment-frames", &o.sequential.segment_frames, "N",
+                 "frames per segment of --init sequential (default " +
+                     std::to_string(sequential.segment_frames) + ": the tracks' median length, " +
+                     std::to_string(sequential.min_segment_frames) + " to " +
+                     std::to_string(sequential.max_segment_frames) + ")");
+  parser->AddInt("seed", &a->seed, "S", "seed of --init random (default " + std::to_string(a->seed) + ")");
+}
+
+// Bundle adjustment, the lenses it fits and the outliers it removes.
+void RegisterBundleAdjustmentOptions(ArgParser* parser, ReconstructArgs* a) {
+  ReconstructionOptions& o = a->options;
+  BundleAdjustmentOptions& ba = o.bundle_adjustment;
+  a->gauge = ToString(ba.gauge);
+  parser->AddString("gauge", &a->gauge, "G",
+                    "bundle adjustment gauge: " +
+                        EnumChoicesHelp(ba.gauge, {{"ortho", "Bartoli's minimal parameters", ", "}}));
+  a->ortho_chart = ToString(ba.ortho_chart);
+  parser->AddString("ortho-chart", &a->ortho_chart, "C",
+                    "charts of the ortho gauge: " +
+                        EnumChoicesHelp(ba.ortho_chart,
+                                        {{"affine", "held entries, the fastest"},
+                                         {"smooth", "manifolds"},
+                                         {"paper", "Bartoli's rotation updates; more iterations "
+                                                   "near equal singular values"}}) +
+                        "; same parameters and result frame");
+  a->loss = ToString(ba.loss);
+  parser->AddString("loss", &a->loss, "L", "bundle adjustment robust loss: " + EnumChoicesHelp(ba.loss));
+  parser->AddDouble("loss-scale", &ba.loss_scale_px, "PX",
+                    "scale of the robust loss, pixels of reprojection error (default " +
+                        io::FormatDouble(ba.loss_scale_px) + ")");
+  std::vector<std::string> distortions = {"auto"};
+  for (const std::string& name : EnumNames<DistortionModel>()) distortions.push_back(name);
+  parser->AddString("distortion", &o.distortion, "M",
+                    "radial lens distortion fitted by bundle adjustment: " +
+                        ChoicesHelp(distortions, o.distortion,
+                                    {{"auto",
+                                      "when the input describes its lenses, per-camera if its "
+                                      "camera ids group the frames (COLMAP), else per-frame "
+                                      "(BAL); none otherwise",
+                                      ": "},
+                                     {"shared", "one k1, k2 for every frame"}}) +
+                        "; written to DIR/distortion.txt and report.json's distortion");
+  parser->AddFlag("remove-outliers", &o.outliers.remove,
+                  "find gross outliers (wrong matches, jumping tracks) from a robust fit "
+                  "(--loss, cauchy when none), remove them and refine on the rest; report.json's "
+                  "outliers says what went (the default for colmap-db input)");
+  parser->AddFlag("keep-outliers", &a->keep_outliers,
+                  "keep every observation, also for input that removes outliers by default "
+                  "(colmap-db)");
+  const OutlierOptions& outliers = o.outliers;
+  parser->AddDouble("outlier-threshold", &o.outliers.threshold_px, "PX",
+                    "with --remove-outliers: reprojection error above which an observation is an "
+                    "outlier (default " + io::FormatDouble(outliers.threshold_px) + ": " +
+                        io::FormatDouble(outliers.sigma_multiple) +
+                        " times the noise level estimated from the errors, at least " +
+                        io::FormatDouble(outliers.min_threshold_px) + " px)");
+  a->linear_solver = ToString(ba.linear_solver);
+  parser->AddString("linear-solver", &a->linear_solver, "S",
+                    "bundle adjustment linear solver: " +
+                        EnumChoicesHelp(ba.linear_solver,
+                                        {{"auto", "by the problem's size and visibility", ": "}}));
+  a->preconditioner = ToString(ba.iterative_preconditioner);
+  parser->AddString("preconditioner", &a->preconditioner, "P",
+                    "preconditioner of --linear-solver iterative_schur: " +
+                        EnumChoicesHelp(ba.iterative_preconditioner,
+                                        {{"gauge_coarse", "psfm's own loop, block Jacobi plus the "
+                                                          "gauge directions as a coarse space"},
+                                         {"schur_jacobi", "Ceres' ITERATIVE_SCHUR"}}));
+}
+
+void RegisterRunOptions(ArgParser* parser, ReconstructArgs* a) {
+  ReconstructionOptions& o = a->options;
+  parser->AddInt("drop-last", &a->drop_last, "K",
+                 "drop the last K observations of every track (Mahamud 5.4), then tracks "
+                 "shorter than --min-track-length");
+  // kGiven is the library's: depths a caller hands in, which a command line cannot.
+  std::vector<std::string> depths;
+  for (const std::string& name : EnumNames<InitialDepths>()) {
+    if (name != ToString(InitialDepths::kGiven)) depths.push_back(name);
+  }
+  a->initial_depths = ToString(o.initial_depths);
+  parser->AddString("initial-depths", &a->initial_depths, "D",
+                    "starting depths of sturm-triggs and factorization: " +
+                        ChoicesHelp(depths, a->initial_depths));
+  parser->AddInt("threads", &o.num_threads, "N",
+                 "worker threads (default " + std::to_string(o.num_threads) + ")");
+  parser->AddFlag("nondeterministic", &a->nondeterministic,
+                  "let the Ceres stages use --threads too: faster on large problems, but their "
+                  "results then differ in the last digits between runs and thread counts");
+}
+
+// Where the result goes, what it becomes (motion, metric) and what is shown.
+void RegisterResultOptions(ArgParser* parser, ReconstructArgs* a) {
+  ReconstructionOptions& o = a->options;
+  parser->AddString("out", &a->output.out_dir, "DIR", "output folder (default ./" + a->output.out_dir + ")");
+  parser->AddString("report", &a->output.report_path, "FILE", "report path (default DIR/report.json)");
+  a->motion = ToString(o.motion);
+  parser->AddString("motion", &a->motion, "M",
+                    "how the cameras move: " +
+                        EnumChoicesHelp(o.motion, {{"turntable", "one axis, fixed intrinsics: one "
+                                                                 "camera matrix and one angle per "
+                                                                 "frame; report.json's turntable"}}));
+  parser->AddFlag("metric", &a->metric,
+                  "upgrade the result to metric by self-calibration (zero skew, square pixels, "
+                  "principal point near the image centre); cameras become K [R | t]");
+  MetricUpgradeOptions& m = o.metric_upgrade;
+  a->focal_length = ToString(m.focal_length);
+  parser->AddString("focal-length", &a->focal_length, "M",
+                    "focal length model of --metric: " +
+                        EnumChoicesHelp(m.focal_length,
+                                        {{"auto",
+                                          "shared, or per camera when the input's camera ids "
+                                          "group the frames, unless the data say per frame",
+                                          ": "},
+                                         {"per-camera", "frames of one input camera id share one"}}));
+  a->metric_loss = ToString(m.loss);
+  parser->AddString("metric-loss", &a->metric_loss, "L",
+                    "robust loss of --metric's bundle adjustment: " + EnumChoicesHelp(m.loss));
+  parser->AddDouble("metric-loss-scale", &m.loss_scale_px, "PX",
+                    "its scale in pixels (default " + io::FormatDouble(m.loss_scale_px) + ": " +
+                        io::FormatDouble(m.loss_sigma_multiple) +
+                        " times the projective result's robust noise estimate)");
+  parser->AddString("image-size", &a->image_size_text, "WxH",
+                    "image size in pixels for --metric's principal-point prior, when the input "
+                    "does not carry it (default: the extent of each frame's points)");
+  parser->AddString("ground-truth", &a->ground_truth, "CAMERAS",
+                    "evaluate against true cameras (one 3x4 matrix per frame): report.json's "
+                    "ground_truth");
+  parser->AddString("ground-truth-points", &a->ground_truth_points, "POINTS",
+                    "with --ground-truth: true points, one X Y Z line per track, in track order");
+  parser->AddString("colmap", &a->output.colmap_dir, "DIR",
+                    "also write a COLMAP text model of the metric result into DIR (implies "
+                    "--metric)");
+  parser->AddFlag("quiet", &a->quiet, "print only errors");
+  parser->AddFlag("verbose", &a->verbose, "print one line per iteration");
+}
+
+// The options that are text on the command line into the library's values,
+// refusing what does not fit; an exit code when it refused.
+std::optional<int> ApplyTypedOptions(ReconstructArgs* a, std::ostream& err) {
+  ReconstructionOptions& o = a->options;
+  if (!ParseInitialDepths(a->initial_depths, &o.initial_depths) ||
+      o.initial_depths == InitialDepths::kGiven) {
+    err << "psfm reconstruct: --initial-depths must be unit or epipolar, not '" << a->initial_depths
+        << "'\n";
+    return kExitUsage;
+  }
+  if (a->seed < 0) {
+    err << "psfm reconstruct: --seed must be >= 0\n";
+    return kExitUsage;
+  }
+  o.seed = static_cast<std::uint64_t>(a->seed);
+  // The enum options, each by its table (core/enum_names.h), in this order.
+  auto enum_option = [&](const char* flag, const std::string& value, auto* out) {
+    return ParseEnumOption("reconstruct", flag, value, out, err);
+  };
+  BundleAdjustmentOptions& ba = o.bundle_adjustment;
+  if (!enum_option("gauge", a->gauge, &ba.gauge) ||
+      !enum_option("ortho-chart", a->ortho_chart, &ba.ortho_chart) ||
+      !enum_option("loss", a->loss, &ba.loss) ||
+      !enum_option("linear-solver", a->linear_solver, &ba.linear_solver) ||
+      !enum_option("preconditioner", a->preconditioner, &ba.iterative_preconditioner) ||
+      !enum_option("metric-loss", a->metric_loss, &o.metric_upgrade.loss) ||
+      !enum_option("motion", a->motion, &o.motion) ||
+      !enum_option("focal-length", a->focal_length, &o.metric_upgrade.focal_length)) {
+    return kExitUsage;
+  }
+  if (!a->image_size_text.empty()) {
+    char x = 0;
+    std::array<int, 2>& size = a->image_size;
+    std::istringstream in(a->image_size_text);
+    if (!(in >> size[0] >> x >> size[1]) || x != 'x' || size[0] <= 0 || size[1] <= 0 ||
+        !in.eof()) {
+      err << "psfm reconstruct: --image-size must be WxH with positive integers, not '"
+          << a->image_size_text << "'\n";
+      return kExitUsage;
+    }
+  }
+  if (!a->ground_truth_points.empty() && a->ground_truth.empty()) {
+    err << "psfm reconstruct: --ground-truth-points needs --ground-truth CAMERAS\n";
+    return kExitUsage;
+  }
+  o.metric = a->metric || !a->output.colmap_dir.empty();
+  o.deterministic = !a->nondeterministic;
+  std::string error;
+  if (!o.Check(&error)) {
+    err << "psfm reconstruct: " << error << "\n";
+    return kExitUsage;
+  }
+  return std::nullopt;
+}
+
+// An exit code when there is nothing to run: --help, or a usage error.
+std::optional<int> ParseReconstructArgs(const std::vector<std::string>& args, std::ostream& out,
+                                        std::ostream& err, ReconstructArgs* a) {
   ArgParser parser("reconstruct",
                    "[INPUT] [--format F] [--method M] [--iterations N] [--threads N] [--out DIR] "
                    "[--report FILE] [--quiet|--verbose]");
-  InputOptions input_options;
-  input_options.drop_weak_frames = true;
-  input_options.Register(&parser);
-  ReconstructionOptions options;
-  std::string out_dir = "psfm-out", report_path;
-  bool quiet = false, verbose = false;
-  std::string methods;
-  for (const std::string& m : ReconstructionOptions::Methods()) methods += (methods.empty() ? "" : ", ") + m;
-  parser.AddString("method", &options.method, "M", "reconstruction method: " + methods + " (default auto: the best route for the data, ending in bundle adjustment; affine, sturm-triggs and factorization need complete tracks)");
-  parser.AddInt("iterations", &options.max_iterations, "N", "iteration cap of the iterative stages");
-  parser.AddString("init", &options.initialization, "I",
-                   "start of the bilinear method and of bundle adjustment: auto (default: sequential "
-                   "for video-like sequences, else incremental), incremental, sequential, "
-                   "blockwise, two-view or random (with --seed)");
-  parser.AddInt("segment-frames", &options.sequential.segment_frames, "N",
-                "frames per segment of --init sequential (default 0: the tracks' median "
-                "length, 8 to 20)");
-  int seed = 1;
-  parser.AddInt("seed", &seed, "S", "seed of --init random (default 1)");
-  std::string gauge = ToString(options.bundle_adjustment.gauge);
-  parser.AddString("gauge", &gauge, "G",
-                   "bundle adjustment gauge: ortho (default, Bartoli's minimal parameters), free, "
-                   "normalized or parfree");
-  std::string ortho_chart = ToString(options.bundle_adjustment.ortho_chart);
-  parser.AddString("ortho-chart", &ortho_chart, "C",
-                   "charts of the ortho gauge: affine (default; held entries, the fastest), "
-                   "smooth (manifolds) or paper (Bartoli's rotation updates; more iterations "
-                   "near equal singular values); same parameters and result frame");
-  std::string loss = ToString(options.bundle_adjustment.loss);
-  parser.AddString("loss", &loss, "L", "bundle adjustment robust loss: none (default), huber or cauchy");
-  parser.AddDouble("loss-scale", &options.bundle_adjustment.loss_scale_px, "PX",
-                   "scale of the robust loss, pixels of reprojection error (default 1)");
-  parser.AddString("distortion", &options.distortion, "M",
-                   "radial lens distortion fitted by bundle adjustment: auto (default: when the "
-                   "input describes its lenses, per-camera if its camera ids group the frames "
-                   "(COLMAP), else per-frame (BAL); none otherwise), none, shared (one k1, k2 for "
-                   "every frame), per-frame or per-camera; written to DIR/distortion.txt and "
-                   "report.json's distortion");
-  parser.AddFlag("remove-outliers", &options.outliers.remove,
-                 "find gross outliers (wrong matches, jumping tracks) from a robust fit "
-                 "(--loss, cauchy when none), remove them and refine on the rest; report.json's "
-                 "outliers says what went (the default for colmap-db input)");
-  bool keep_outliers = false;
-  parser.AddFlag("keep-outliers", &keep_outliers,
-                 "keep every observation, also for input that removes outliers by default "
-                 "(colmap-db)");
-  parser.AddDouble("outlier-threshold", &options.outliers.threshold_px, "PX",
-                   "with --remove-outliers: reprojection error above which an observation is an "
-                   "outlier (default 0: 4 times the noise level estimated from the errors, at "
-                   "least 1 px)");
-  std::string linear_solver = ToString(options.bundle_adjustment.linear_solver);
-  parser.AddString("linear-solver", &linear_solver, "S",
-                   "bundle adjustment linear solver: auto (default: by the problem's size and "
-                   "visibility), dense_schur, sparse_schur or iterative_schur");
-  std::string preconditioner = ToString(options.bundle_adjustment.iterative_preconditioner);
-  parser.AddString("preconditioner", &preconditioner, "P",
-                   "preconditioner of --linear-solver iterative_schur: gauge_coarse (default; "
-                   "psfm's own loop, block Jacobi plus the gauge directions as a coarse space), "
-                   "jacobi or schur_jacobi (Ceres' ITERATIVE_SCHUR)");
-  int drop_last = 0;
-  parser.AddInt("drop-last", &drop_last, "K",
-                "drop the last K observations of every track (Mahamud 5.4), then tracks "
-                "shorter than --min-track-length");
-  std::string initial_depths = "unit";
-  parser.AddString("initial-depths", &initial_depths, "D",
-                   "starting depths of sturm-triggs and factorization: unit (default) or epipolar");
-  parser.AddInt("threads", &options.num_threads, "N", "worker threads (default 1)");
-  bool nondeterministic = false;
-  parser.AddFlag("nondeterministic", &nondeterministic,
-                 "let the Ceres stages use --threads too: faster on large problems, but their "
-                 "results then differ in the last digits between runs and thread counts");
-  parser.AddString("out", &out_dir, "DIR", "output folder (default ./psfm-out)");
-  parser.AddString("report", &report_path, "FILE", "report path (default DIR/report.json)");
-  std::string motion = ToString(options.motion);
-  parser.AddString("motion", &motion, "M",
-                   "how the cameras move: general (default) or turntable (one axis, fixed "
-                   "intrinsics: one camera matrix and one angle per frame; report.json's turntable)");
-  bool metric = false;
-  parser.AddFlag("metric", &metric,
-                 "upgrade the result to metric by self-calibration (zero skew, square pixels, "
-                 "principal point near the image centre); cameras become K [R | t]");
-  std::string focal_length = ToString(options.metric_upgrade.focal_length);
-  parser.AddString("focal-length", &focal_length, "M",
-                   "focal length model of --metric: auto (default: shared, or per camera when "
-                   "the input's camera ids group the frames, unless the data say per frame), "
-                   "shared, per-frame or per-camera (frames of one input camera id share one)");
-  std::string metric_loss = ToString(options.metric_upgrade.loss);
-  parser.AddString("metric-loss", &metric_loss, "L",
-                   "robust loss of --metric's bundle adjustment: huber (default), cauchy or none");
-  parser.AddDouble("metric-loss-scale", &options.metric_upgrade.loss_scale_px, "PX",
-                   "its scale in pixels (default 0: 3 times the projective result's robust noise "
-                   "estimate)");
-  std::string image_size;
-  parser.AddString("image-size", &image_size, "WxH",
-                   "image size in pixels for --metric's principal-point prior, when the input "
-                   "does not carry it (default: the extent of each frame's points)");
-  std::string ground_truth, ground_truth_points, colmap_dir;
-  parser.AddString("ground-truth", &ground_truth, "CAMERAS",
-                   "evaluate against true cameras (one 3x4 matrix per frame): report.json's "
-                   "ground_truth");
-  parser.AddString("ground-truth-points", &ground_truth_points, "POINTS",
-                   "with --ground-truth: true points, one X Y Z line per track, in track order");
-  parser.AddString("colmap", &colmap_dir, "DIR",
-                   "also write a COLMAP text model of the metric result into DIR (implies "
-                   "--metric)");
-  parser.AddFlag("quiet", &quiet, "print only errors");
-  parser.AddFlag("verbose", &verbose, "print one line per iteration");
+  a->input.drop_weak_frames = true;
+  a->input.Register(&parser);
+  RegisterRouteOptions(&parser, a);
+  RegisterBundleAdjustmentOptions(&parser, a);
+  RegisterRunOptions(&parser, a);
+  RegisterResultOptions(&parser, a);
   std::vector<std::string> positional;
   bool help = false;
   std::string error;
@@ -369,190 +478,170 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     out << parser.Usage();
     return kExitOk;
   }
-  if (positional.size() > 1 || (quiet && verbose)) {
+  if (positional.size() > 1 || (a->quiet && a->verbose)) {
     err << "psfm reconstruct: expected at most one INPUT and not both --quiet and --verbose\n"
         << parser.Usage();
     return kExitUsage;
   }
-  if (!ParseInitialDepths(initial_depths, &options.initial_depths) ||
-      options.initial_depths == InitialDepths::kGiven) {
-    err << "psfm reconstruct: --initial-depths must be unit or epipolar, not '" << initial_depths
-        << "'\n";
-    return kExitUsage;
-  }
-  if (seed < 0) {
-    err << "psfm reconstruct: --seed must be >= 0\n";
-    return kExitUsage;
-  }
-  options.seed = static_cast<std::uint64_t>(seed);
-  // The enum options, each by its table (core/enum_names.h), in this order.
-  auto enum_option = [&](const char* flag, const std::string& value, auto* out) {
-    return ParseEnumOption("reconstruct", flag, value, out, err);
-  };
-  if (!enum_option("gauge", gauge, &options.bundle_adjustment.gauge) ||
-      !enum_option("ortho-chart", ortho_chart, &options.bundle_adjustment.ortho_chart) ||
-      !enum_option("loss", loss, &options.bundle_adjustment.loss) ||
-      !enum_option("linear-solver", linear_solver, &options.bundle_adjustment.linear_solver) ||
-      !enum_option("preconditioner", preconditioner, &options.bundle_adjustment.iterative_preconditioner) ||
-      !enum_option("metric-loss", metric_loss, &options.metric_upgrade.loss) ||
-      !enum_option("motion", motion, &options.motion) ||
-      !enum_option("focal-length", focal_length, &options.metric_upgrade.focal_length)) {
-    return kExitUsage;
-  }
-  std::array<int, 2> size = {0, 0};
-  if (!image_size.empty()) {
-    char x = 0;
-    std::istringstream in(image_size);
-    if (!(in >> size[0] >> x >> size[1]) || x != 'x' || size[0] <= 0 || size[1] <= 0 ||
-        !in.eof()) {
-      err << "psfm reconstruct: --image-size must be WxH with positive integers, not '"
-          << image_size << "'\n";
-      return kExitUsage;
-    }
-  }
-  if (!ground_truth_points.empty() && ground_truth.empty()) {
-    err << "psfm reconstruct: --ground-truth-points needs --ground-truth CAMERAS\n";
-    return kExitUsage;
-  }
-  options.metric = metric || !colmap_dir.empty();
-  options.deterministic = !nondeterministic;
-  if (!options.Check(&error)) {
-    err << "psfm reconstruct: " << error << "\n";
-    return kExitUsage;
-  }
-  const std::string input_path = positional.empty() ? DefaultSamplePath() : positional[0];
-  int code = kExitOk;
-  std::optional<LoadedInput> loaded = Load(input_path, input_options, err, &code);
-  if (!loaded) return code;
-  if (keep_outliers && options.outliers.remove) {
+  a->input_path = positional.empty() ? DefaultSamplePath() : positional[0];
+  return ApplyTypedOptions(a, err);
+}
+
+// The input as the run takes it: read, validated, shortened by --drop-last,
+// and what the format and the options imply for the run; with the ground
+// truth, checked against it before anything runs.
+std::optional<LoadedInput> LoadReconstructInput(ReconstructArgs* a,
+                                                std::optional<GroundTruthInput>* truth,
+                                                std::ostream& err, int* exit_code) {
+  std::optional<LoadedInput> loaded = Load(a->input_path, a->input, err, exit_code);
+  if (!loaded) return std::nullopt;
+  ReconstructionOptions& o = a->options;
+  if (a->keep_outliers && o.outliers.remove) {
     err << "psfm reconstruct: --keep-outliers and --remove-outliers contradict each other\n";
-    return kExitUsage;
+    *exit_code = kExitUsage;
+    return std::nullopt;
   }
-  if (!keep_outliers && OutliersExpectedIn(loaded->raw.format)) options.outliers.remove = true;
-  if (drop_last != 0) {
+  if (!a->keep_outliers && OutliersExpectedIn(loaded->raw.format)) o.outliers.remove = true;
+  if (a->drop_last != 0) {
     TrackFilterOptions filter;
-    filter.drop_last_observations = drop_last;
-    filter.min_track_length = input_options.min_track_length;
+    filter.drop_last_observations = a->drop_last;
+    filter.min_track_length = a->input.min_track_length;
+    std::string error;
     if (!filter.Check(&error)) {
       err << "psfm reconstruct: --drop-last must be >= 0\n";
-      return kExitUsage;
+      *exit_code = kExitUsage;
+      return std::nullopt;
     }
     TrackFilterSummary filtered;
     loaded->tracks = FilterTracks(loaded->tracks, filter, &filtered);
     loaded->validation.dropped_observations += filtered.dropped_observations;
     loaded->validation.dropped_tracks += filtered.dropped_tracks;
-    loaded->validation.notes.push_back("--drop-last " + std::to_string(drop_last) + ": " +
+    loaded->validation.notes.push_back("--drop-last " + std::to_string(a->drop_last) + ": " +
                                        filtered.BriefReport());
   }
-  if (size[0] > 0) {
-    options.metric_upgrade.image_sizes.assign(static_cast<std::size_t>(loaded->tracks.num_frames()),
-                                              size);
+  if (a->image_size[0] > 0) {
+    o.metric_upgrade.image_sizes.assign(static_cast<std::size_t>(loaded->tracks.num_frames()),
+                                        a->image_size);
   }
-  std::optional<GroundTruthInput> truth;
-  if (!ground_truth.empty()) {
+  if (!a->ground_truth.empty()) {
     Result<GroundTruthInput> read =
-        LoadGroundTruth(ground_truth, ground_truth_points, loaded->tracks, loaded->validation);
+        LoadGroundTruth(a->ground_truth, a->ground_truth_points, loaded->tracks, loaded->validation);
     if (!read.ok()) {
       err << "psfm: " << read.status().message() << "\n";
-      return kExitFailure;
+      *exit_code = kExitFailure;
+      return std::nullopt;
     }
-    truth = std::move(*read);
+    *truth = std::move(*read);
   }
-  if (!quiet) {
-    out << "psfm reconstruct " << input_path << ": " << loaded->tracks.num_frames() << " frames, "
-        << loaded->tracks.num_tracks() << " tracks, " << loaded->tracks.num_observations()
-        << " observations (" << Percent(loaded->tracks.missing_fraction()) << " missing)\n";
-  }
+  return loaded;
+}
 
+// Reconstruct with the progress display. Ctrl-C (`interrupt`): the running
+// stage stops at its next iteration with its best iterate, the stages after
+// it are skipped, and the summary warns.
+ReconstructionSummary RunWithProgress(const ReconstructArgs& a, const Tracks& tracks,
+                                      const InterruptGuard& interrupt, std::ostream& out,
+                                      Reconstruction* reconstruction) {
   Progress progress(out,
-                    quiet ? ProgressMode::kQuiet
-                          : verbose ? ProgressMode::kVerbose : ProgressMode::kLiveLine,
+                    a.quiet ? ProgressMode::kQuiet
+                            : a.verbose ? ProgressMode::kVerbose : ProgressMode::kLiveLine,
                     IsTerminal(out));
+  ReconstructionOptions options = a.options;
   std::string stage_name;
   options.on_stage_start = [&](const std::string& stage, const std::string& method) {
     stage_name = stage + " (" + method + ")";
     progress.StageStarted(stage, method);
   };
-  // Ctrl-C: the running stage stops at its next iteration with its best
-  // iterate, the stages after it are skipped, and everything is written.
-  InterruptGuard interrupt;
   options.callback = [&](const IterationRecord& r) {
     progress.Iteration(r);
     return interrupt.requested() ? CallbackReturn::kStop : CallbackReturn::kContinue;
   };
-  Reconstruction reconstruction;
-  ReconstructionSummary summary = Reconstruct(options, loaded->tracks, &reconstruction);
+  ReconstructionSummary summary = Reconstruct(options, tracks, reconstruction);
   progress.Finish();
   if (interrupt.requested()) {
     summary.warnings.push_back(
         {"interrupted", "stopped by Ctrl-C during " + stage_name +
                             ": the result is that stage's best iterate, later stages did not run"});
   }
+  return summary;
+}
 
-  // The tracks the result was fitted to: without the outliers it removed.
-  Tracks fitted_tracks;
-  if (!reconstruction.removed_observations.empty()) {
-    std::vector<std::int64_t> removed = reconstruction.removed_observations;
-    fitted_tracks = RemoveObservations(loaded->tracks, &removed);
+void PrintGroundTruth(const io::Json& g, std::ostream& out) {
+  if (g.contains("error")) {
+    out << "  ground truth: " << g.at("error").as_string() << "\n";
+    return;
   }
-  const Tracks& fitted = reconstruction.removed_observations.empty() ? loaded->tracks : fitted_tracks;
+  // Errors that are not finite (a centre aligned to infinity) are null.
+  auto percent = [&](const char* key) {
+    const io::Json& v = g.at(key);
+    return v.is_number() ? std::to_string(100 * v.as_number()) + " %" : std::string("not finite");
+  };
+  out << "  ground truth (" << g.at("alignment").as_string()
+      << " alignment, relative to the scene's size): camera centres "
+      << percent("camera_centre_error_rel");
+  if (g.contains("point_error_rel")) out << ", points " << percent("point_error_rel");
+  out << "\n";
+}
 
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec) {
-    err << "psfm: " << out_dir << ": cannot create the output folder: " << ec.message() << "\n";
-    return kExitFailure;
+// What the run did, after the files are written: stages, warnings (the
+// input's first), result, files, and the later stages' and ground truth's lines.
+void PrintReconstructSummary(const LoadedInput& loaded, const ReconstructionSummary& summary,
+                             const OutputsWritten& written, const OutputOptions& output,
+                             std::ostream& out) {
+  for (const StageSummary& s : summary.stages) {
+    out << "  " << s.name << " (" << s.method << "): " << ToString(s.termination) << ", "
+        << s.iterations << " iterations, normalized cost " << s.stats.normalized_cost_px
+        << " px, mean " << s.stats.mean_px << " px, max " << s.stats.max_px << " px, "
+        << s.time_s << " s\n";
   }
-  if (report_path.empty()) report_path = (std::filesystem::path(out_dir) / "report.json").string();
-  const io::Json input =
-      MakeInputReport(loaded->tracks, loaded->validation, input_path, loaded->raw.format);
-  std::optional<io::Json> ground_truth_json;
+  for (const Warning& w : ValidationWarnings(loaded.validation)) {
+    out << "  warning [" << w.code << "]: " << w.message << "\n";
+  }
+  for (const Warning& w : summary.warnings) out << "  warning [" << w.code << "]: " << w.message << "\n";
+  out << "  result: " << summary.BriefReport() << "\n";
+  out << "  wrote " << written.BriefReport() << "\n";
+  // A refusal is the warning printed above.
+  if (summary.has_turntable && summary.turntable.success) {
+    out << "  " << summary.turntable.BriefReport() << "\n";
+  }
+  if (summary.has_metric) {
+    // Its first line: the warnings are printed with the others above.
+    const std::string brief = summary.metric.BriefReport();
+    out << "  metric: " << brief.substr(0, brief.find('\n')) << "\n";
+  }
+  if (output.ground_truth) PrintGroundTruth(*output.ground_truth, out);
+}
+
+}  // namespace
+
+int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  ReconstructArgs a;
+  if (std::optional<int> code = ParseReconstructArgs(args, out, err, &a)) return *code;
+  int code = kExitOk;
+  std::optional<GroundTruthInput> truth;
+  std::optional<LoadedInput> loaded = LoadReconstructInput(&a, &truth, err, &code);
+  if (!loaded) return code;
+  const Tracks& tracks = loaded->tracks;
+  if (!a.quiet) {
+    out << "psfm reconstruct " << a.input_path << ": " << tracks.num_frames() << " frames, "
+        << tracks.num_tracks() << " tracks, " << tracks.num_observations() << " observations ("
+        << Percent(tracks.missing_fraction()) << " missing)\n";
+  }
+  // Held until the files are written: a Ctrl-C then does not cut them short.
+  InterruptGuard interrupt;
+  Reconstruction reconstruction;
+  ReconstructionSummary summary = RunWithProgress(a, tracks, interrupt, out, &reconstruction);
+
+  OutputOptions& output = a.output;
+  output.input_source = a.input_path;
+  output.input_format = loaded->raw.format;
+  output.validation = loaded->validation;
   if (truth && summary.success) {
-    ground_truth_json = EvaluateGroundTruth(*truth, reconstruction, loaded->tracks, &summary.warnings);
+    output.ground_truth = EvaluateGroundTruth(*truth, reconstruction, tracks, &summary.warnings);
   }
-  std::string colmap_note;
-  if (!colmap_dir.empty() && summary.success) {
-    if (!reconstruction.is_metric) {
-      summary.warnings.push_back({"colmap_not_written",
-                                  "the metric upgrade did not succeed, so no COLMAP model was "
-                                  "written to " + colmap_dir});
-    } else {
-      std::vector<Mat3> K, R;
-      std::vector<Vec3> t;
-      for (const MetricCamera& c : reconstruction.metric.cameras) {
-        K.push_back(c.K);
-        R.push_back(c.R);
-        t.push_back(c.t);
-      }
-      io::ColmapWriteSummary written;
-      if (Status s = io::WriteColmapModel(
-              colmap_dir, fitted, K, R, t, reconstruction.metric.points, &written,
-              reconstruction.lenses.empty() ? nullptr : &reconstruction.lenses);
-          !s.ok()) {
-        err << "psfm: " << s.message() << "\n";
-        return kExitFailure;
-      }
-      colmap_note = colmap_dir + " (COLMAP model: " + std::to_string(written.images) + " images, " +
-                    std::to_string(written.points) + " points)";
-      if (written.max_lens_mismatch_px > 0.1) {
-        summary.warnings.push_back(
-            {"colmap_lens_approximated",
-             "COLMAP's RADIAL model has one focal length and its distortion about the principal "
-             "point: the cameras written to " + colmap_dir + " place the observations up to " +
-                 std::to_string(written.max_lens_mismatch_px) +
-                 " px from where psfm's lenses (about the image centre) put them"});
-      }
-      if (written.max_relative_skew > 0) {
-        summary.warnings.push_back(
-            {"colmap_skew_dropped", "COLMAP's camera models have no skew: a relative skew of up to " +
-                                        std::to_string(written.max_relative_skew) +
-                                        " was left out of " + colmap_dir});
-      }
-    }
-  }
-  io::Json report = MakeReport(input, loaded->validation, summary, &reconstruction);
-  if (ground_truth_json) report["ground_truth"] = *ground_truth_json;
-  if (Status s = io::WriteStringToFile(report_path, report.Dump(2) + "\n"); !s.ok()) {
+  OutputsWritten written;
+  if (Status s = WriteReconstructionOutputs(output, tracks, &summary, reconstruction, &written);
+      !s.ok()) {
     err << "psfm: " << s.message() << "\n";
     return kExitFailure;
   }
@@ -560,124 +649,7 @@ int RunReconstruct(const std::vector<std::string>& args, std::ostream& out, std:
     err << "psfm: reconstruction failed: " << summary.message << "\n";
     return kExitFailure;
   }
-  std::vector<std::string> pictures;
-  if (Status s = WriteReconstructionPictures(out_dir, fitted, summary, reconstruction,
-                                             &pictures);
-      !s.ok()) {
-    err << "psfm: " << s.message() << "\n";
-    return kExitFailure;
-  }
-  const std::string cameras_path = (std::filesystem::path(out_dir) / "cameras.txt").string();
-  const std::string points_path = (std::filesystem::path(out_dir) / "points.ply").string();
-  if (Status s = io::WriteCameras(cameras_path, reconstruction.cameras,
-                                  reconstruction.is_metric
-                                      ? "psfm metric cameras K [R | t], one 3x4 matrix per frame, "
-                                        "pixels (K, R, t in report.json's metric.frames)"
-                                      : reconstruction.is_turntable
-                                      ? "psfm turntable cameras A G(angle), one 3x4 matrix per "
-                                        "frame, pixels (A and the angles in report.json's turntable)"
-                                      : "psfm projective cameras, one 3x4 matrix per frame, pixels");
-      !s.ok()) {
-    err << "psfm: " << s.message() << "\n";
-    return kExitFailure;
-  }
-  const std::string distortion_path = (std::filesystem::path(out_dir) / "distortion.txt").string();
-  if (!reconstruction.lenses.empty()) {
-    std::vector<io::LensEntry> lenses;
-    for (FrameIndex f = 0; f < loaded->tracks.num_frames(); ++f) {
-      lenses.push_back({loaded->tracks.frame_info(f).label, reconstruction.lenses[f]});
-    }
-    const std::string how =
-        summary.distortion.model == DistortionModel::kNone
-            ? "the input's lenses, not fitted (--distortion none)"
-            : std::string("fitted by bundle adjustment (--distortion ") +
-                  ToString(summary.distortion.model) + ")";
-    if (Status s = io::WriteLenses(distortion_path, lenses,
-                                   "psfm lenses of " + input_path + ": " + how +
-                                       "; cameras.txt projects to undistorted pixels, these "
-                                       "lenses distort them into the input's");
-        !s.ok()) {
-      err << "psfm: " << s.message() << "\n";
-      return kExitFailure;
-    }
-  }
-  const std::string outliers_path = (std::filesystem::path(out_dir) / "outliers.txt").string();
-  if (summary.has_outliers) {
-    if (Status s = WriteRemovedObservations(outliers_path, loaded->tracks,
-                                            reconstruction.removed_observations);
-        !s.ok()) {
-      err << "psfm: " << s.message() << "\n";
-      return kExitFailure;
-    }
-  }
-  io::PlyWriteSummary ply;
-  io::PlyExtras ply_extras;
-  if (reconstruction.is_metric) {
-    ply_extras.comments.push_back(
-        "metric reconstruction (self-calibrated): points and camera centres in a Euclidean "
-        "frame, up to a similarity");
-    for (const MetricCamera& c : reconstruction.metric.cameras) {
-      ply_extras.camera_centres.push_back(c.Centre());
-    }
-  } else {
-    ply_extras.comments.push_back(
-        "projective reconstruction: the points are defined up to a 3D projective transformation "
-        "(psfm reconstruct --metric gives a metric one)");
-  }
-  if (Status s = io::WritePly(points_path, reconstruction.points, loaded->tracks.track_labels(),
-                              &ply, ply_extras);
-      !s.ok()) {
-    err << "psfm: " << s.message() << "\n";
-    return kExitFailure;
-  }
-  if (!quiet) {
-    for (const StageSummary& s : summary.stages) {
-      out << "  " << s.name << " (" << s.method << "): " << ToString(s.termination) << ", "
-          << s.iterations << " iterations, normalized cost " << s.stats.normalized_cost_px
-          << " px, mean " << s.stats.mean_px << " px, max " << s.stats.max_px << " px, "
-          << s.time_s << " s\n";
-    }
-    for (const Warning& w : ValidationWarnings(loaded->validation)) {
-      out << "  warning [" << w.code << "]: " << w.message << "\n";
-    }
-    for (const Warning& w : summary.warnings) out << "  warning [" << w.code << "]: " << w.message << "\n";
-    out << "  result: " << summary.BriefReport() << "\n";
-    out << "  wrote " << report_path << ", " << cameras_path << ", " << points_path << " ("
-        << ply.written << " points";
-    if (ply.skipped) out << ", " << ply.skipped << " at infinity left out";
-    out << ")";
-    for (const std::string& picture : pictures) out << ", " << picture;
-    if (!colmap_note.empty()) out << ", " << colmap_note;
-    if (summary.has_outliers) out << ", " << outliers_path;
-    if (!reconstruction.lenses.empty()) out << ", " << distortion_path;
-    out << "\n";
-    // A refusal is the warning printed above.
-    if (summary.has_turntable && summary.turntable.success) {
-      out << "  " << summary.turntable.BriefReport() << "\n";
-    }
-    if (summary.has_metric) {
-      // Its first line: the warnings are printed with the others above.
-      const std::string brief = summary.metric.BriefReport();
-      out << "  metric: " << brief.substr(0, brief.find('\n')) << "\n";
-    }
-    if (ground_truth_json) {
-      const io::Json& g = *ground_truth_json;
-      if (g.contains("error")) {
-        out << "  ground truth: " << g.at("error").as_string() << "\n";
-      } else {
-        // Errors that are not finite (a centre aligned to infinity) are null.
-        auto percent = [&](const char* key) {
-          const io::Json& v = g.at(key);
-          return v.is_number() ? std::to_string(100 * v.as_number()) + " %" : std::string("not finite");
-        };
-        out << "  ground truth (" << g.at("alignment").as_string()
-            << " alignment, relative to the scene's size): camera centres "
-            << percent("camera_centre_error_rel");
-        if (g.contains("point_error_rel")) out << ", points " << percent("point_error_rel");
-        out << "\n";
-      }
-    }
-  }
+  if (!a.quiet) PrintReconstructSummary(*loaded, summary, written, output, out);
   return kExitOk;
 }
 
