@@ -8,6 +8,7 @@
 #include "cli.h"
 #include "interrupt.h"
 #include "progress.h"
+#include "psfm/io/number_format.h"
 #include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
 
@@ -31,14 +32,15 @@ int RunTrack(const std::vector<std::string>&, std::ostream&, std::ostream& err) 
 int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   ArgParser parser("track", "INPUT --out TRACKS [options]  (INPUT: a folder of images or a video)");
   tracking::TrackerOptions options;
-  std::string output, format = "psfm", guide = ToString(options.guide), draw, frame_list;
+  std::string output, format = ToString(io::TrackFormat::kPsfm), guide = ToString(options.guide), draw, frame_list;
   std::string refine = ToString(options.refine);
   int draw_frame = -1;
   bool quiet = false, verbose = false;
   parser.AddString("out", &output, "TRACKS", "the track file to write");
-  parser.AddString("format", &format, "F", "its format: psfm (default), matrix or blender");
+  parser.AddString("format", &format, "F", "its format: " + ChoicesHelp({"psfm", "matrix", "blender"}, format));
   parser.AddInt("max-features", &options.max_features, "N",
-                "features kept alive per frame by re-detection (default 1000)");
+                "features kept alive per frame by re-detection (default " +
+                    std::to_string(options.max_features) + ")");
   std::string min_track_length = "auto", drop_last = "auto";
   parser.AddString("min-track-length", &min_track_length, "K",
                    "drop tracks seen in fewer than K frames, after --drop-last (default auto: "
@@ -47,23 +49,34 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
                    "drop the last K observations of every track lost before the last frame "
                    "(default auto: L / 8, within 0..5; Mahamud 5.4's 5 for video)");
   parser.AddDouble("quality", &options.quality_level, "Q",
-                   "corner quality relative to the frame's best (default 0.01)");
-  parser.AddDouble("min-distance", &options.min_distance_px, "PX", "between features (default 8)");
-  parser.AddInt("window", &options.window_px, "PX", "Lucas-Kanade window, odd (default 11)");
-  parser.AddInt("levels", &options.pyramid_levels, "L", "pyramid levels (default 3)");
+                   "corner quality relative to the frame's best (default " +
+                       io::FormatDouble(options.quality_level) + ")");
+  parser.AddDouble("min-distance", &options.min_distance_px, "PX",
+                   "between features (default " + io::FormatDouble(options.min_distance_px) + ")");
+  parser.AddInt("window", &options.window_px, "PX",
+                "Lucas-Kanade window, odd (default " + std::to_string(options.window_px) + ")");
+  parser.AddInt("levels", &options.pyramid_levels, "L",
+                "pyramid levels (default " + std::to_string(options.pyramid_levels) + ")");
   parser.AddDouble("fb-threshold", &options.forward_backward_px, "PX",
-                   "forward-backward check: largest distance back from the start (default 0.5)");
+                   "forward-backward check: largest distance back from the start (default " +
+                       io::FormatDouble(options.forward_backward_px) + ")");
   parser.AddDouble("ransac-threshold", &options.ransac_threshold_px, "PX",
-                   "RANSAC on the fundamental matrix: distance to the epipolar line (default 1)");
+                   "RANSAC on the fundamental matrix: distance to the epipolar line (default " +
+                       io::FormatDouble(options.ransac_threshold_px) + ")");
   parser.AddString("guide", &guide, "G",
-                   "motion prediction for wide baselines: sift (default, SIFT matches) or none");
+                   "motion prediction for wide baselines: " +
+                       EnumChoicesHelp(options.guide, {{"sift", "SIFT matches", ", "}}));
   parser.AddString("refine", &refine, "R",
-                   "affine (align every observation to its track's first patch, against "
-                   "drift) or none (default: frame-to-frame Lucas–Kanade only)");
+                   EnumChoicesHelp(options.refine,
+                                   {{"affine", "align every observation to its track's first "
+                                               "patch, against drift"},
+                                    {"none", "frame-to-frame Lucas–Kanade only", ": "}}));
   parser.AddDouble("refine-max-shift", &options.refine_max_shift_px, "PX",
-                   "--refine affine: largest move from Lucas–Kanade's step taken (default 1)");
+                   "--refine affine: largest move from Lucas–Kanade's step taken (default " +
+                       io::FormatDouble(options.refine_max_shift_px) + ")");
   parser.AddDouble("refine-min-correlation", &options.refine_min_correlation, "C",
-                   "--refine affine: least correlation with the first patch taken (default 0.9)");
+                   "--refine affine: least correlation with the first patch taken (default " +
+                       io::FormatDouble(options.refine_min_correlation) + ")");
   parser.AddString("frames", &frame_list, "LIST",
                    "the folder's images in this order (one file name a line) instead of by name");
   parser.AddString("draw", &draw, "PNG", "also draw the kept tracks on a frame into this picture");
