@@ -25,6 +25,7 @@ from ._errors import Error, FailedError, InvalidInputError, IoError, Unsupported
 from ._psfm import (
     ErrorStats,
     IterationRecord,
+    OutputsWritten,
     ReconstructionOptions,
     ReconstructionSummary,
     StageSummary,
@@ -41,7 +42,7 @@ __version__ = "0.1.0"
 __all__ = [
     "reconstruct", "read_tracks", "read_cameras", "track_formats", "Reconstruction",
     "ReconstructionOptions", "ReconstructionSummary", "StageSummary", "IterationRecord",
-    "ErrorStats", "Warning", "Tracks", "Error", "InvalidInputError", "IoError",
+    "ErrorStats", "Warning", "Tracks", "OutputsWritten", "Error", "InvalidInputError", "IoError",
     "UnsupportedError", "FailedError",
 ]
 
@@ -64,6 +65,8 @@ class Reconstruction:
         + k2 rho^4), rho = |x_u - c| / unit, pixels), when lenses were fitted
         (distortion shared or per-frame) or given by the input (BAL); else None.
         The cameras project to undistorted pixels.
+
+    write_outputs() writes the files ``psfm reconstruct`` writes for the run.
     """
 
     cameras: np.ndarray
@@ -75,6 +78,26 @@ class Reconstruction:
     t: Optional[np.ndarray] = None
     removed_observations: list = field(default_factory=list)
     lenses: Optional[np.ndarray] = None
+    # The compiled run, which write_outputs writes from.
+    _run: Any = field(default=None, repr=False, compare=False)
+
+    def write_outputs(self, out_dir: str = "psfm-out", report: Optional[str] = None,
+                      colmap: Optional[str] = None) -> OutputsWritten:
+        """Writes what ``psfm reconstruct --out OUT_DIR`` writes for this run.
+
+        The same files to the last digit: report.json (at ``report`` when
+        given; times aside), cameras.txt, points.ply, the SVG pictures, and
+        distortion.txt and outliers.txt when there are lenses or removed
+        outliers. colmap: also a COLMAP text model of the metric result into
+        that folder, as --colmap does (reconstruct with metric=True; without a
+        metric result the report warns colmap_not_written). The folders are
+        created when missing. Returns the paths written; raises IoError
+        naming a file that cannot be written.
+        """
+        if self._run is None:
+            raise ValueError("this Reconstruction was not made by psfm.reconstruct")
+        return _psfm._write_outputs(self._run, str(out_dir), "" if report is None else str(report),
+                                    "" if colmap is None else str(colmap))
 
     @property
     def is_metric(self) -> bool:
@@ -149,4 +172,5 @@ def reconstruct(
         t=run.t,
         removed_observations=list(run.removed_observations),
         lenses=run.lenses,
+        _run=run,
     )

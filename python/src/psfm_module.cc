@@ -19,6 +19,7 @@
 #include "psfm/io/matrix_format.h"
 #include "psfm/io/track_io.h"
 #include "psfm/pipeline/reconstruct.h"
+#include "psfm/presentation/outputs.h"
 #include "psfm/presentation/report.h"
 
 namespace py = pybind11;
@@ -177,6 +178,9 @@ struct RunResult {
   // (F, 5): cx, cy, unit, k1, k2 of each frame's lens (distortion.txt's
   // columns), or None when no lens was fitted or given.
   py::object lenses;
+  // What writing the command line's files needs (WriteOutputs).
+  TrackSet input;
+  Reconstruction reconstruction;
 };
 
 // Runs Reconstruct without the GIL. The iteration callback takes the GIL back
@@ -247,7 +251,39 @@ RunResult Run(const TrackSet& set, ReconstructionOptions options, const py::obje
     result.lenses = std::move(lenses);
   }
   result.summary = std::move(summary);
+  result.input = set;
+  result.reconstruction = std::move(reconstruction);
   return result;
+}
+
+// The files psfm reconstruct writes for this run (presentation/outputs.h).
+// Writing appends its warnings to a copy of the summary, so that a second
+// call does not repeat them.
+OutputsWritten WriteOutputs(const RunResult& run, const std::string& out_dir,
+                            const std::string& report_path, const std::string& colmap_dir) {
+  OutputOptions options;
+  options.out_dir = out_dir;
+  options.report_path = report_path;
+  options.colmap_dir = colmap_dir;
+  options.input_source = run.input.source;
+  options.input_format = run.input.format;
+  options.validation = run.input.validation;
+  std::string why;
+  if (!options.Check(&why)) throw py::value_error(why);
+  ReconstructionSummary summary = run.summary;
+  OutputsWritten written;
+  Status status;
+  {
+    py::gil_scoped_release release;
+    status = WriteReconstructionOutputs(options, run.input.tracks, &summary, run.reconstruction, &written);
+  }
+  if (!status.ok()) Raise(status);
+  return written;
+}
+
+// An output's path, None when it was not written.
+py::object PathOrNone(const std::string& path) {
+  return path.empty() ? py::object(py::none()) : py::object(py::str(path));
 }
 
 // An enum option as its name: set by name (ValueError naming the choices), read as the name.
@@ -493,5 +529,22 @@ PYBIND11_MODULE(_psfm, m) {
       .def_readonly("t", &RunResult::t)
       .def_readonly("removed_observations", &RunResult::removed_observations)
       .def_readonly("lenses", &RunResult::lenses);
+  py::class_<OutputsWritten>(m, "OutputsWritten",
+                             "The files Reconstruction.write_outputs wrote (None: not written).")
+      .def_readonly("report", &OutputsWritten::report)
+      .def_property_readonly("cameras", [](const OutputsWritten& w) { return PathOrNone(w.cameras); })
+      .def_property_readonly("points", [](const OutputsWritten& w) { return PathOrNone(w.points); })
+      .def_property_readonly("distortion", [](const OutputsWritten& w) { return PathOrNone(w.distortion); })
+      .def_property_readonly("outliers", [](const OutputsWritten& w) { return PathOrNone(w.outliers); })
+      .def_readonly("pictures", &OutputsWritten::pictures)
+      .def_property_readonly("colmap", [](const OutputsWritten& w) { return PathOrNone(w.colmap_dir); })
+      .def_property_readonly("points_written", [](const OutputsWritten& w) { return w.ply.written; })
+      .def_property_readonly("points_skipped", [](const OutputsWritten& w) { return w.ply.skipped; },
+                             "points at infinity, left out of points.ply")
+      .def_readonly("warnings", &OutputsWritten::warnings, "what writing added (the COLMAP model's)")
+      .def("brief_report", &OutputsWritten::BriefReport)
+      .def("__repr__", [](const OutputsWritten& w) { return "<psfm.OutputsWritten " + w.BriefReport() + ">"; });
+  m.def("_write_outputs", &WriteOutputs, py::arg("run"), py::arg("out_dir"), py::arg("report_path") = "",
+        py::arg("colmap_dir") = "");
   m.def("_run", &Run, py::arg("tracks"), py::arg("options"), py::arg("callback") = py::none());
 }

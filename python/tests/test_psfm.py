@@ -192,3 +192,89 @@ def test_options_are_typed_and_checked():
     result = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)), options=psfm.ReconstructionOptions(),
                               iterations=2, threads=2)
     assert result.summary.stages[-1].iterations <= 2
+
+
+def read_ply(path):
+    """(vertex rows, header comments) of an ASCII PLY that psfm writes."""
+    lines = Path(path).read_text().splitlines()
+    assert lines[:2] == ["ply", "format ascii 1.0"]
+    end = lines.index("end_header")
+    count = int(next(l for l in lines[:end] if l.startswith("element vertex")).split()[2])
+    rows = [l.split() for l in lines[end + 1:]]
+    assert len(rows) == count and all(len(r) == 4 for r in rows)
+    return np.array([[float(v) for v in r] for r in rows]), lines[:end]
+
+
+def test_write_outputs_writes_the_files_of_the_command_line(tmp_path):
+    result = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)), remove_outliers=True)
+    out = tmp_path / "new" / "out"  # folders are created
+    written = result.write_outputs(str(out))
+    assert written.report == str(out / "report.json")
+    assert written.cameras == str(out / "cameras.txt") and written.points == str(out / "points.ply")
+    assert [Path(p).name for p in written.pictures] == ["convergence.svg", "visibility.svg",
+                                                        "residuals.svg"]
+    assert written.distortion is None and written.colmap is None and not written.warnings
+    assert written.brief_report().startswith(f"{out / 'report.json'}, {out / 'cameras.txt'}, ")
+
+    report = json.loads((out / "report.json").read_text())
+    assert without_times(report) == without_times(result.report)
+    assert np.array_equal(psfm.read_cameras(written.cameras), result.cameras)
+    vertices, header = read_ply(written.points)
+    assert len(vertices) == written.points_written and written.points_skipped == 0
+    finite = np.all(np.isfinite(result.points), axis=1)
+    assert written.points_written == np.count_nonzero(finite)
+    assert np.allclose(vertices[:, :3], result.points[finite, :3] / result.points[finite, 3:])
+    assert any("projective reconstruction" in line for line in header)
+    # remove_outliers ran, so outliers.txt lists what it removed (here nothing).
+    assert written.outliers == str(out / "outliers.txt") and not result.removed_observations
+    assert (out / "outliers.txt").read_text().startswith("# observations psfm reconstruct")
+
+    # Writing again gives the same files, times included: the run's summary is not changed.
+    again = result.write_outputs(str(tmp_path / "again"), report=str(tmp_path / "again.json"))
+    assert again.report == str(tmp_path / "again.json")
+    assert (tmp_path / "again.json").read_text() == (out / "report.json").read_text()
+    assert Path(again.points).read_text() == (out / "points.ply").read_text()
+
+    with pytest.raises(psfm.IoError, match="report.json"):
+        result.write_outputs(str(tmp_path / "x"), report=str(tmp_path / "missing" / "report.json"))
+
+
+def test_write_outputs_with_a_colmap_model_of_a_metric_result(tmp_path):
+    result = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)), metric=True)
+    written = result.write_outputs(str(tmp_path / "out"), colmap=str(tmp_path / "colmap"))
+    assert written.colmap == str(tmp_path / "colmap")
+    for name in ("cameras.txt", "images.txt", "points3D.txt"):
+        assert (tmp_path / "colmap" / name).exists()
+    assert "(COLMAP model: 3 images, " in written.brief_report()
+    vertices, header = read_ply(written.points)
+    assert np.array_equal(vertices[-3:, 3], [-1, -1, -1])  # the camera centres
+    assert any("metric reconstruction" in line for line in header)
+    # A projective result has no COLMAP model: the report says so.
+    projective = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)))
+    written = projective.write_outputs(str(tmp_path / "p"), colmap=str(tmp_path / "p-colmap"))
+    assert written.colmap is None and [w.code for w in written.warnings] == ["colmap_not_written"]
+    report = json.loads(Path(written.report).read_text())
+    assert "colmap_not_written" in [w["code"] for w in report["warnings"]]
+    assert not (tmp_path / "p-colmap").exists()
+
+
+@pytest.mark.skipif(not CLI, reason="PSFM_CLI (the psfm command line) not given")
+@pytest.mark.parametrize("extra", [[], ["--remove-outliers", "--distortion", "shared"],
+                                   ["--metric"]])
+def test_write_outputs_gives_the_command_lines_files_to_the_last_digit(tmp_path, extra):
+    cli_out, py_out = tmp_path / "cli", tmp_path / "py"
+    subprocess.run([CLI, "reconstruct", str(SAMPLE), "--quiet", "--out", str(cli_out), *extra],
+                   check=True, capture_output=True, text=True)
+    kwargs = {"metric": "--metric" in extra}
+    if "--remove-outliers" in extra:
+        kwargs.update(remove_outliers=True, distortion="shared")
+    written = psfm.reconstruct(psfm.read_tracks(str(SAMPLE)), **kwargs).write_outputs(str(py_out))
+    cli_files = sorted(p.name for p in cli_out.iterdir())
+    assert sorted(p.name for p in py_out.iterdir()) == cli_files
+    for name in cli_files:
+        if name == "report.json":
+            assert without_times(json.loads((py_out / name).read_text())) == \
+                without_times(json.loads((cli_out / name).read_text()))
+        else:
+            assert (py_out / name).read_text() == (cli_out / name).read_text(), name
+    assert (written.distortion is not None) == ("--distortion" in extra)

@@ -11,22 +11,22 @@ namespace {
 
 using ::testing::HasSubstr;
 
-// Two frames seeing four tracks; track 3's point is at infinity.
-struct Run {
+// Three frames seeing four tracks; track 3's point is at infinity.
+struct FakeRun {
   Tracks tracks;
   ReconstructionSummary summary;
   Reconstruction reconstruction;
 };
 
-Run MakeRun() {
+FakeRun MakeRun() {
   std::vector<Observation> obs;
-  for (int f = 0; f < 2; ++f) {
+  for (int f = 0; f < 3; ++f) {
     for (int j = 0; j < 4; ++j) obs.push_back({10.0 * j + f, 5.0 * f + j, f, j});
   }
-  Run run{Tracks(2, 4, obs), {}, {}};
+  FakeRun run{Tracks(3, 4, obs), {}, {}};
   Mat34 P = Mat34::Zero();
   P.leftCols<3>().setIdentity();
-  run.reconstruction.cameras = {P, P};
+  run.reconstruction.cameras = {P, P, P};
   run.reconstruction.points.resize(4, 4);
   run.reconstruction.points << 1, 2, 3, 4,  //
       1, 1, 2, 2,                           //
@@ -46,7 +46,7 @@ OutputOptions Options(const std::string& dir) {
 
 TEST(Outputs, WritesTheFilesAndSaysWhatItWrote) {
   const std::string dir = testing::TempDir("outputs") + "/new/folder";
-  Run run = MakeRun();
+  FakeRun run = MakeRun();
   OutputsWritten written;
   ASSERT_TRUE(WriteReconstructionOutputs(Options(dir), run.tracks, &run.summary, run.reconstruction,
                                          &written)
@@ -64,7 +64,7 @@ TEST(Outputs, WritesTheFilesAndSaysWhatItWrote) {
                                        dir + "/residuals.svg");
   Result<Cameras> cameras = io::ReadCameras(written.cameras);
   ASSERT_TRUE(cameras.ok()) << cameras.status().ToString();
-  EXPECT_EQ(cameras->size(), 2u);
+  EXPECT_EQ(cameras->size(), 3u);
   Result<std::string> report = io::ReadFileToString(written.report);
   ASSERT_TRUE(report.ok());
   EXPECT_THAT(*report, HasSubstr("\"source\": \"in.txt\""));
@@ -72,7 +72,8 @@ TEST(Outputs, WritesTheFilesAndSaysWhatItWrote) {
 
 TEST(Outputs, OutliersAreListedByTheInputsLabelsAndLeftOutOfTheFittedTracks) {
   const std::string dir = testing::TempDir("outliers");
-  Run run = MakeRun();
+  FakeRun run = MakeRun();
+  // Frame 0's of track 1, frame 1's of track 2: both tracks keep two views.
   run.reconstruction.removed_observations = {1, 6};
   run.summary.has_outliers = true;
   const Tracks fitted = FittedTracks(run.tracks, run.reconstruction);
@@ -93,7 +94,7 @@ TEST(Outputs, OutliersAreListedByTheInputsLabelsAndLeftOutOfTheFittedTracks) {
 
 TEST(Outputs, AFailedRunGetsItsReportOnly) {
   const std::string dir = testing::TempDir("failed");
-  Run run = MakeRun();
+  FakeRun run = MakeRun();
   run.summary.success = false;
   run.summary.message = "no luck";
   OutputOptions options = Options(dir);
@@ -111,7 +112,7 @@ TEST(Outputs, AFailedRunGetsItsReportOnly) {
 
 TEST(Outputs, AColmapModelOfAProjectiveResultIsAWarningInTheReport) {
   const std::string dir = testing::TempDir("colmap");
-  Run run = MakeRun();
+  FakeRun run = MakeRun();
   OutputOptions options = Options(dir);
   options.colmap_dir = dir + "/colmap";
   options.ground_truth = io::Json::MakeObject();
@@ -134,7 +135,7 @@ TEST(Outputs, AColmapModelOfAProjectiveResultIsAWarningInTheReport) {
 
 TEST(Outputs, AFileThatCannotBeWrittenIsAnIoErrorNamingIt) {
   const std::string dir = testing::TempDir("unwritable");
-  Run run = MakeRun();
+  FakeRun run = MakeRun();
   OutputOptions options = Options(dir);
   options.report_path = dir + "/no/such/folder/report.json";
   OutputsWritten written;
@@ -163,7 +164,7 @@ TEST(Outputs, OptionsAreChecked) {
   options.ground_truth = io::Json(1.0);
   EXPECT_FALSE(options.Check(&why));
   EXPECT_THAT(why, HasSubstr("ground_truth"));
-  Run run = MakeRun();
+  FakeRun run = MakeRun();
   OutputsWritten written;
   EXPECT_THROW(
       WriteReconstructionOutputs(options, run.tracks, &run.summary, run.reconstruction, &written),
