@@ -7,6 +7,9 @@
 #include <sstream>
 #include <thread>
 
+#include "args.h"
+#include "psfm/core/check.h"
+#include "psfm/core/robust_loss.h"
 #include "psfm/io/cameras_format.h"
 #include "psfm/io/lens_format.h"
 #include "psfm/io/colmap_format.h"
@@ -515,6 +518,25 @@ TEST(Cli, UsageErrorsExitTwo) {
   const Output help = RunCli({"reconstruct", "--help"});
   EXPECT_EQ(help.code, kExitOk);
   EXPECT_THAT(help.out, HasSubstr("--method"));
+}
+
+TEST(Cli, HelpTextsMarkTheDefaultTheOptionsHave) {
+  EXPECT_EQ(ChoicesHelp({"a", "b", "c"}, "b", {{"a", "first"}, {"b", "why", ": "}}),
+            "b (default: why), a (first) or c");
+  EXPECT_EQ(EnumChoicesHelp(RobustLoss::kHuber), "huber (default), none or cauchy");
+  EXPECT_THROW(ChoicesHelp({"a"}, "a", {{"z", "not a choice"}}), UsageError);
+  EXPECT_THROW(ChoicesHelp({"a"}, "z"), UsageError);
+  // The same text as when the defaults were typed into it.
+  const Output help = RunCli({"reconstruct", "--help"});
+  EXPECT_THAT(help.out, HasSubstr("ortho (default, Bartoli's minimal parameters), free, "
+                                  "normalized or parfree"));
+  EXPECT_THAT(help.out, HasSubstr("scale of the robust loss, pixels of reprojection error "
+                                  "(default 1)"));
+  EXPECT_THAT(help.out, HasSubstr("(default 0: 4 times the noise level estimated from the "
+                                  "errors, at least 1 px)"));
+  EXPECT_THAT(help.out, HasSubstr("frames per segment of --init sequential (default 0: the "
+                                  "tracks' median length, 8 to 20)"));
+  EXPECT_THAT(help.out, HasSubstr("output folder (default ./psfm-out)"));
 }
 
 }  // namespace
