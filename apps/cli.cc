@@ -258,7 +258,7 @@ void RegisterRouteOptions(ArgParser* parser, ReconstructArgs* a) {
   parser->AddInt("iterations", &o.max_iterations, "N", "iteration cap of the iterative stages");
   parser->AddString("init", &o.initialization, "I",
                     "start of the bilinear method and of bundle adjustment: " +
-                        ChoicesHelp({"auto", "incremental", "sequential", "blockwise", "two-view", "random"},
+                        ChoicesHelp(ReconstructionOptions::Initializations(),
                                     o.initialization,
                                     {{"auto", "sequential for video-like sequences, else incremental", ": "},
                                      {"random", "with --seed"}}));

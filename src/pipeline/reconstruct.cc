@@ -29,6 +29,11 @@ std::vector<std::string> ReconstructionOptions::Methods() {
   return {"auto", "ba", "affine", "sturm-triggs", "factorization", "bilinear"};
 }
 
+std::vector<std::string> ReconstructionOptions::Initializations() {
+  // Each a stage of its own (pipeline/stages.h), but for "auto".
+  return {"auto", "incremental", "sequential", "blockwise", "two-view", "random"};
+}
+
 bool ReconstructionOptions::Check(std::string* why) const {
   auto fail = [&](const std::string& m) { return RefuseOptions(why, "", m); };
   const std::vector<std::string> methods = Methods();
@@ -39,11 +44,11 @@ bool ReconstructionOptions::Check(std::string* why) const {
   }
   if (max_iterations < -1) return fail("max_iterations must be -1 (default) or >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");
-  if (initialization != "incremental" && initialization != "blockwise" &&
-      initialization != "two-view" && initialization != "random" &&
-      initialization != "sequential" && initialization != "auto") {
-    return fail("unknown initialization '" + initialization +
-                "' (auto, incremental, sequential, blockwise, two-view, random)");
+  const std::vector<std::string> initializations = Initializations();
+  if (std::find(initializations.begin(), initializations.end(), initialization) ==
+      initializations.end()) {
+    return fail("unknown initialization '" + initialization + "' (" +
+                JoinAlternatives(initializations, ", ") + ")");
   }
   // Every stage's own options, before the run: the pipeline-wide fields
   // (iterations, threads, callback) applied over them do not make them valid.

@@ -131,6 +131,8 @@ struct ReconstructionOptions {
   std::function<void(const std::string& stage, const std::string& method)> on_stage_start;
 
   static std::vector<std::string> Methods();
+  // The values of `initialization`, "auto" first.
+  static std::vector<std::string> Initializations();
   bool Check(std::string* why) const;
 };
 
