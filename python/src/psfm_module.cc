@@ -229,11 +229,7 @@ RunResult Run(const TrackSet& set, ReconstructionOptions options, const py::obje
   if (reconstruction.is_metric) {
     std::vector<Mat3> K, R;
     std::vector<Vec3> t;
-    for (const MetricCamera& c : reconstruction.metric.cameras) {
-      K.push_back(c.K);
-      R.push_back(c.R);
-      t.push_back(c.t);
-    }
+    SplitMetricCameras(reconstruction.metric.cameras, &K, &R, &t);
     result.K = StackArray(K);
     result.R = StackArray(R);
     result.t = StackArray(t);

@@ -90,6 +90,18 @@ Mat34 MetricCamera::P() const {
 
 Vec3 MetricCamera::Centre() const { return -R.transpose() * t; }
 
+void SplitMetricCameras(const std::vector<MetricCamera>& cameras, std::vector<Mat3>* K,
+                        std::vector<Mat3>* R, std::vector<Vec3>* t) {
+  K->clear();
+  R->clear();
+  t->clear();
+  for (const MetricCamera& c : cameras) {
+    K->push_back(c.K);
+    R->push_back(c.R);
+    t->push_back(c.t);
+  }
+}
+
 std::string MetricUpgradeSummary::BriefReport() const {
   std::ostringstream out;
   out << "metric upgrade: ";

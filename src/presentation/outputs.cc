@@ -30,11 +30,7 @@ Status WriteColmap(const std::string& dir, const Tracks& fitted, const Reconstru
   }
   std::vector<Mat3> K, R;
   std::vector<Vec3> t;
-  for (const MetricCamera& c : reconstruction.metric.cameras) {
-    K.push_back(c.K);
-    R.push_back(c.R);
-    t.push_back(c.t);
-  }
+  SplitMetricCameras(reconstruction.metric.cameras, &K, &R, &t);
   io::ColmapWriteSummary& colmap = written->colmap;
   if (Status s = io::WriteColmapModel(dir, fitted, K, R, t, reconstruction.metric.points, &colmap,
                                       reconstruction.lenses.empty() ? nullptr : &reconstruction.lenses);

@@ -145,6 +145,11 @@ struct MetricCamera {
   Vec3 Centre() const;  // −Rᵀ t
 };
 
+// The cameras' K, R and t as three lists, in frame order (the COLMAP writer's
+// and the Python module's layout).
+void SplitMetricCameras(const std::vector<MetricCamera>& cameras, std::vector<Mat3>* K,
+                        std::vector<Mat3>* R, std::vector<Vec3>* t);
+
 struct MetricReconstruction {
   std::vector<MetricCamera> cameras;  // one per frame
   // One column per track, NaN where the projective point is missing or not
