@@ -437,357 +437,383 @@ ReconstructionSummary ReconstructWithoutWeakFrames(const ReconstructionOptions& 
   return summary;
 }
 
-}  // namespace
+// One call of Reconstruct, phase by phase; each phase reads and extends the
+// state the ones before left (the lenses, the route, the fitted tracks).
+class ReconstructionRun {
+ public:
+  ReconstructionRun(const ReconstructionOptions& options, const Tracks& input,
+                    Reconstruction* reconstruction)
+      : options(options), input(input), reconstruction(reconstruction) {}
 
-ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& input,
-                                  Reconstruction* reconstruction) {
-  CheckStageCall(__func__, options, reconstruction);
-  {
-    std::vector<FrameIndex> weak;
-    for (FrameIndex f = 0; f < input.num_frames(); ++f) {
-      if (input.frame_size(f) < kMinFrameObservations) weak.push_back(f);
+  ReconstructionSummary Run() {
+    *reconstruction = Reconstruction();
+    if (SetUpLenses() && PlanRoute() && RunRoute() && RemoveOutliers()) {
+      if (!stopped) FitTheMotion();
+      NameTheOutlierRemedy();
+      if (options.metric && !stopped) RunMetricUpgrade();
+      Finish();
     }
-    if (!weak.empty() && static_cast<int>(weak.size()) < input.num_frames()) {
-      return ReconstructWithoutWeakFrames(options, input, weak, reconstruction);
-    }
+    summary.total_time_s = SecondsSince(start);
+    return summary;
   }
-  const auto start = SteadyNow();
-  ReconstructionSummary summary;
-  *reconstruction = Reconstruction();
 
-  // Lenses: every stage below works on `tracks`, the input undistorted by the
-  // current lenses (the input itself when there are none); bundle adjustment
-  // fits them to the input's pixels.
-  LensFit lens;
-  if (options.distortion == "auto") {
-    // A lens per input camera when the input says which frames share one
-    // (COLMAP's camera_id), else per frame.
-    int cameras = 0;
-    CameraGroups(input, &cameras);
-    const bool grouped = cameras > 1 && cameras < input.num_frames();
-    lens.model = !HasLens(input) ? DistortionModel::kNone
-                 : grouped       ? DistortionModel::kPerCamera
-                                 : DistortionModel::kPerFrame;
-  } else {
-    ParseDistortionModel(options.distortion, &lens.model);
-  }
-  const bool has_lenses = HasLens(input) || lens.active();
-  Tracks undistorted;
-  if (has_lenses) {
-    lens.lenses = StartingLenses(input);
-    lens.observed = &input;
-    Result<Tracks> u = UndistortTracks(input, lens.lenses);
-    if (!u.ok()) {
-      summary.message = u.status().message();
-      summary.total_time_s = SecondsSince(start);
-      return summary;
-    }
-    undistorted = std::move(*u);
-    lens.start = lens.lenses;
-    lens.measure_observed = lens.active();
-    if (lens.active()) {
-      // Lenses the data cannot determine are held where they start.
-      const std::vector<UndeterminedLens> undetermined = UndeterminedLenses(input, lens.lenses);
-      if (!undetermined.empty()) {
-        std::vector<FrameIndex> frames;
-        for (const UndeterminedLens& u : undetermined) frames.push_back(u.frame);
-        std::ostringstream m;
-        m << "the observations of frame(s) " << FrameList(input, frames) << " ("
-          << undetermined[0].why << " for the first) cannot determine a lens (at least "
-          << kMinLensObservations << " observations, reaching rho " << kMinLensRadius
-          << " of the centre, are needed): ";
-        if (lens.model == DistortionModel::kShared &&
-            static_cast<int>(undetermined.size()) == input.num_frames()) {
-          lens.model = DistortionModel::kNone;
-          m << "the lens is held where it starts";
-        } else if (lens.model == DistortionModel::kPerFrame) {
-          lens.held = frames;
-          m << "their lenses are held where they start"
-            << (HasLens(input) ? " (the input's)" : " (no distortion)");
-        } else if (lens.model == DistortionModel::kPerCamera) {
-          // A camera's lens is held when none of its frames can determine it.
-          int cameras = 0;
-          const std::vector<int> group = CameraGroups(input, &cameras);
-          std::vector<int> determined(static_cast<std::size_t>(cameras), 0);
-          for (FrameIndex f = 0; f < input.num_frames(); ++f) {
-            if (std::find(frames.begin(), frames.end(), f) == frames.end()) determined[group[f]] = 1;
-          }
-          for (FrameIndex f : frames) {
-            if (!determined[group[f]]) lens.held.push_back(f);
-          }
-          m << (lens.held.empty() ? "the other frames of their cameras determine the lenses"
-                                  : "the lenses of cameras none of whose frames determine one "
-                                    "are held where they start");
-        } else {
-          m << "the other frames determine the shared lens";
-        }
-        summary.warnings.push_back({"lens_undetermined", m.str()});
-      }
-    }
-    summary.has_distortion = true;
-    summary.distortion.model = lens.model;
-    summary.distortion.from_input = HasLens(input);
-    summary.distortion.start = lens.lenses;
-  }
-  const Tracks& tracks = has_lenses ? undistorted : input;
+ private:
+  // The tracks every stage works on: the input undistorted by the current
+  // lenses (the input itself when there are none).
+  const Tracks& tracks() const { return has_lenses ? undistorted : input; }
 
-  // "auto" initialization: the sequential one for video-like sequences (long,
-  // with short-lived tracks), where the incremental one's sweeps are
-  // O(observations · frames); the incremental one otherwise.
-  std::string initialization = options.initialization;
-  std::string sequence_why;
-  if (initialization == "auto") {
-    initialization = LooksLikeVideoSequence(tracks, &sequence_why) ? "sequential" : "incremental";
-  }
-  Stage initialization_stage = Stage::kIncremental;
-  PSFM_CHECK(ParseStage(initialization, &initialization_stage));
-  std::vector<Stage> stages;
-  if (options.method == "auto") {
-    const std::int64_t cells =
-        static_cast<std::int64_t>(tracks.num_frames()) * tracks.num_tracks();
-    const bool complete = tracks.num_observations() == cells;
-    std::ostringstream route;
-    if (options.initialization == "random") {
-      stages = {Stage::kRandom, Stage::kPose, Stage::kBundleAdjustment};
-      route << "auto: a random start (seed " << options.seed << "), so pOSE by variable "
-            << "projection with a continuation toward the projective error (the bilinear "
-            << "method has no basin that wide), then bundle adjustment ("
-            << GaugeDescription(options.bundle_adjustment) << ")";
-    } else if (complete) {
-      stages = {Stage::kFactorization, Stage::kBundleAdjustment};
-      route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
-               "bundle adjustment (" << GaugeDescription(options.bundle_adjustment) << ")";
+  // Lenses: every stage works on tracks(); bundle adjustment fits them to the
+  // input's pixels. False when the input's lenses cannot undistort it.
+  bool SetUpLenses() {
+    if (options.distortion == "auto") {
+      // A lens per input camera when the input says which frames share one
+      // (COLMAP's camera_id), else per frame.
+      int cameras = 0;
+      CameraGroups(input, &cameras);
+      const bool grouped = cameras > 1 && cameras < input.num_frames();
+      lens.model = !HasLens(input) ? DistortionModel::kNone
+                   : grouped       ? DistortionModel::kPerCamera
+                                   : DistortionModel::kPerFrame;
     } else {
-      const double missing = 100.0 * (1.0 - static_cast<double>(tracks.num_observations()) /
-                                                 static_cast<double>(std::max<std::int64_t>(cells, 1)));
-      route << "auto: " << static_cast<int>(std::round(missing)) << " % missing data, so the "
-            << initialization << " initialization";
-      if (!sequence_why.empty()) {
-        route << " (" << (initialization == "sequential" ? "a video-like sequence: "
-                                                   : "not a video-like sequence: ")
-              << sequence_why << ")";
-      }
-      if (initialization == "incremental" || initialization == "sequential") {
-        // Both already minimize the reprojection error in pixels; the bilinear
-        // E is algebraic and, from such a start, ended above it on every set
-        // measured (docs/bilinear.md), so it would not earn its time.
-        stages = {initialization_stage, Stage::kBundleAdjustment};
-        route << ", then bundle adjustment (" << GaugeDescription(options.bundle_adjustment)
-              << "); the bilinear method is skipped: from a start that already minimizes "
-                 "pixel errors its algebraic cost cannot lower them (--method bilinear runs it)";
-      } else {
-        stages = {initialization_stage, Stage::kBilinear, Stage::kBundleAdjustment};
-        route << ", the bilinear method (Mahamud Table IV), then bundle adjustment ("
-              << GaugeDescription(options.bundle_adjustment) << ") from the better of the two";
-      }
+      ParseDistortionModel(options.distortion, &lens.model);
     }
-    summary.route = route.str();
-  } else if (options.method == "bilinear") {
-    stages = {initialization_stage, Stage::kBilinear};
-  } else if (options.method == "ba") {
-    stages = {initialization_stage, Stage::kBundleAdjustment};
-  } else {
-    Stage method = Stage::kFactorization;
-    PSFM_CHECK(ParseStage(options.method, &method));
-    stages = {method};
-  }
-  if (summary.route.empty()) {
-    for (Stage s : stages) summary.route += (summary.route.empty() ? "" : ", ") + std::string(ToString(s));
-  }
-  if (options.detect_degeneracies && tracks.num_frames() >= 2) {
-    const DegeneracySummary degeneracies = DetectDegeneracies(tracks, options.degeneracies);
-    summary.warnings.insert(summary.warnings.end(), degeneracies.warnings.begin(),
-                            degeneracies.warnings.end());
-  }
-  // Outliers are removed from a robust fit: Cauchy unless a loss was chosen.
-  ReconstructionOptions run = options;
-  if (options.outliers.remove && run.bundle_adjustment.loss == RobustLoss::kNone) {
-    run.bundle_adjustment.loss = RobustLoss::kCauchy;
-  }
-  if (initialization == "sequential" && run.bundle_adjustment.coarse_segment_frames == 0) {
-    // The segments the initialization used, as the coarse space's.
-    run.bundle_adjustment.coarse_segment_frames = SequentialSegmentFrames(options.sequential, tracks);
-  }
-  if (initialization == "sequential" && run.bundle_adjustment.embedded_point_iterations == 0 &&
-      options.sequential.point_iterations > 0) {
-    run.bundle_adjustment.embedded_point_iterations = options.sequential.point_iterations;
-    // Only psfm's own loop has them (iterative Schur, gauge_coarse, affine
-    // charts for ortho); the route says so rather than claim them for Ceres'.
-    summary.route += ", bundle adjustment refining each point alone after each step (" +
-                     std::to_string(options.sequential.point_iterations) +
-                     " embedded point iterations, sequential.point_iterations; in psfm's own "
-                     "loop only: iterative_schur with gauge_coarse, and affine charts for ortho)";
-  }
-  if (initialization == "sequential" &&
-      options.sequence_function_tolerance > run.bundle_adjustment.function_tolerance) {
-    run.bundle_adjustment.function_tolerance = options.sequence_function_tolerance;
-    std::ostringstream tolerance;
-    tolerance << ", bundle adjustment stopping at a relative decrease of "
-              << options.sequence_function_tolerance << " (sequence_function_tolerance)";
-    summary.route += tolerance.str();
-  }
-  if (lens.active()) {
-    summary.route += std::string(", radial distortion ") +
-                     (lens.model == DistortionModel::kShared      ? "shared by every frame"
-                      : lens.model == DistortionModel::kPerCamera ? "per input camera"
-                                                                  : "per frame") +
-                     (options.distortion == "auto" ? " (distortion auto: the input describes its lenses)" : "") +
-                     ", started from " + (HasLens(input) ? "the input's lenses" : "none") +
-                     " and fitted by bundle adjustment in the observed pixels; the stages before it "
-                     "see the observations undistorted by the current lenses";
-  } else if (has_lenses) {
-    summary.route += ", the observations undistorted by the input's lenses (distortion none: not "
-                     "fitted; errors in undistorted pixels)";
-  }
-  if (options.outliers.remove) {
-    summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
-                     " loss, then inlier refinement)";
-  }
-  // The lowest normalized cost so far: where bundle adjustment starts. The
-  // bilinear E is algebraic and can end above a start that already minimized
-  // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
-  Reconstruction best;
-  double best_cost = std::numeric_limits<double>::infinity();
-  std::string best_stage;
-  for (Stage method : stages) {
-    std::string started_from;
-    if (method == Stage::kBundleAdjustment && !summary.stages.empty() &&
-        best_cost < summary.stages.back().stats.normalized_cost_px) {
-      *reconstruction = best;
-      started_from = best_stage;
-    }
-    if (!summary.stages.empty()) {
-      // A few non-finite cameras or points from the stage before: placed
-      // again, so that this one can start (bundle adjustment needs finite
-      // cameras).
-      const RepairSummary repair =
-          RepairNonFinite(tracks, &reconstruction->cameras, &reconstruction->points);
-      if (repair.cameras_resected + repair.points_triangulated + repair.cameras_left > 0) {
-        summary.warnings.push_back(
-            {"nonfinite_repaired", std::string("before ") + ToString(method) + ": " + repair.Describe(tracks)});
-      }
-    }
-    StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
-    stage.start = started_from;
-    if (lens.active() && method == Stage::kBundleAdjustment && stage.termination != Termination::kFailed &&
-        RefuseFoldingLenses(&lens, &summary.warnings)) {
-      const double time_s = stage.time_s;
-      stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
-      stage.time_s += time_s;
-      stage.start = started_from;
-    }
-    if (has_lenses && method == Stage::kBundleAdjustment && stage.termination != Termination::kFailed) {
-      // The stages after this one see the observations through the new lenses.
+    has_lenses = HasLens(input) || lens.active();
+    if (has_lenses) {
+      lens.lenses = StartingLenses(input);
+      lens.observed = &input;
       Result<Tracks> u = UndistortTracks(input, lens.lenses);
-      if (u.ok()) {
-        undistorted = std::move(*u);
-      } else {
-        stage.termination = Termination::kFailed;
-        stage.message = "the fitted lenses fold the image: " + u.status().message();
+      if (!u.ok()) {
+        summary.message = u.status().message();
+        return false;
       }
+      undistorted = std::move(*u);
+      lens.start = lens.lenses;
+      lens.measure_observed = lens.active();
+      if (lens.active()) {
+        // Lenses the data cannot determine are held where they start.
+        const std::vector<UndeterminedLens> undetermined = UndeterminedLenses(input, lens.lenses);
+        if (!undetermined.empty()) {
+          std::vector<FrameIndex> frames;
+          for (const UndeterminedLens& u : undetermined) frames.push_back(u.frame);
+          std::ostringstream m;
+          m << "the observations of frame(s) " << FrameList(input, frames) << " ("
+            << undetermined[0].why << " for the first) cannot determine a lens (at least "
+            << kMinLensObservations << " observations, reaching rho " << kMinLensRadius
+            << " of the centre, are needed): ";
+          if (lens.model == DistortionModel::kShared &&
+              static_cast<int>(undetermined.size()) == input.num_frames()) {
+            lens.model = DistortionModel::kNone;
+            m << "the lens is held where it starts";
+          } else if (lens.model == DistortionModel::kPerFrame) {
+            lens.held = frames;
+            m << "their lenses are held where they start"
+              << (HasLens(input) ? " (the input's)" : " (no distortion)");
+          } else if (lens.model == DistortionModel::kPerCamera) {
+            // A camera's lens is held when none of its frames can determine it.
+            int cameras = 0;
+            const std::vector<int> group = CameraGroups(input, &cameras);
+            std::vector<int> determined(static_cast<std::size_t>(cameras), 0);
+            for (FrameIndex f = 0; f < input.num_frames(); ++f) {
+              if (std::find(frames.begin(), frames.end(), f) == frames.end()) determined[group[f]] = 1;
+            }
+            for (FrameIndex f : frames) {
+              if (!determined[group[f]]) lens.held.push_back(f);
+            }
+            m << (lens.held.empty() ? "the other frames of their cameras determine the lenses"
+                                    : "the lenses of cameras none of whose frames determine one "
+                                      "are held where they start");
+          } else {
+            m << "the other frames determine the shared lens";
+          }
+          summary.warnings.push_back({"lens_undetermined", m.str()});
+        }
+      }
+      summary.has_distortion = true;
+      summary.distortion.model = lens.model;
+      summary.distortion.from_input = HasLens(input);
+      summary.distortion.start = lens.lenses;
     }
-    if (stage.termination == Termination::kFailed) {
-      summary.stages.push_back(stage);
-      summary.message = stage.message;
-      summary.total_time_s = SecondsSince(start);
-      return summary;
-    }
-    stage.stats = StageStats(tracks, *reconstruction, &lens);
-    if (stage.stats.normalized_cost_px < best_cost) {
-      best_cost = stage.stats.normalized_cost_px;
-      best = *reconstruction;
-      best_stage = stage.name;
-    }
-    summary.stages.push_back(stage);
-    if (stage.termination == Termination::kUserStopped) break;
+    return true;
   }
 
-  bool stopped = summary.stages.back().termination == Termination::kUserStopped;
-  // The tracks the result is fitted to: all of them, or the inliers.
-  Tracks inlier_tracks, observed_inliers;
-  const Tracks* fitted = &tracks;
-  if (options.outliers.remove && !stopped) {
-    RemoveOutliersAndRefine(options, tracks, reconstruction, &summary, &inlier_tracks, &lens,
-                            &input, &observed_inliers);
-    fitted = &inlier_tracks;
-    if (summary.stages.back().termination == Termination::kFailed) {
-      summary.message = summary.stages.back().message;
-      summary.total_time_s = SecondsSince(start);
-      return summary;
+  // The initialization, the stages and the route's description, and the
+  // options the stages run with (`run`).
+  bool PlanRoute() {
+    const Tracks& tracks = this->tracks();
+    // "auto" initialization: the sequential one for video-like sequences (long,
+    // with short-lived tracks), where the incremental one's sweeps are
+    // O(observations · frames); the incremental one otherwise.
+    initialization = options.initialization;
+    std::string sequence_why;
+    if (initialization == "auto") {
+      initialization = LooksLikeVideoSequence(tracks, &sequence_why) ? "sequential" : "incremental";
+    }
+    Stage initialization_stage = Stage::kIncremental;
+    PSFM_CHECK(ParseStage(initialization, &initialization_stage));
+    if (options.method == "auto") {
+      const std::int64_t cells =
+          static_cast<std::int64_t>(tracks.num_frames()) * tracks.num_tracks();
+      const bool complete = tracks.num_observations() == cells;
+      std::ostringstream route;
+      if (options.initialization == "random") {
+        stages = {Stage::kRandom, Stage::kPose, Stage::kBundleAdjustment};
+        route << "auto: a random start (seed " << options.seed << "), so pOSE by variable "
+              << "projection with a continuation toward the projective error (the bilinear "
+              << "method has no basin that wide), then bundle adjustment ("
+              << GaugeDescription(options.bundle_adjustment) << ")";
+      } else if (complete) {
+        stages = {Stage::kFactorization, Stage::kBundleAdjustment};
+        route << "auto: complete tracks, so the convergent factorization (Mahamud Table III), then "
+                 "bundle adjustment (" << GaugeDescription(options.bundle_adjustment) << ")";
+      } else {
+        const double missing = 100.0 * (1.0 - static_cast<double>(tracks.num_observations()) /
+                                                   static_cast<double>(std::max<std::int64_t>(cells, 1)));
+        route << "auto: " << static_cast<int>(std::round(missing)) << " % missing data, so the "
+              << initialization << " initialization";
+        if (!sequence_why.empty()) {
+          route << " (" << (initialization == "sequential" ? "a video-like sequence: "
+                                                     : "not a video-like sequence: ")
+                << sequence_why << ")";
+        }
+        if (initialization == "incremental" || initialization == "sequential") {
+          // Both already minimize the reprojection error in pixels; the bilinear
+          // E is algebraic and, from such a start, ended above it on every set
+          // measured (docs/bilinear.md), so it would not earn its time.
+          stages = {initialization_stage, Stage::kBundleAdjustment};
+          route << ", then bundle adjustment (" << GaugeDescription(options.bundle_adjustment)
+                << "); the bilinear method is skipped: from a start that already minimizes "
+                   "pixel errors its algebraic cost cannot lower them (--method bilinear runs it)";
+        } else {
+          stages = {initialization_stage, Stage::kBilinear, Stage::kBundleAdjustment};
+          route << ", the bilinear method (Mahamud Table IV), then bundle adjustment ("
+                << GaugeDescription(options.bundle_adjustment) << ") from the better of the two";
+        }
+      }
+      summary.route = route.str();
+    } else if (options.method == "bilinear") {
+      stages = {initialization_stage, Stage::kBilinear};
+    } else if (options.method == "ba") {
+      stages = {initialization_stage, Stage::kBundleAdjustment};
+    } else {
+      Stage method = Stage::kFactorization;
+      PSFM_CHECK(ParseStage(options.method, &method));
+      stages = {method};
+    }
+    if (summary.route.empty()) {
+      for (Stage s : stages) summary.route += (summary.route.empty() ? "" : ", ") + std::string(ToString(s));
+    }
+    if (options.detect_degeneracies && tracks.num_frames() >= 2) {
+      const DegeneracySummary degeneracies = DetectDegeneracies(tracks, options.degeneracies);
+      summary.warnings.insert(summary.warnings.end(), degeneracies.warnings.begin(),
+                              degeneracies.warnings.end());
+    }
+    // Outliers are removed from a robust fit: Cauchy unless a loss was chosen.
+    run = options;
+    if (options.outliers.remove && run.bundle_adjustment.loss == RobustLoss::kNone) {
+      run.bundle_adjustment.loss = RobustLoss::kCauchy;
+    }
+    if (initialization == "sequential" && run.bundle_adjustment.coarse_segment_frames == 0) {
+      // The segments the initialization used, as the coarse space's.
+      run.bundle_adjustment.coarse_segment_frames = SequentialSegmentFrames(options.sequential, tracks);
+    }
+    if (initialization == "sequential" && run.bundle_adjustment.embedded_point_iterations == 0 &&
+        options.sequential.point_iterations > 0) {
+      run.bundle_adjustment.embedded_point_iterations = options.sequential.point_iterations;
+      // Only psfm's own loop has them (iterative Schur, gauge_coarse, affine
+      // charts for ortho); the route says so rather than claim them for Ceres'.
+      summary.route += ", bundle adjustment refining each point alone after each step (" +
+                       std::to_string(options.sequential.point_iterations) +
+                       " embedded point iterations, sequential.point_iterations; in psfm's own "
+                       "loop only: iterative_schur with gauge_coarse, and affine charts for ortho)";
+    }
+    if (initialization == "sequential" &&
+        options.sequence_function_tolerance > run.bundle_adjustment.function_tolerance) {
+      run.bundle_adjustment.function_tolerance = options.sequence_function_tolerance;
+      std::ostringstream tolerance;
+      tolerance << ", bundle adjustment stopping at a relative decrease of "
+                << options.sequence_function_tolerance << " (sequence_function_tolerance)";
+      summary.route += tolerance.str();
+    }
+    if (lens.active()) {
+      summary.route += std::string(", radial distortion ") +
+                       (lens.model == DistortionModel::kShared      ? "shared by every frame"
+                        : lens.model == DistortionModel::kPerCamera ? "per input camera"
+                                                                    : "per frame") +
+                       (options.distortion == "auto" ? " (distortion auto: the input describes its lenses)" : "") +
+                       ", started from " + (HasLens(input) ? "the input's lenses" : "none") +
+                       " and fitted by bundle adjustment in the observed pixels; the stages before it "
+                       "see the observations undistorted by the current lenses";
+    } else if (has_lenses) {
+      summary.route += ", the observations undistorted by the input's lenses (distortion none: not "
+                       "fitted; errors in undistorted pixels)";
+    }
+    if (options.outliers.remove) {
+      summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
+                       " loss, then inlier refinement)";
+    }
+    return true;
+  }
+
+  // The route's stages in order; false when one failed.
+  bool RunRoute() {
+    const Tracks& tracks = this->tracks();
+    // The lowest normalized cost so far: where bundle adjustment starts. The
+    // bilinear E is algebraic and can end above a start that already minimized
+    // pixel errors (docs/bilinear.md), and BA's basin is the pixel one.
+    Reconstruction best;
+    double best_cost = std::numeric_limits<double>::infinity();
+    std::string best_stage;
+    for (Stage method : stages) {
+      std::string started_from;
+      if (method == Stage::kBundleAdjustment && !summary.stages.empty() &&
+          best_cost < summary.stages.back().stats.normalized_cost_px) {
+        *reconstruction = best;
+        started_from = best_stage;
+      }
+      if (!summary.stages.empty()) {
+        // A few non-finite cameras or points from the stage before: placed
+        // again, so that this one can start (bundle adjustment needs finite
+        // cameras).
+        const RepairSummary repair =
+            RepairNonFinite(tracks, &reconstruction->cameras, &reconstruction->points);
+        if (repair.cameras_resected + repair.points_triangulated + repair.cameras_left > 0) {
+          summary.warnings.push_back(
+              {"nonfinite_repaired", std::string("before ") + ToString(method) + ": " + repair.Describe(tracks)});
+        }
+      }
+      StageSummary stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
+      stage.start = started_from;
+      if (lens.active() && method == Stage::kBundleAdjustment && stage.termination != Termination::kFailed &&
+          RefuseFoldingLenses(&lens, &summary.warnings)) {
+        const double time_s = stage.time_s;
+        stage = RunStage(run, method, tracks, reconstruction, &summary.warnings, &lens);
+        stage.time_s += time_s;
+        stage.start = started_from;
+      }
+      if (has_lenses && method == Stage::kBundleAdjustment && stage.termination != Termination::kFailed) {
+        // The stages after this one see the observations through the new lenses.
+        Result<Tracks> u = UndistortTracks(input, lens.lenses);
+        if (u.ok()) {
+          undistorted = std::move(*u);
+        } else {
+          stage.termination = Termination::kFailed;
+          stage.message = "the fitted lenses fold the image: " + u.status().message();
+        }
+      }
+      if (stage.termination == Termination::kFailed) {
+        summary.stages.push_back(stage);
+        summary.message = stage.message;
+        return false;
+      }
+      stage.stats = StageStats(tracks, *reconstruction, &lens);
+      if (stage.stats.normalized_cost_px < best_cost) {
+        best_cost = stage.stats.normalized_cost_px;
+        best = *reconstruction;
+        best_stage = stage.name;
+      }
+      summary.stages.push_back(stage);
+      if (stage.termination == Termination::kUserStopped) break;
     }
     stopped = summary.stages.back().termination == Termination::kUserStopped;
+    fitted = &tracks;
+    return true;
   }
-  if (options.motion == MotionModel::kTurntable && !stopped) {
-    if (options.on_stage_start) options.on_stage_start("turntable", "circular_motion");
-    TurntableOptions t = options.turntable;
-    t.num_threads = options.num_threads;
-    t.deterministic = options.deterministic;
-    t.callback = options.callback;
-    // Fitted lenses: the turntable's bundle adjustment fits them too.
-    if (lens.measure_observed) {
-      t.lenses = lens.lenses;
-      t.distortion = lens.model;
-      t.held_lenses = lens.held;
+
+  // The outlier rounds (options.outliers); false when a refinement failed.
+  bool RemoveOutliers() {
+    const Tracks& tracks = this->tracks();
+    if (options.outliers.remove && !stopped) {
+      RemoveOutliersAndRefine(options, tracks, reconstruction, &summary, &inlier_tracks, &lens,
+                              &input, &observed_inliers);
+      fitted = &inlier_tracks;
+      if (summary.stages.back().termination == Termination::kFailed) {
+        summary.message = summary.stages.back().message;
+        return false;
+      }
+      stopped = summary.stages.back().termination == Termination::kUserStopped;
     }
-    summary.turntable =
-        RefineTurntable(t, lens.measure_observed ? *lens.observed : *fitted,
-                        &reconstruction->cameras, &reconstruction->points, &reconstruction->turntable);
-    summary.has_turntable = true;
-    if (lens.measure_observed && summary.turntable.success && !summary.turntable.lenses.empty()) {
-      FollowLenses(summary.turntable.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted,
-                   &summary.warnings);
-    }
-    if (summary.turntable.success) {
-      reconstruction->is_turntable = true;
-      StageSummary stage;
-      stage.name = "turntable";
-      stage.method = "circular_motion";
-      stage.iterations = summary.turntable.iterations;
-      stage.termination = summary.turntable.termination;
-      stage.message = summary.turntable.message;
-      stage.time_s = summary.turntable.time_s;
-      stage.history = summary.turntable.history;
-      stage.stats = StageStats(*fitted, *reconstruction, &lens);
-      summary.stages.push_back(stage);
-      stopped = stage.termination == Termination::kUserStopped;
+    return true;
+  }
+
+  // --motion turntable's model, or the test that suggests it.
+  void FitTheMotion() {
+    if (options.motion == MotionModel::kTurntable) {
+      if (options.on_stage_start) options.on_stage_start("turntable", "circular_motion");
+      TurntableOptions t = options.turntable;
+      t.num_threads = options.num_threads;
+      t.deterministic = options.deterministic;
+      t.callback = options.callback;
+      // Fitted lenses: the turntable's bundle adjustment fits them too.
+      if (lens.measure_observed) {
+        t.lenses = lens.lenses;
+        t.distortion = lens.model;
+        t.held_lenses = lens.held;
+      }
+      summary.turntable =
+          RefineTurntable(t, lens.measure_observed ? *lens.observed : *fitted,
+                          &reconstruction->cameras, &reconstruction->points, &reconstruction->turntable);
+      summary.has_turntable = true;
+      if (lens.measure_observed && summary.turntable.success && !summary.turntable.lenses.empty()) {
+        FollowLenses(summary.turntable.lenses, &lens, fitted == &inlier_tracks ? &inlier_tracks : &undistorted,
+                     &summary.warnings);
+      }
+      if (summary.turntable.success) {
+        reconstruction->is_turntable = true;
+        StageSummary stage;
+        stage.name = "turntable";
+        stage.method = "circular_motion";
+        stage.iterations = summary.turntable.iterations;
+        stage.termination = summary.turntable.termination;
+        stage.message = summary.turntable.message;
+        stage.time_s = summary.turntable.time_s;
+        stage.history = summary.turntable.history;
+        stage.stats = StageStats(*fitted, *reconstruction, &lens);
+        summary.stages.push_back(stage);
+        stopped = stage.termination == Termination::kUserStopped;
+      } else {
+        summary.warnings.push_back({"turntable_failed", "the projective result is kept: " +
+                                                            summary.turntable.message});
+      }
     } else {
-      summary.warnings.push_back({"turntable_failed", "the projective result is kept: " +
-                                                          summary.turntable.message});
-    }
-  } else if (!stopped) {
-    // A sequence that turns about one axis (a turntable) has a model with
-    // fewer parameters; the axis test alone tells it from general motion. It
-    // is a property of the set of cameras, so at most kCircularTestFrames of
-    // them, spread over the sequence, take it (FitTurntable skips the NaN
-    // ones): on bench_video's 1000-frame ring all of them took 0.22 s, the
-    // sample 0.05 s, growing with the frames.
-    constexpr int kCircularTestFrames = 200;
-    Cameras sample = reconstruction->cameras;
-    const int stride = (static_cast<int>(sample.size()) + kCircularTestFrames - 1) / kCircularTestFrames;
-    for (std::size_t f = 0; f < sample.size(); ++f) {
-      if (f % static_cast<std::size_t>(stride) != 0) {
-        sample[f].setConstant(std::numeric_limits<double>::quiet_NaN());
+      // A sequence that turns about one axis (a turntable) has a model with
+      // fewer parameters; the axis test alone tells it from general motion. It
+      // is a property of the set of cameras, so at most kCircularTestFrames of
+      // them, spread over the sequence, take it (FitTurntable skips the NaN
+      // ones): on bench_video's 1000-frame ring all of them took 0.22 s, the
+      // sample 0.05 s, growing with the frames.
+      constexpr int kCircularTestFrames = 200;
+      Cameras sample = reconstruction->cameras;
+      const int stride = (static_cast<int>(sample.size()) + kCircularTestFrames - 1) / kCircularTestFrames;
+      for (std::size_t f = 0; f < sample.size(); ++f) {
+        if (f % static_cast<std::size_t>(stride) != 0) {
+          sample[f].setConstant(std::numeric_limits<double>::quiet_NaN());
+        }
       }
-    }
-    const Result<TurntableFit> circular =
-        FitTurntable(options.turntable, *fitted, sample, reconstruction->points);
-    if (circular.ok()) {
-      std::ostringstream m;
-      m << "the cameras turn about one axis (axis residual " << circular->axis_residual
-        << ", at most " << options.turntable.max_axis_residual
-        << "), as on a turntable; if the object turned in front of one camera, --motion "
-           "turntable fits that model, one angle a frame (docs/turntable.md)";
-      summary.warnings.push_back({"circular_motion", m.str()});
-    }
-  }
-  if (!options.outliers.remove) {
-    for (Warning& w : summary.warnings) {
-      if (w.code == "outliers") {
-        w.message += "; --remove-outliers finds and removes gross outliers before the final fit";
+      const Result<TurntableFit> circular =
+          FitTurntable(options.turntable, *fitted, sample, reconstruction->points);
+      if (circular.ok()) {
+        std::ostringstream m;
+        m << "the cameras turn about one axis (axis residual " << circular->axis_residual
+          << ", at most " << options.turntable.max_axis_residual
+          << "), as on a turntable; if the object turned in front of one camera, --motion "
+             "turntable fits that model, one angle a frame (docs/turntable.md)";
+        summary.warnings.push_back({"circular_motion", m.str()});
       }
     }
   }
-  if (options.metric && !stopped) {
+
+  // Warnings of outliers name --remove-outliers when it did not run.
+  void NameTheOutlierRemedy() {
+    if (!options.outliers.remove) {
+      for (Warning& w : summary.warnings) {
+        if (w.code == "outliers") {
+          w.message += "; --remove-outliers finds and removes gross outliers before the final fit";
+        }
+      }
+    }
+  }
+
+  void RunMetricUpgrade() {
     if (options.on_stage_start) options.on_stage_start("metric_upgrade", "self_calibration");
     MetricUpgradeOptions m = options.metric_upgrade;
     m.num_threads = options.num_threads;
@@ -834,28 +860,61 @@ ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tr
     }
   }
 
-  if (has_lenses) {
-    reconstruction->lenses = lens.lenses;
-    summary.distortion.model = lens.model;
-    summary.distortion.held = lens.held;
+  // The lenses, the final and resected statistics, success.
+  void Finish() {
+    if (has_lenses) {
+      reconstruction->lenses = lens.lenses;
+      summary.distortion.model = lens.model;
+      summary.distortion.held = lens.held;
+    }
+    summary.final_stats = summary.stages.back().stats;
+    Result<ErrorStats> resected = ResectedReprojectionStats(*fitted, reconstruction->points);
+    if (resected.ok()) {
+      summary.resected_stats = *resected;
+      summary.has_resected_stats = true;
+    } else {
+      summary.warnings.push_back({"resection_failed", resected.status().message()});
+    }
+    if (summary.final_stats.invalid > 0) {
+      summary.warnings.push_back(
+          {"invalid_projections", std::to_string(summary.final_stats.invalid) +
+                                      " observations project to infinity (point on the camera's "
+                                      "principal plane) or are not finite"});
+    }
+    summary.success = true;
   }
-  summary.final_stats = summary.stages.back().stats;
-  Result<ErrorStats> resected = ResectedReprojectionStats(*fitted, reconstruction->points);
-  if (resected.ok()) {
-    summary.resected_stats = *resected;
-    summary.has_resected_stats = true;
-  } else {
-    summary.warnings.push_back({"resection_failed", resected.status().message()});
+
+  const ReconstructionOptions& options;
+  const Tracks& input;
+  Reconstruction* reconstruction;
+  const SteadyTime start = SteadyNow();
+  ReconstructionSummary summary;
+  LensFit lens;
+  bool has_lenses = false;
+  Tracks undistorted;
+  // The options the stages run with (PlanRoute adjusts bundle adjustment's).
+  ReconstructionOptions run;
+  std::string initialization;  // resolved ("auto" chosen)
+  std::vector<Stage> stages;
+  bool stopped = false;  // the callback stopped a stage
+  // The tracks the result is fitted to: tracks(), or the inliers.
+  Tracks inlier_tracks, observed_inliers;
+  const Tracks* fitted = nullptr;
+};
+
+}  // namespace
+
+ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& input,
+                                  Reconstruction* reconstruction) {
+  CheckStageCall(__func__, options, reconstruction);
+  std::vector<FrameIndex> weak;
+  for (FrameIndex f = 0; f < input.num_frames(); ++f) {
+    if (input.frame_size(f) < kMinFrameObservations) weak.push_back(f);
   }
-  if (summary.final_stats.invalid > 0) {
-    summary.warnings.push_back(
-        {"invalid_projections", std::to_string(summary.final_stats.invalid) +
-                                    " observations project to infinity (point on the camera's "
-                                    "principal plane) or are not finite"});
+  if (!weak.empty() && static_cast<int>(weak.size()) < input.num_frames()) {
+    return ReconstructWithoutWeakFrames(options, input, weak, reconstruction);
   }
-  summary.success = true;
-  summary.total_time_s = SecondsSince(start);
-  return summary;
+  return ReconstructionRun(options, input, reconstruction).Run();
 }
 
 bool OutliersExpectedIn(const std::string& format) { return format == "colmap-db"; }
