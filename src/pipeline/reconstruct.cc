@@ -536,8 +536,8 @@ class ReconstructionRun {
     return true;
   }
 
-  // The initialization, the stages and the route's description, and the
-  // options the stages run with (`run`).
+  // The initialization, the stages and the route's description, then the
+  // screening and the options the stages run with.
   bool PlanRoute() {
     const Tracks& tracks = this->tracks();
     // "auto" initialization: the sequential one for video-like sequences (long,
@@ -602,11 +602,26 @@ class ReconstructionRun {
     if (summary.route.empty()) {
       for (Stage s : stages) summary.route += (summary.route.empty() ? "" : ", ") + std::string(ToString(s));
     }
+    ScreenForDegeneracies();
+    TuneStages();
+    return true;
+  }
+
+  // Degenerate data (planar scenes, pure rotation, …) named in warnings.
+  void ScreenForDegeneracies() {
+    const Tracks& tracks = this->tracks();
     if (options.detect_degeneracies && tracks.num_frames() >= 2) {
       const DegeneracySummary degeneracies = DetectDegeneracies(tracks, options.degeneracies);
       summary.warnings.insert(summary.warnings.end(), degeneracies.warnings.begin(),
                               degeneracies.warnings.end());
     }
+  }
+
+  // The options the stages run with (`run`): the outlier rounds' robust loss,
+  // and for the sequential route bundle adjustment's coarse segments, point
+  // iterations and tolerance; the route says what changed.
+  void TuneStages() {
+    const Tracks& tracks = this->tracks();
     // Outliers are removed from a robust fit: Cauchy unless a loss was chosen.
     run = options;
     if (options.outliers.remove && run.bundle_adjustment.loss == RobustLoss::kNone) {
@@ -651,7 +666,6 @@ class ReconstructionRun {
       summary.route += std::string(", with outlier removal (") + ToString(run.bundle_adjustment.loss) +
                        " loss, then inlier refinement)";
     }
-    return true;
   }
 
   // The route's stages in order; false when one failed.
