@@ -2,7 +2,7 @@ find_package(GTest 1.10 REQUIRED)
 # gmock comes with the GTest package in Debian (GTest::gmock); ceres'
 # manifold_test_utils.h needs it.
 
-add_library(psfm_test_support STATIC support/test_main.cc support/test_support.cc
+add_library(psfm_test_support STATIC support/test_main.cc support/test_support.cc support/dense_reference.cc
             support/degenerate_scenes.cc)
 # src/ for the tests of internal pieces (src/<module>/*.h).
 target_include_directories(psfm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)

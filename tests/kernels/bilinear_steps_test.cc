@@ -8,8 +8,7 @@
 
 #include <vector>
 
-#include <Eigen/Eigenvalues>
-
+#include "support/dense_reference.h"
 #include "support/test_support.h"
 
 namespace psfm::kernels {
@@ -87,9 +86,9 @@ TEST(BilinearSteps, TheCameraStepIsTheSmallestEigenvector) {
   const Frame f = RandomFrame(40);
   const SmallestEigenpair<12> e =
       CameraStep<PortableBackend<double>>(f.pp.data(), f.track.data(), f.points.data(), 40, nullptr);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 12, 12>> reference(DenseCameraMatrix(f));
-  EXPECT_NEAR(e.value, reference.eigenvalues()(0), 1e-10 * reference.eigenvalues()(11));
-  EXPECT_NEAR(std::abs(e.vector.dot(reference.eigenvectors().col(0))), 1.0, 1e-8);
+  const psfm::testing::DenseEigen reference = psfm::testing::ReferenceSymmetricEigen(DenseCameraMatrix(f));
+  EXPECT_NEAR(e.value, reference.values(0), 1e-10 * reference.values(11));
+  EXPECT_NEAR(std::abs(e.vector.dot(reference.vectors.col(0))), 1.0, 1e-8);
   // The true camera up to scale: the noise is small.
   const Eigen::Matrix<double, 12, 1> truth = RowMajor(f.M).normalized();
   EXPECT_GT(std::abs(e.vector.dot(truth)), 0.999);

@@ -5,9 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
-
+#include "support/dense_reference.h"
 #include "support/test_support.h"
 
 namespace psfm {
@@ -27,7 +25,7 @@ PointColumn RandomColumn(int m, double noise) {
   MatX R(3 * m, 4);
   for (Eigen::Index k = 0; k < R.size(); ++k) R.data()[k] = g(rng);
   PointColumn c;
-  c.U = Eigen::HouseholderQR<MatX>(R).householderQ() * MatX::Identity(3 * m, 4);
+  c.U = testing::OrthonormalColumns(R);
   const Vec4 x(g(rng), g(rng), g(rng), 1.0);
   c.p.resize(3, m);
   c.norms.resize(m);
@@ -52,9 +50,8 @@ TEST(ConvergentDepthStep, IsTheLargestGeneralizedEigenpairOfTheDepthProblem) {
         }
       }
       const MatX D = c.norms.cwiseAbs2().asDiagonal();
-      Eigen::GeneralizedSelfAdjointEigenSolver<MatX> reference(B, D);
-      ASSERT_EQ(reference.info(), Eigen::Success);
-      VecX z = reference.eigenvectors().col(m - 1);
+      const testing::DenseEigen reference = testing::ReferenceGeneralizedEigen(B, D);
+      VecX z = reference.vectors.col(m - 1);
       z /= std::sqrt(z.dot(D * z));
       if (z.dot(c.norms) < 0) z = -z;
 
@@ -62,7 +59,7 @@ TEST(ConvergentDepthStep, IsTheLargestGeneralizedEigenpairOfTheDepthProblem) {
       for (int i = 0; i < m; ++i) A.col(i) = c.U.block(3 * i, 0, 3, 4).transpose() * c.p.col(i) / c.norms(i);
       const ConvergentDepthStep<double> step = SolveConvergentDepthStep(A, c.norms);
 
-      EXPECT_NEAR(step.eigenvalue, reference.eigenvalues()(m - 1), 1e-12) << m << " " << noise;
+      EXPECT_NEAR(step.eigenvalue, reference.values(m - 1), 1e-12) << m << " " << noise;
       EXPECT_LE(step.eigenvalue, 1.0 + 1e-12);
       EXPECT_NEAR(step.depths.dot(D * step.depths), 1.0, 1e-12);
       EXPECT_LT((step.depths - z).norm(), 1e-9) << m << " " << noise;
@@ -88,7 +85,8 @@ TEST(ConvergentDepthStep, WorksInSinglePrecision) {
 // A column orthogonal to U's span: λ = 0, no depths (the caller keeps its own).
 TEST(ConvergentDepthStep, AColumnOutsideTheSpanHasNoDepths) {
   Eigen::Matrix<double, 4, Eigen::Dynamic> A = Eigen::Matrix<double, 4, Eigen::Dynamic>::Zero(4, 3);
-  const ConvergentDepthStep<double> step = SolveConvergentDepthStep(A, Vec3(1, 2, 3));
+  const VecX norms = Vec3(1, 2, 3);
+  const ConvergentDepthStep<double> step = SolveConvergentDepthStep(A, norms);
   EXPECT_EQ(step.eigenvalue, 0.0);
   EXPECT_EQ(step.depths, VecX::Zero(3));
 }

@@ -1,9 +1,8 @@
 #include "psfm/linalg/low_rank.h"
 
-#include <Eigen/QR>
-
 #include "psfm/core/check.h"
 
+#include "support/dense_reference.h"
 #include "support/test_support.h"
 
 namespace psfm {
@@ -19,10 +18,8 @@ MatX RandomMatrix(int rows, int cols) {
 
 // A matrix with the given singular values and random singular vectors.
 MatX WithSpectrum(int rows, int cols, const VecX& s) {
-  const MatX U = Eigen::HouseholderQR<MatX>(RandomMatrix(rows, s.size())).householderQ() *
-                 MatX::Identity(rows, s.size());
-  const MatX V = Eigen::HouseholderQR<MatX>(RandomMatrix(cols, s.size())).householderQ() *
-                 MatX::Identity(cols, s.size());
+  const MatX U = testing::OrthonormalColumns(RandomMatrix(rows, s.size()));
+  const MatX V = testing::OrthonormalColumns(RandomMatrix(cols, s.size()));
   return U * s.asDiagonal() * V.transpose();
 }
 

@@ -6,9 +6,7 @@
 #include <limits>
 #include <string>
 
-#include <Eigen/Eigenvalues>
-#include <Eigen/QR>
-
+#include "support/dense_reference.h"
 #include "support/test_support.h"
 
 namespace psfm {
@@ -18,10 +16,9 @@ template <int N>
 using Mat = Eigen::Matrix<double, N, N>;
 template <int N>
 using Vec = Eigen::Matrix<double, N, 1>;
-// The references (Eigen's dense solver, QR) are dynamic-size: one
-// instantiation for all seven sizes instead of one each, which took most of
-// this file's compile time in GCC (docs/building.md).
-using Reference = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>;
+// The references (Eigen's dense solver, QR) are dynamic-size and compiled in
+// tests/support (dense_reference.h): instantiated here, they took most of this
+// file's compile time in GCC (docs/building.md).
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kUnit = std::numeric_limits<double>::epsilon() / 2;
@@ -38,10 +35,7 @@ template <int N>
 Mat<N> RandomOrthogonal() {
   Mat<N> G;
   for (int j = 0; j < N; ++j) G.col(j) = Gaussian<N>();
-  const Eigen::MatrixXd Gd = G;
-  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(Gd).householderQ() *
-                            Eigen::MatrixXd::Identity(N, N);
-  return Q;
+  return testing::OrthonormalColumns(G);
 }
 
 template <int N>
@@ -90,17 +84,26 @@ double RayleighQuotient(const Mat<N>& A, const Vec<N>& x) {
   return x.dot(S * x) / x.squaredNorm();
 }
 
+// A result at any size: CheckResult's body is compiled once, not once a size
+// (each fixed-size copy cost GCC seconds of template instantiation).
+struct Outcome {
+  VecX vector;
+  double value, residual;
+  int iterations, factorizations;
+  bool fell_back;
+};
+
 // Every property the header promises, against Eigen's dense solver.
-template <int N>
-void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>& r,
-                 Fallback fallback, const std::string& what) {
+void CheckOutcome(const MatX& A, const VecX* warm, const Outcome& r, Fallback fallback,
+                  const std::string& what) {
   SCOPED_TRACE(what);
-  const Mat<N> S = A.template selfadjointView<Eigen::Lower>();
-  const Reference reference{Eigen::MatrixXd(S)};
-  const Vec<N> lambda = reference.eigenvalues();
-  const double s = MaxAbsLower<N>(A);
+  const int N = static_cast<int>(A.rows());
+  const MatX S = A.selfadjointView<Eigen::Lower>();
+  const testing::DenseEigen reference = testing::ReferenceSymmetricEigen(S);
+  const VecX& lambda = reference.values;
+  const double s = A.triangularView<Eigen::Lower>().toDenseMatrix().cwiseAbs().maxCoeff();
   const double norm2 = lambda.cwiseAbs().maxCoeff();
-  const Vec<N>& x = r.vector;
+  const VecX& x = r.vector;
   ASSERT_TRUE(x.allFinite());
   EXPECT_NEAR(x.norm(), 1.0, 1e-14);
 
@@ -111,7 +114,7 @@ void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>
       << "fell back " << r.fell_back << ", " << r.iterations << " solves, " << r.factorizations
       << " factorizations, eigenvalues " << lambda.transpose();
   EXPECT_NEAR(r.value, lambda(0), 1e-12 * norm2);
-  EXPECT_NEAR(r.value, RayleighQuotient<N>(A, x), 8 * N * kUnit * norm2);
+  EXPECT_NEAR(r.value, x.dot(S * x) / x.squaredNorm(), 8 * N * kUnit * norm2);
   EXPECT_NEAR(r.residual, eta, 8 * N * kUnit * norm2);
 
   // In the smallest eigenspace: for every split k of the spectrum with a
@@ -122,14 +125,15 @@ void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>
     const double bound = eta / (lambda(k) - r.value) +
                          20.0 * N * kUnit * norm2 / std::max(lambda(k) - lambda(k - 1), 1e-300);
     if (bound > 0.1) continue;
-    const Eigen::Matrix<double, N, Eigen::Dynamic> V = reference.eigenvectors().leftCols(k);
+    const MatX V = reference.vectors.leftCols(k);
     const double outside = (x - V * (V.transpose() * x)).norm();
     EXPECT_LE(outside, bound) << "split " << k << " gap " << lambda(k) - lambda(k - 1);
   }
 
   const bool has_warm = warm && warm->allFinite() && warm->cwiseAbs().maxCoeff() > 0;
   if (has_warm) {  // never worse than the warm start, and on its side
-    EXPECT_LE(RayleighQuotient<N>(A, x), RayleighQuotient<N>(A, *warm) + 8 * N * kUnit * norm2);
+    const double warm_rho = warm->dot(S * *warm) / warm->squaredNorm();
+    EXPECT_LE(x.dot(S * x) / x.squaredNorm(), warm_rho + 8 * N * kUnit * norm2);
   }
   // The sign: that of the warm start, unless orthogonal to it (to rounding).
   const double dot = has_warm ? x.dot(warm->normalized()) : 0.0;
@@ -147,6 +151,15 @@ void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>
     EXPECT_LE(r.iterations, internal::SmallestEigenpairTuning::kMaxSolves);
     EXPECT_LE(r.factorizations, internal::SmallestEigenpairTuning::kMaxFactorizations);
   }
+}
+
+template <int N>
+void CheckResult(const Mat<N>& A, const Vec<N>* warm, const SmallestEigenpair<N>& r,
+                 Fallback fallback, const std::string& what) {
+  const VecX w = warm ? VecX(*warm) : VecX();
+  CheckOutcome(A, warm ? &w : nullptr,
+               {r.vector, r.value, r.residual, r.iterations, r.factorizations, r.fell_back},
+               fallback, what);
 }
 
 // The warm starts: none, exact, 1e-6 and 1e-3 away (sign flipped half the time,
@@ -195,7 +208,7 @@ constexpr Warm kAllWarm[] = {Warm::kNone, Warm::kExact, Warm::kClose, Warm::kNea
 template <int N>
 Vec<N> SmallestReferenceVector(const Mat<N>& A) {
   const Mat<N> S = A.template selfadjointView<Eigen::Lower>();
-  return Reference(Eigen::MatrixXd(S)).eigenvectors().col(0);
+  return testing::ReferenceSymmetricEigen(S).vectors.col(0);
 }
 
 // Counts of fallbacks per warm-start kind, for the expectations below.
@@ -391,7 +404,7 @@ void NearRepeated() {
       EXPECT_GT(std::abs(r.vector.dot(v1)), 1.0 - 1e-6) << what;
     }
     const Mat<N> S = A;
-    const Vec<N> v2 = Reference(Eigen::MatrixXd(S)).eigenvectors().col(1);
+    const Vec<N> v2 = testing::ReferenceSymmetricEigen(S).vectors.col(1);
     const SmallestEigenpair<N> r = ComputeSmallestEigenpair<N>(A, &v2);
     CheckResult<N>(A, &v2, r, Fallback::kMay, what + " from v2");
     const SmallestEigenpair<N> cold = ComputeSmallestEigenpair<N>(A);

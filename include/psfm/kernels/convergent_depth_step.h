@@ -59,4 +59,11 @@ ConvergentDepthStep<typename DerivedA::Scalar> SolveConvergentDepthStep(
   return step;
 }
 
+// The library's own call (4 × m blocks and the norms as they are stored, in
+// double) is compiled once, in src/kernels/convergent_depth_step.cc: the 4 × 4
+// SelfAdjointEigenSolver inside costs GCC about 7 s a scalar type and file.
+extern template ConvergentDepthStep<double> SolveConvergentDepthStep(
+    const Eigen::MatrixBase<Eigen::Matrix<double, 4, Eigen::Dynamic>>&,
+    const Eigen::MatrixBase<Eigen::Matrix<double, Eigen::Dynamic, 1>>&);
+
 }  // namespace psfm

@@ -569,6 +569,16 @@ SmallestEigenpair<N> ComputeSmallestEigenpair(const Eigen::Matrix<double, N, N>&
   return out;
 }
 
+// The bilinear method's two sizes (Table IV: the 12 × 12 camera step, the
+// 4 × 4 point step) are compiled once, in src/linalg/symmetric_eigen.cc: the
+// unrolled solver is among the costliest templates to compile (about 10 s a
+// size with GCC 12 at -O3), and every translation unit that called it paid
+// that again (docs/building.md). Other sizes still instantiate here.
+extern template SmallestEigenpair<4> ComputeSmallestEigenpair<4>(const Eigen::Matrix<double, 4, 4>&,
+                                                                 const Eigen::Matrix<double, 4, 1>*);
+extern template SmallestEigenpair<12> ComputeSmallestEigenpair<12>(
+    const Eigen::Matrix<double, 12, 12>&, const Eigen::Matrix<double, 12, 1>*);
+
 }  // namespace psfm
 
 #undef PSFM_INTERNAL_UNROLL
