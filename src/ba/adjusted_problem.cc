@@ -15,18 +15,6 @@
 
 namespace psfm::ba_internal {
 
-Vec12 RowsOf(const Mat34& M) {
-  Vec12 m;
-  for (int r = 0; r < 3; ++r) m.segment<4>(4 * r) = M.row(r).transpose();
-  return m;
-}
-
-Mat34 FromRows(const Vec12& m) {
-  Mat34 M;
-  for (int r = 0; r < 3; ++r) M.row(r) = m.segment<4>(4 * r).transpose();
-  return M;
-}
-
 void AdjustedProblem::UpdateFromCharts() {
   for (FrameIndex f = 0; f < num_frames(); ++f) {
     if (charted(f)) m[f] = charts[f].At(chart_coordinates[f].data());
@@ -146,7 +134,7 @@ bool BuildAdjustedProblem(const BundleAdjustmentOptions& options, const Tracks& 
   problem->m.resize(F);
   problem->scale.resize(F);
   for (FrameIndex f = 0; f < F; ++f) {
-    problem->m[f] = RowsOf(NormalizedCamera(normalization.NormalizeCamera(f, cameras[f])));
+    problem->m[f] = RowMajorVector(NormalizedCamera(normalization.NormalizeCamera(f, cameras[f])));
     problem->scale[f] = normalization.transform(f)(0, 0);
   }
 
@@ -227,7 +215,7 @@ bool MoveToOrthoFrame(const std::array<FrameIndex, 2>& pair, AdjustedProblem* pr
     if (problem->P.col(t).allFinite() && !problem->P.col(t).isZero(0.0)) finite_tracks.push_back(t);
   }
   Cameras gauge_cameras(F);
-  for (FrameIndex f = 0; f < F; ++f) gauge_cameras[f] = FromRows(problem->m[f]);
+  for (FrameIndex f = 0; f < F; ++f) gauge_cameras[f] = FromRowMajor<3, 4>(problem->m[f]);
   Points4 gauge_points(4, static_cast<Eigen::Index>(finite_tracks.size()));
   for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
     gauge_points.col(static_cast<Eigen::Index>(j)) = problem->P.col(finite_tracks[j]);
@@ -239,7 +227,7 @@ bool MoveToOrthoFrame(const std::array<FrameIndex, 2>& pair, AdjustedProblem* pr
     *refusal = "the gauge transform gave non-finite values";
     return false;
   }
-  for (FrameIndex f = 0; f < F; ++f) problem->m[f] = RowsOf(gauge_cameras[f]);
+  for (FrameIndex f = 0; f < F; ++f) problem->m[f] = RowMajorVector(gauge_cameras[f]);
   for (std::size_t j = 0; j < finite_tracks.size(); ++j) {
     problem->P.col(finite_tracks[j]) = gauge_points.col(static_cast<Eigen::Index>(j)).normalized();
   }
@@ -294,7 +282,7 @@ void ConditionProjectiveFrame(AdjustedProblem* problem, int num_adjusted_tracks)
     if (problem->adjusted[t]) problem->P.col(t) = (T * problem->P.col(t)).normalized();
   }
   for (FrameIndex f = 0; f < problem->num_frames(); ++f) {
-    problem->m[f] = RowsOf(NormalizedCamera(FromRows(problem->m[f]) * T_inverse));
+    problem->m[f] = RowMajorVector(NormalizedCamera(FromRowMajor<3, 4>(problem->m[f]) * T_inverse));
   }
 }
 
@@ -386,7 +374,7 @@ void WriteBack(const BundleAdjustmentOptions& options, const AdjustedProblem& pr
                Cameras* cameras, Points4* points, std::vector<RadialDistortion>* lenses) {
   const Mat4& T = problem.conditioning;
   for (FrameIndex f = 0; f < problem.num_frames(); ++f) {
-    Mat34 M = FromRows(problem.m[f]);
+    Mat34 M = FromRowMajor<3, 4>(problem.m[f]);
     if (problem.conditioned) M = M * T;
     (*cameras)[f] = problem.normalization.DenormalizeCamera(f, M);
     if (lenses != nullptr) {

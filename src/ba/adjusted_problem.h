@@ -14,14 +14,12 @@
 #include "psfm/ba/affine_camera_chart.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/core/iteration.h"
+#include "psfm/core/row_major.h"
 #include "psfm/core/tracks.h"
 #include "psfm/geometry/normalization.h"
 #include "schur_levenberg_marquardt.h"
 
 namespace psfm::ba_internal {
-
-Vec12 RowsOf(const Mat34& M);
-Mat34 FromRows(const Vec12& m);
 
 struct AdjustedProblem {
   explicit AdjustedProblem(const Tracks& tracks)

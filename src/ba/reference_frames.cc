@@ -71,7 +71,7 @@ double OrthoFrameScore(const CameraBlocks& m, const std::vector<int>& frame_term
                        FrameIndex b) {
   const int F = static_cast<int>(m.size());
   Cameras cameras(F);
-  for (FrameIndex f = 0; f < F; ++f) cameras[f] = FromRows(m[f]);
+  for (FrameIndex f = 0; f < F; ++f) cameras[f] = FromRowMajor<3, 4>(m[f]);
   Points4 none(4, 0);
   std::string why;
   if (!BringToOrthoGauge(a, b, &cameras, &none, &why)) return -1.0;

@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "psfm/core/parallel.h"
+#include "psfm/core/row_major.h"
 #include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/geometry/normalization.h"
@@ -43,18 +44,6 @@ namespace {
 
 using Vec12 = Eigen::Matrix<double, 12, 1>;
 using Mat12 = Eigen::Matrix<double, 12, 12>;
-
-
-Mat34 AsMatrix(const Vec12& m) {
-  Mat34 M;
-  for (int r = 0; r < 3; ++r) M.row(r) = m.segment<4>(4 * r).transpose();
-  return M;
-}
-Vec12 AsVector(const Mat34& M) {
-  Vec12 m;
-  for (int r = 0; r < 3; ++r) m.segment<4>(4 * r) = M.row(r).transpose();
-  return m;
-}
 
 // The unknowns in normalized coordinates: unit 12-vectors m_i, unit 4-vectors P_j.
 using Cameras12 = std::vector<Vec12, Eigen::aligned_allocator<Vec12>>;
@@ -166,7 +155,7 @@ class BilinearProblem {
     }
     const Cameras12& m = only_nonfinite ? cameras : x->m;
     for (int i = 0; i < num_frames(); ++i) {
-      const Mat34 M = AsMatrix(m[i]);
+      const Mat34 M = FromRowMajor<3, 4>(m[i]);
       const Mat4 G = M.transpose() * M;
       const double g[12] = {G(0, 0), G(0, 1), G(0, 2), G(0, 3), G(1, 1), G(1, 2),
                             G(1, 3), G(2, 2), G(2, 3), G(3, 3), 0.0,     0.0};
@@ -247,7 +236,7 @@ class BilinearProblem {
   void Reweight(const Iterate& x) {
     pool_.ParallelFor(num_frames(), [&](std::int64_t begin, std::int64_t end) {
       for (std::int64_t i = begin; i < end; ++i) {
-        const Mat34 M = AsMatrix(x.m[i]);
+        const Mat34 M = FromRowMajor<3, 4>(x.m[i]);
         for (std::int64_t k = frame_begin_[i]; k < frame_begin_[i + 1]; ++k) {
           const Vec3 MP = M * x.P[frame_track_[k]];
           // Depths near zero (a point near a camera's principal plane) would get
@@ -302,7 +291,7 @@ bool ConditionGauge(Iterate* x) {
   const Mat4 H_inverse = eig.eigenvectors() * values.cwiseSqrt().asDiagonal() *
                          eig.eigenvectors().transpose();
   for (Vec4& P : x->P) P = (H * P).normalized();
-  for (Vec12& m : x->m) m = AsVector(AsMatrix(m) * H_inverse).normalized();
+  for (Vec12& m : x->m) m = RowMajorVector(Mat34(FromRowMajor<3, 4>(m) * H_inverse)).normalized();
   return true;
 }
 
@@ -344,7 +333,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
   x.P.resize(n);
   for (int i = 0; i < m; ++i) {
     const Mat34 M = normalization.NormalizeCamera(i, (*cameras)[i]);
-    x.m[i] = M.allFinite() && M.norm() > 0 ? Vec12(AsVector(M).normalized())
+    x.m[i] = M.allFinite() && M.norm() > 0 ? Vec12(RowMajorVector(M).normalized())
                                             : Vec12::Constant(std::numeric_limits<double>::quiet_NaN());
   }
   for (int j = 0; j < n; ++j) {
@@ -375,7 +364,9 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
 
   auto to_pixels = [&](const Iterate& it, Cameras* c, Points4* P) {
     c->resize(m);
-    for (int i = 0; i < m; ++i) (*c)[i] = normalization.DenormalizeCamera(i, AsMatrix(it.m[i]));
+    for (int i = 0; i < m; ++i) {
+      (*c)[i] = normalization.DenormalizeCamera(i, FromRowMajor<3, 4>(it.m[i]));
+    }
     P->resize(4, n);
     for (int j = 0; j < n; ++j) P->col(j) = it.P[j];
   };
@@ -393,17 +384,12 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     Cameras pixel_cameras;
     Points4 pixel_points;
     if (with_errors || options.observer) to_pixels(x, &pixel_cameras, &pixel_points);
-    if (with_errors) {
-      const ErrorStats stats = ReprojectionStats(tracks, pixel_cameras, pixel_points);
-      r.normalized_cost_px = stats.normalized_cost_px;
-      r.mean_error_px = stats.mean_px;
-      r.max_error_px = stats.max_px;
-    }
+    if (with_errors) r.SetErrors(ReprojectionStats(tracks, pixel_cameras, pixel_points));
     r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     if (options.observer) options.observer(r, pixel_cameras, pixel_points);
     Cameras normalized_cameras(m);
-    for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
+    for (int i = 0; i < m; ++i) normalized_cameras[i] = FromRowMajor<3, 4>(x.m[i]);
     if (!energies_current) problem.Cost(x, true);
     const CollapseMeasures collapse = MeasureCollapseFromEnergies(
         problem.frame_energies(), problem.point_energies(), normalized_cameras,
@@ -504,7 +490,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     summary.history.push_back(r);
     problem.Cost(x, true);
     Cameras normalized_cameras(m);
-    for (int i = 0; i < m; ++i) normalized_cameras[i] = AsMatrix(x.m[i]);
+    for (int i = 0; i < m; ++i) normalized_cameras[i] = FromRowMajor<3, 4>(x.m[i]);
     summary.collapse = MeasureCollapseFromEnergies(problem.frame_energies(), problem.point_energies(),
                                                    normalized_cameras, options.trivial.point_quantile);
   }
@@ -512,10 +498,7 @@ BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks
     Cameras c;
     Points4 P;
     to_pixels(x, &c, &P);
-    const ErrorStats stats = ReprojectionStats(tracks, c, P);
-    summary.history.back().normalized_cost_px = stats.normalized_cost_px;
-    summary.history.back().mean_error_px = stats.mean_px;
-    summary.history.back().max_error_px = stats.max_px;
+    summary.history.back().SetErrors(ReprojectionStats(tracks, c, P));
   }
   to_pixels(x, cameras, points);
   summary.final_cost = summary.history.back().cost;

@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 
 #include <Eigen/Dense>
 
+#include "psfm/core/format.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/geometry/projective_alignment.h"
@@ -20,11 +20,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 // Below this ratio of singular values a configuration is taken as degenerate.
 constexpr double kDegenerateRatio = 1e-9;
 
-std::string Num(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.4g", v);
-  return buffer;
-}
+std::string Num(double v) { return SignificantDigits(v, 4); }
 
 // The true centres (finite, else InvalidInput naming the camera).
 Result<std::vector<Vec3>> TrueCentres(const Cameras& truth_cameras) {

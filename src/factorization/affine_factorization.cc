@@ -106,9 +106,7 @@ AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptio
   IterationRecord record;
   const ErrorStats stats = ReprojectionStats(tracks, *cameras, *points);
   record.cost = (W - left * right).squaredNorm();
-  record.normalized_cost_px = stats.normalized_cost_px;
-  record.mean_error_px = stats.mean_px;
-  record.max_error_px = stats.max_px;
+  record.SetErrors(stats);
   summary.time_s = SecondsSince(start);
   record.time_s = summary.time_s;
   summary.history.push_back(record);

@@ -203,12 +203,7 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
     if (with_errors || options.observer) {
       pixel_cameras = normalization.DenormalizeCameras(normalized_cameras);
     }
-    if (with_errors) {
-      const ErrorStats stats = ReprojectionStats(tracks, pixel_cameras, P);
-      r.normalized_cost_px = stats.normalized_cost_px;
-      r.mean_error_px = stats.mean_px;
-      r.max_error_px = stats.max_px;
-    }
+    if (with_errors) r.SetErrors(ReprojectionStats(tracks, pixel_cameras, P));
     r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     if (options.observer) options.observer(r, pixel_cameras, P);
@@ -290,11 +285,8 @@ ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizatio
   if (stopped) summary.termination = Termination::kUserStopped;
   // The last record carries errors even when the per-iteration ones were skipped.
   if (!std::isfinite(summary.history.back().mean_error_px)) {
-    const ErrorStats stats =
-        ReprojectionStats(tracks, normalization.DenormalizeCameras(NormalizedCameras(M, m)), P);
-    summary.history.back().normalized_cost_px = stats.normalized_cost_px;
-    summary.history.back().mean_error_px = stats.mean_px;
-    summary.history.back().max_error_px = stats.max_px;
+    summary.history.back().SetErrors(
+        ReprojectionStats(tracks, normalization.DenormalizeCameras(NormalizedCameras(M, m)), P));
   }
 
   *cameras = normalization.DenormalizeCameras(NormalizedCameras(M, m));

@@ -1,13 +1,14 @@
 #include "psfm/geometry/projective_alignment.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
 
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/core/format.h"
+#include "psfm/core/row_major.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/linalg/svd.h"
 
@@ -19,26 +20,11 @@ namespace {
 // a DLT system says the solution is not unique.
 constexpr double kRankTolerance = 1e-9;
 
-std::string Ratio(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.3g", v);
-  return buffer;
-}
-
 using Vec16 = Eigen::Matrix<double, 16, 1>;
 using Mat16 = Eigen::Matrix<double, 16, 16>;
 
 // Row-major: h = [row 0 of H, row 1, row 2, row 3].
-Mat4 FromRows(const Vec16& h) {
-  Mat4 H;
-  for (int r = 0; r < 4; ++r) H.row(r) = h.segment<4>(4 * r).transpose();
-  return H;
-}
-Vec16 ToRows(const Mat4& H) {
-  Vec16 h;
-  for (int r = 0; r < 4; ++r) h.segment<4>(4 * r) = H.row(r).transpose();
-  return h;
-}
+Mat4 FromRows(const Vec16& h) { return FromRowMajor<4, 4>(h); }
 
 // Σ ||dehomogenize(H p_j) - q_j||²; +inf when some point maps to infinity.
 double AlignmentCost(const Mat4& H, const std::vector<Vec4>& p, const std::vector<Vec3>& q) {
@@ -56,7 +42,7 @@ double AlignmentCost(const Mat4& H, const std::vector<Vec4>& p, const std::vecto
 // normal equations regular, and h is renormalized after every step.
 Mat4 RefineAlignment(const Mat4& H0, const std::vector<Vec4>& p, const std::vector<Vec3>& q,
                      const PointAlignmentOptions& options) {
-  Vec16 h = ToRows(H0).normalized();
+  Vec16 h = RowMajorVector(H0).normalized();
   double cost = AlignmentCost(FromRows(h), p, q);
   if (!std::isfinite(cost)) return H0;
   double lambda = 1e-6;
@@ -124,7 +110,7 @@ Result<Mat4> AlignPointsProjective(const Points4& from, const Points3& to,
   const Mat4 T_from = ProjectiveConditioning3D(p, &spread);
   if (spread < kRankTolerance) {
     return Status::Failed("projective alignment: the " + std::to_string(n) +
-                          " points to align are coplanar (spread " + Ratio(spread) +
+                          " points to align are coplanar (spread " + SignificantDigits(spread) +
                           "), the transformation is not determined");
   }
   const Mat4 T_to = HartleyTransform3D(q);
@@ -148,10 +134,10 @@ Result<Mat4> AlignPointsProjective(const Points4& from, const Points3& to,
   const auto& sigma = svd.singular_values;
   if (!(sigma(14) > kRankTolerance * sigma(0))) {
     return Status::Failed("projective alignment: degenerate configuration of " +
-                          std::to_string(n) + " points (σ15/σ1 = " + Ratio(sigma(14) / sigma(0)) +
-                          ")");
+                          std::to_string(n) +
+                          " points (σ15/σ1 = " + SignificantDigits(sigma(14) / sigma(0)) + ")");
   }
-  Mat4 H = FromRows(svd.V.col(15));
+  Mat4 H = FromRowMajor<4, 4>(svd.V.col(15));
   if (options.max_refinement_iterations > 0) H = RefineAlignment(H, p, q, options);
 
   // q' = T_to q and p' ~ T_from p: H = T_to^{-1} H' T_from.
@@ -192,7 +178,7 @@ Result<Mat4> AlignCamerasProjective(const Cameras& from, const Cameras& to) {
   const auto& sigma = svd.singular_values;
   if (!(sigma(14) > kRankTolerance * sigma(0))) {
     return Status::Failed("camera alignment: degenerate configuration of " + std::to_string(n) +
-                          " cameras (σ15/σ1 = " + Ratio(sigma(14) / sigma(0)) + ")");
+                          " cameras (σ15/σ1 = " + SignificantDigits(sigma(14) / sigma(0)) + ")");
   }
   const Vec16 h = svd.V.col(15);
   Mat4 H;
@@ -243,8 +229,7 @@ Result<Mat4> EstimateHomography3D(const std::vector<Vec4>& from, const std::vect
                           " common points do not determine it (degenerate configuration)");
   }
   const Eigen::Matrix<double, 16, 1> h = svd.V.col(15);
-  Mat4 H;
-  for (int r = 0; r < 4; ++r) H.row(r) = h.segment<4>(4 * r).transpose();
+  Mat4 H = FromRowMajor<4, 4>(h);
   H = T_to.fullPivLu().solve(H * T_from);
   const double norm = H.norm();
   if (!(norm > 0.0) || !H.allFinite()) {

@@ -1,12 +1,13 @@
 #include "psfm/geometry/resection.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/core/format.h"
+#include "psfm/core/row_major.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
 #include "psfm/linalg/svd.h"
@@ -18,11 +19,6 @@ namespace {
 // resection: the camera is then only defined up to M + v π^T.
 constexpr double kCoplanarTolerance = 1e-9;
 
-std::string Number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.3g", v);
-  return buffer;
-}
 }  // namespace
 
 Result<Mat34> ResectLinear(const std::vector<Vec2>& image_points, const std::vector<Vec4>& points) {
@@ -44,7 +40,7 @@ Result<Mat34> ResectLinear(const std::vector<Vec2>& image_points, const std::vec
   const Mat4 T3 = ProjectiveConditioning3D(points, &spread);
   if (spread < kCoplanarTolerance) {
     return Status::Failed("resection: the " + std::to_string(n) +
-                          " points are coplanar (spread " + Number(spread) +
+                          " points are coplanar (spread " + SignificantDigits(spread) +
                           "), the camera is not determined");
   }
 
@@ -64,13 +60,11 @@ Result<Mat34> ResectLinear(const std::vector<Vec2>& image_points, const std::vec
   const auto& sigma = svd.singular_values;
   if (!(sigma(10) > kResectionRankTolerance * sigma(0))) {
     return Status::Failed("resection: degenerate configuration of " + std::to_string(n) +
-                          " points (DLT singular values σ11/σ1 = " + Number(sigma(10) / sigma(0)) +
-                          ", σ12/σ11 = " + Number(sigma(11) / sigma(10)) + ")");
+                          " points (DLT singular values σ11/σ1 = " +
+                          SignificantDigits(sigma(10) / sigma(0)) +
+                          ", σ12/σ11 = " + SignificantDigits(sigma(11) / sigma(10)) + ")");
   }
-  const Vec12 m = svd.V.col(11);
-  Mat34 M_conditioned;
-  M_conditioned << m.segment<4>(0).transpose(), m.segment<4>(4).transpose(),
-      m.segment<4>(8).transpose();
+  const Mat34 M_conditioned = FromRowMajor<3, 4>(svd.V.col(11));
 
   // x' = T2 x and P' ~ T3 P, so x ~ T2^{-1} M' T3 P.
   Mat3 T2_inverse = Mat3::Identity();

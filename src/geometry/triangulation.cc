@@ -1,13 +1,13 @@
 #include "psfm/geometry/triangulation.h"
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/core/format.h"
 #include "psfm/linalg/svd.h"
 
 namespace psfm {
@@ -34,9 +34,8 @@ Result<Vec4> SolveTriangulation(const TriangulationSystem& A, const Mat34* const
   const auto& sigma = svd.singular_values;
   if (conditioning) *conditioning = sigma(2) / sigma(0);
   if (!(sigma(2) > kTriangulationRankTolerance * sigma(0))) {
-    char ratio[32];
-    std::snprintf(ratio, sizeof ratio, "%.3g", sigma(2) / sigma(0));
-    return Status::Failed(std::string("triangulation: degenerate rays (σ3/σ1 = ") + ratio + ")");
+    return Status::Failed("triangulation: degenerate rays (σ3/σ1 = " +
+                          SignificantDigits(sigma(2) / sigma(0)) + ")");
   }
   Vec4 X = svd.V.col(3);
   int positive = 0;

@@ -12,6 +12,7 @@
 #include "growth.h"
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
+#include "psfm/core/row_major.h"
 #include "psfm/core/stopwatch.h"
 #include "psfm/eval/reprojection.h"
 #include "psfm/factorization/projective_factorization.h"
@@ -297,8 +298,7 @@ Result<Mat4> RegisterByReprojection(const Tracks& normalized, const std::vector<
     return Status::Failed("the common points do not determine the registration");
   }
   const Eigen::Matrix<double, 16, 1> g = svd.V.col(15);
-  Mat4 G;
-  for (int r = 0; r < 4; ++r) G.row(r) = g.segment<4>(4 * r).transpose();
+  Mat4 G = FromRowMajor<4, 4>(g);
   G = G * T;
   G /= G.norm();
   if (!G.allFinite()) return Status::Failed("non-finite registration");

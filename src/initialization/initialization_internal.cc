@@ -323,9 +323,7 @@ IterationRecord MakeRecord(const Tracks& tracks, const Cameras& cameras, const P
   IterationRecord record;
   const ErrorStats stats = ReprojectionStats(tracks, cameras, points);
   record.cost = stats.sum_squared_px2;
-  record.normalized_cost_px = stats.normalized_cost_px;
-  record.mean_error_px = stats.mean_px;
-  record.max_error_px = stats.max_px;
+  record.SetErrors(stats);
   record.time_s = time_s;
   return record;
 }

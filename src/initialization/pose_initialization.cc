@@ -266,10 +266,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
     IterationRecord r;
     r.iteration = k;
     r.cost = cost;
-    const ErrorStats stats = ReprojectionStats(tracks, *cameras, *points);
-    r.normalized_cost_px = stats.normalized_cost_px;
-    r.mean_error_px = stats.mean_px;
-    r.max_error_px = stats.max_px;
+    r.SetErrors(ReprojectionStats(tracks, *cameras, *points));
     r.time_s = SecondsSince(start);
     summary.history.push_back(r);
     return options.callback ? options.callback(r) : CallbackReturn::kContinue;

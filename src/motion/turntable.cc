@@ -496,9 +496,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   const bool least_squares = options.loss == RobustLoss::kNone;
   {
     IterationRecord r0;
-    r0.normalized_cost_px = summary.initial_stats.normalized_cost_px;
-    r0.mean_error_px = summary.initial_stats.mean_px;
-    r0.max_error_px = summary.initial_stats.max_px;
+    r0.SetErrors(summary.initial_stats);
     if (least_squares) r0.cost = summary.initial_stats.sum_squared_px2 / 2;
     summary.history.push_back(r0);
     if (options.callback) options.callback(r0);
@@ -526,9 +524,7 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
   if (!lenses_in.empty()) summary.lenses = lenses_now();
   summary.final_stats = ReprojectionStats(observed, result, X, summary.lenses);
   if (!summary.history.empty()) {
-    summary.history.back().normalized_cost_px = summary.final_stats.normalized_cost_px;
-    summary.history.back().mean_error_px = summary.final_stats.mean_px;
-    summary.history.back().max_error_px = summary.final_stats.max_px;
+    summary.history.back().SetErrors(summary.final_stats);
   }
   const double growth = summary.final_stats.normalized_cost_px / summary.input_stats.normalized_cost_px;
   if (!(summary.final_stats.valid()) ||

@@ -37,11 +37,7 @@ struct StageCall {
   // The one record of a closed-form stage that keeps none of its own.
   IterationRecord RecordOfResult(double time_s) const {
     IterationRecord r;
-    const ErrorStats stats =
-        ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points);
-    r.normalized_cost_px = stats.normalized_cost_px;
-    r.mean_error_px = stats.mean_px;
-    r.max_error_px = stats.max_px;
+    r.SetErrors(ReprojectionStats(tracks, reconstruction->cameras, reconstruction->points));
     r.time_s = time_s;
     return r;
   }

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "psfm/core/format.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm::io {
@@ -28,11 +29,7 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
-std::string Number(double v) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%.4g", v);
-  return buffer;
-}
+std::string Number(double v) { return SignificantDigits(v, 4); }
 
 std::string Fixed(double v) {
   char buffer[32];

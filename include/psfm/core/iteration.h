@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "psfm/core/enum_names.h"
+#include "psfm/core/error_stats.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
@@ -22,6 +23,13 @@ struct IterationRecord {
   double mean_error_px = std::numeric_limits<double>::quiet_NaN();
   double max_error_px = std::numeric_limits<double>::quiet_NaN();
   double time_s = 0.0;  // cumulative within the stage
+
+  // The three error fields from the statistics of the iterate's errors.
+  void SetErrors(const ErrorStats& stats) {
+    normalized_cost_px = stats.normalized_cost_px;
+    mean_error_px = stats.mean_px;
+    max_error_px = stats.max_px;
+  }
 };
 
 enum class CallbackReturn { kContinue, kStop };
