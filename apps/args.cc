@@ -4,7 +4,9 @@
 #include <cmath>
 #include <sstream>
 
+#include "cli.h"
 #include "psfm/core/check.h"
+#include "psfm/io/number_format.h"
 #include "psfm/io/text_input.h"
 
 namespace psfm::cli {
@@ -25,14 +27,18 @@ void ArgParser::AddString(const std::string& name, std::string* value, const std
 }
 
 void ArgParser::AddInt(const std::string& name, int* value, const std::string& metavar,
-                       const std::string& help) {
-  options_.push_back({name, metavar, help,
+                       const std::string& help, Default shown) {
+  const std::string stated =
+      shown == Default::kShown ? help + " (default " + std::to_string(*value) + ")" : help;
+  options_.push_back({name, metavar, stated,
                       [value](const std::string& v) { return io::ParseInt(v, value); }});
 }
 
 void ArgParser::AddDouble(const std::string& name, double* value, const std::string& metavar,
-                          const std::string& help) {
-  options_.push_back({name, metavar, help, [value](const std::string& v) {
+                          const std::string& help, Default shown) {
+  const std::string stated =
+      shown == Default::kShown ? help + " (default " + io::FormatDouble(*value) + ")" : help;
+  options_.push_back({name, metavar, stated, [value](const std::string& v) {
                         double parsed = 0.0;
                         if (!io::ParseDouble(v, &parsed) || !std::isfinite(parsed)) return false;
                         *value = parsed;
@@ -98,6 +104,22 @@ bool ArgParser::Parse(const std::vector<std::string>& args, std::vector<std::str
     }
   }
   return true;
+}
+
+std::optional<int> ArgParser::ParseCommand(const std::vector<std::string>& args,
+                                           std::vector<std::string>* positional,
+                                           std::ostream& out, std::ostream& err) const {
+  bool help = false;
+  std::string error;
+  if (!Parse(args, positional, &help, &error)) {
+    err << "psfm " << command_ << ": " << error << "\n" << Usage();
+    return kExitUsage;
+  }
+  if (help) {
+    out << Usage();
+    return kExitOk;
+  }
+  return std::nullopt;
 }
 
 std::string ArgParser::Usage() const {

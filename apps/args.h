@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -16,20 +17,31 @@ class ArgParser {
   ArgParser(std::string command, std::string synopsis)
       : command_(std::move(command)), synopsis_(std::move(synopsis)) {}
 
+  // kShown: the help ends in " (default V)", V the value *value holds when
+  // the option is added, so that the help cannot drift from the default.
+  enum class Default { kUnstated, kShown };
+
   void AddFlag(const std::string& name, bool* value, const std::string& help);
   void AddString(const std::string& name, std::string* value, const std::string& metavar,
                  const std::string& help);
   void AddInt(const std::string& name, int* value, const std::string& metavar,
-              const std::string& help);
+              const std::string& help, Default shown = Default::kUnstated);
   // Finite numbers only.
   void AddDouble(const std::string& name, double* value, const std::string& metavar,
-                 const std::string& help);
+                 const std::string& help, Default shown = Default::kUnstated);
 
   // False with `error` set on unknown options, missing or malformed values.
   // `help_requested` is set for -h/--help.
   bool Parse(const std::vector<std::string>& args, std::vector<std::string>* positional,
              bool* help_requested, std::string* error) const;
   std::string Usage() const;
+
+  // Parse for a subcommand's Run function: the exit code when there is
+  // nothing to run (--help: the usage on out and kExitOk; a usage error:
+  // "psfm COMMAND: error" and the usage on err, kExitUsage), else nullopt.
+  std::optional<int> ParseCommand(const std::vector<std::string>& args,
+                                  std::vector<std::string>* positional, std::ostream& out,
+                                  std::ostream& err) const;
 
  private:
   struct Option {

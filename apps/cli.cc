@@ -66,8 +66,7 @@ struct InputOptions {
     parser->AddFlag("drop-invalid", &drop_invalid,
                     "drop non-finite and duplicate observations (counted) instead of failing");
     parser->AddInt("min-track-length", &min_track_length, "K",
-                   "drop tracks seen in fewer than K frames (default " +
-                       std::to_string(min_track_length) + ")");
+                   "drop tracks seen in fewer than K frames", ArgParser::Default::kShown);
   }
 };
 
@@ -164,16 +163,7 @@ int RunInfo(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   bool json = false;
   parser.AddFlag("json", &json, "print the report's `input` object as JSON");
   std::vector<std::string> positional;
-  bool help = false;
-  std::string error;
-  if (!parser.Parse(args, &positional, &help, &error)) {
-    err << "psfm info: " << error << "\n" << parser.Usage();
-    return kExitUsage;
-  }
-  if (help) {
-    out << parser.Usage();
-    return kExitOk;
-  }
+  if (std::optional<int> code = parser.ParseCommand(args, &positional, out, err)) return *code;
   if (positional.size() != 1) {
     err << "psfm info: expected one INPUT\n" << parser.Usage();
     return kExitUsage;
@@ -268,7 +258,8 @@ void RegisterRouteOptions(ArgParser* parser, ReconstructArgs* a) {
                      std::to_string(sequential.segment_frames) + ": the tracks' median length, " +
                      std::to_string(sequential.min_segment_frames) + " to " +
                      std::to_string(sequential.max_segment_frames) + ")");
-  parser->AddInt("seed", &a->seed, "S", "seed of --init random (default " + std::to_string(a->seed) + ")");
+  parser->AddInt("seed", &a->seed, "S",
+                 "seed of --init random", ArgParser::Default::kShown);
 }
 
 // Bundle adjustment, the lenses it fits and the outliers it removes.
@@ -291,8 +282,8 @@ void RegisterBundleAdjustmentOptions(ArgParser* parser, ReconstructArgs* a) {
   a->loss = ToString(ba.loss);
   parser->AddString("loss", &a->loss, "L", "bundle adjustment robust loss: " + EnumChoicesHelp(ba.loss));
   parser->AddDouble("loss-scale", &ba.loss_scale_px, "PX",
-                    "scale of the robust loss, pixels of reprojection error (default " +
-                        io::FormatDouble(ba.loss_scale_px) + ")");
+                    "scale of the robust loss, pixels of reprojection error",
+                    ArgParser::Default::kShown);
   std::vector<std::string> distortions = {"auto"};
   for (const std::string& name : EnumNames<DistortionModel>()) distortions.push_back(name);
   parser->AddString("distortion", &o.distortion, "M",
@@ -348,7 +339,7 @@ void RegisterRunOptions(ArgParser* parser, ReconstructArgs* a) {
                     "starting depths of sturm-triggs and factorization: " +
                         ChoicesHelp(depths, a->initial_depths));
   parser->AddInt("threads", &o.num_threads, "N",
-                 "worker threads (default " + std::to_string(o.num_threads) + ")");
+                 "worker threads", ArgParser::Default::kShown);
   parser->AddFlag("nondeterministic", &a->nondeterministic,
                   "let the Ceres stages use --threads too: faster on large problems, but their "
                   "results then differ in the last digits between runs and thread counts");
@@ -468,16 +459,7 @@ std::optional<int> ParseReconstructArgs(const std::vector<std::string>& args, st
   RegisterRunOptions(&parser, a);
   RegisterResultOptions(&parser, a);
   std::vector<std::string> positional;
-  bool help = false;
-  std::string error;
-  if (!parser.Parse(args, &positional, &help, &error)) {
-    err << "psfm reconstruct: " << error << "\n" << parser.Usage();
-    return kExitUsage;
-  }
-  if (help) {
-    out << parser.Usage();
-    return kExitOk;
-  }
+  if (std::optional<int> code = parser.ParseCommand(args, &positional, out, err)) return *code;
   if (positional.size() > 1 || (a->quiet && a->verbose)) {
     err << "psfm reconstruct: expected at most one INPUT and not both --quiet and --verbose\n"
         << parser.Usage();

@@ -3,6 +3,7 @@
 // (PSFM_HAVE_TRACKING); otherwise the command says so.
 #include <chrono>
 #include <iomanip>
+#include <optional>
 
 #include "args.h"
 #include "cli.h"
@@ -39,8 +40,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   parser.AddString("out", &output, "TRACKS", "the track file to write");
   parser.AddString("format", &format, "F", "its format: " + ChoicesHelp({"psfm", "matrix", "blender"}, format));
   parser.AddInt("max-features", &options.max_features, "N",
-                "features kept alive per frame by re-detection (default " +
-                    std::to_string(options.max_features) + ")");
+                "features kept alive per frame by re-detection", ArgParser::Default::kShown);
   std::string min_track_length = "auto", drop_last = "auto";
   parser.AddString("min-track-length", &min_track_length, "K",
                    "drop tracks seen in fewer than K frames, after --drop-last (default auto: "
@@ -49,20 +49,19 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
                    "drop the last K observations of every track lost before the last frame "
                    "(default auto: L / 8, within 0..5; Mahamud 5.4's 5 for video)");
   parser.AddDouble("quality", &options.quality_level, "Q",
-                   "corner quality relative to the frame's best (default " +
-                       io::FormatDouble(options.quality_level) + ")");
+                   "corner quality relative to the frame's best", ArgParser::Default::kShown);
   parser.AddDouble("min-distance", &options.min_distance_px, "PX",
-                   "between features (default " + io::FormatDouble(options.min_distance_px) + ")");
+                   "between features", ArgParser::Default::kShown);
   parser.AddInt("window", &options.window_px, "PX",
-                "Lucas-Kanade window, odd (default " + std::to_string(options.window_px) + ")");
+                "Lucas-Kanade window, odd", ArgParser::Default::kShown);
   parser.AddInt("levels", &options.pyramid_levels, "L",
-                "pyramid levels (default " + std::to_string(options.pyramid_levels) + ")");
+                "pyramid levels", ArgParser::Default::kShown);
   parser.AddDouble("fb-threshold", &options.forward_backward_px, "PX",
-                   "forward-backward check: largest distance back from the start (default " +
-                       io::FormatDouble(options.forward_backward_px) + ")");
+                   "forward-backward check: largest distance back from the start",
+                   ArgParser::Default::kShown);
   parser.AddDouble("ransac-threshold", &options.ransac_threshold_px, "PX",
-                   "RANSAC on the fundamental matrix: distance to the epipolar line (default " +
-                       io::FormatDouble(options.ransac_threshold_px) + ")");
+                   "RANSAC on the fundamental matrix: distance to the epipolar line",
+                   ArgParser::Default::kShown);
   parser.AddString("guide", &guide, "G",
                    "motion prediction for wide baselines: " +
                        EnumChoicesHelp(options.guide, {{"sift", "SIFT matches", ", "}}));
@@ -72,11 +71,11 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
                                                "patch, against drift"},
                                     {"none", "frame-to-frame Lucas–Kanade only", ": "}}));
   parser.AddDouble("refine-max-shift", &options.refine_max_shift_px, "PX",
-                   "--refine affine: largest move from Lucas–Kanade's step taken (default " +
-                       io::FormatDouble(options.refine_max_shift_px) + ")");
+                   "--refine affine: largest move from Lucas–Kanade's step taken",
+                   ArgParser::Default::kShown);
   parser.AddDouble("refine-min-correlation", &options.refine_min_correlation, "C",
-                   "--refine affine: least correlation with the first patch taken (default " +
-                       io::FormatDouble(options.refine_min_correlation) + ")");
+                   "--refine affine: least correlation with the first patch taken",
+                   ArgParser::Default::kShown);
   parser.AddString("frames", &frame_list, "LIST",
                    "the folder's images in this order (one file name a line) instead of by name");
   parser.AddString("draw", &draw, "PNG", "also draw the kept tracks on a frame into this picture");
@@ -84,16 +83,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
   parser.AddFlag("quiet", &quiet, "print only errors");
   parser.AddFlag("verbose", &verbose, "print one line per frame");
   std::vector<std::string> positional;
-  bool help = false;
-  std::string error;
-  if (!parser.Parse(args, &positional, &help, &error)) {
-    err << "psfm track: " << error << "\n" << parser.Usage();
-    return kExitUsage;
-  }
-  if (help) {
-    out << parser.Usage();
-    return kExitOk;
-  }
+  if (std::optional<int> code = parser.ParseCommand(args, &positional, out, err)) return *code;
   if (positional.size() != 1 || output.empty()) {
     err << "psfm track: expected one INPUT and --out TRACKS\n" << parser.Usage();
     return kExitUsage;
@@ -127,7 +117,7 @@ int RunTrack(const std::vector<std::string>& args, std::ostream& out, std::ostre
       !parse_filter(drop_last, "drop-last", 0, &options.drop_last)) {
     return kExitUsage;
   }
-  if (!options.Check(&error)) {
+  if (std::string error; !options.Check(&error)) {
     err << "psfm track: " << error << "\n";
     return kExitUsage;
   }

@@ -23,6 +23,7 @@
 #include <functional>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "psfm/core/validation.h"
@@ -58,22 +59,25 @@ Outcome Describe(const Summary& s, const psfm::Tracks& tracks, const psfm::Camer
   return o;
 }
 
-Runner Blockwise(psfm::BlockwiseInitializationOptions options) {
-  return [options](const psfm::Tracks& t) {
+// A runner of the initialization `run` with `options`.
+template <typename Options, typename Summary>
+Runner Initialization(Summary (*run)(const Options&, const psfm::Tracks&, psfm::Cameras*,
+                                     psfm::Points4*),
+                      Options options) {
+  return [run, options](const psfm::Tracks& t) {
     psfm::Cameras c;
     psfm::Points4 p;
-    const auto s = psfm::RunBlockwiseInitialization(options, t, &c, &p);
+    const Summary s = run(options, t, &c, &p);
     return Describe(s, t, c, p);
   };
 }
 
+Runner Blockwise(psfm::BlockwiseInitializationOptions options) {
+  return Initialization(&psfm::RunBlockwiseInitialization, std::move(options));
+}
+
 Runner Incremental(psfm::IncrementalInitializationOptions options) {
-  return [options](const psfm::Tracks& t) {
-    psfm::Cameras c;
-    psfm::Points4 p;
-    const auto s = psfm::RunIncrementalInitialization(options, t, &c, &p);
-    return Describe(s, t, c, p);
-  };
+  return Initialization(&psfm::RunIncrementalInitialization, std::move(options));
 }
 
 std::vector<std::pair<std::string, Runner>> Methods(bool variants) {

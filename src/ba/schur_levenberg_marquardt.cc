@@ -90,14 +90,18 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
   }
   summary.residual_time_s += SecondsSince(timed);
   summary.initial_cost = summary.final_cost = cost;
-  timed = SteadyNow();
-  residuals.Linearize();
-  summary.jacobian_time_s += SecondsSince(timed);
-  if (residuals.GradientMaxNorm() <= options.gradient_tolerance) {
+  // Linearizes at the current iterate; true (the summary says converged) when
+  // the gradient is below its tolerance there.
+  auto linearize_converged = [&](const char* message) {
+    const auto linearized = SteadyNow();
+    residuals.Linearize();
+    summary.jacobian_time_s += SecondsSince(linearized);
+    if (residuals.GradientMaxNorm() > options.gradient_tolerance) return false;
     summary.termination = Termination::kConverged;
-    summary.message = "gradient tolerance reached at the start";
-    return summary;
-  }
+    summary.message = message;
+    return true;
+  };
+  if (linearize_converged("gradient tolerance reached at the start")) return summary;
   // Per segment, the gauge directions are not null directions of S even
   // when every camera is free (only their sum over the segments is).
   const bool coarse = options.coarse_space &&
@@ -160,15 +164,8 @@ SchurLmSummary Solve(const SchurLmOptions& options, SchurLmProblem* problem) {
           summary.termination = Termination::kConverged;
           summary.message = "function tolerance reached";
           done = true;
-        } else {
-          timed = SteadyNow();
-          residuals.Linearize();
-          summary.jacobian_time_s += SecondsSince(timed);
-          if (residuals.GradientMaxNorm() <= options.gradient_tolerance) {
-            summary.termination = Termination::kConverged;
-            summary.message = "gradient tolerance reached";
-            done = true;
-          }
+        } else if (linearize_converged("gradient tolerance reached")) {
+          done = true;
         }
       } else {
         ++summary.unsuccessful_steps;

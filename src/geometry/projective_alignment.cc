@@ -10,6 +10,7 @@
 #include "psfm/core/format.h"
 #include "psfm/core/row_major.h"
 #include "psfm/geometry/normalization.h"
+#include "psfm/geometry/transfer_error.h"
 #include "psfm/linalg/svd.h"
 
 namespace psfm {
@@ -26,24 +27,13 @@ using Mat16 = Eigen::Matrix<double, 16, 16>;
 // Row-major: h = [row 0 of H, row 1, row 2, row 3].
 Mat4 FromRows(const Vec16& h) { return FromRowMajor<4, 4>(h); }
 
-// Σ ||dehomogenize(H p_j) - q_j||²; +inf when some point maps to infinity.
-double AlignmentCost(const Mat4& H, const std::vector<Vec4>& p, const std::vector<Vec3>& q) {
-  double cost = 0.0;
-  for (std::size_t j = 0; j < p.size(); ++j) {
-    const Vec4 y = H * p[j];
-    if (y(3) == 0.0) return std::numeric_limits<double>::infinity();
-    cost += (y.head<3>() / y(3) - q[j]).squaredNorm();
-  }
-  return std::isfinite(cost) ? cost : std::numeric_limits<double>::infinity();
-}
-
 // Levenberg-Marquardt on the 16 entries of H (conditioned coordinates). The
 // scale of H is a gauge the cost does not see (J h = 0): the damping keeps the
 // normal equations regular, and h is renormalized after every step.
 Mat4 RefineAlignment(const Mat4& H0, const std::vector<Vec4>& p, const std::vector<Vec3>& q,
                      const PointAlignmentOptions& options) {
   Vec16 h = RowMajorVector(H0).normalized();
-  double cost = AlignmentCost(FromRows(h), p, q);
+  double cost = SumSquaredTransferError<3>(FromRows(h), p, q);
   if (!std::isfinite(cost)) return H0;
   double lambda = 1e-6;
   for (int iteration = 0; iteration < options.max_refinement_iterations && cost > 0.0; ++iteration) {
@@ -70,7 +60,7 @@ Mat4 RefineAlignment(const Mat4& H0, const std::vector<Vec4>& p, const std::vect
       A.diagonal() += lambda * (JtJ.diagonal().array() + 1e-12 * JtJ.diagonal().maxCoeff()).matrix();
       const Vec16 step = A.ldlt().solve(-Jtr);
       const Vec16 candidate = (h + step).normalized();
-      const double candidate_cost = AlignmentCost(FromRows(candidate), p, q);
+      const double candidate_cost = SumSquaredTransferError<3>(FromRows(candidate), p, q);
       if (candidate.allFinite() && candidate_cost < cost) {
         const double decrease = (cost - candidate_cost) / cost;
         h = candidate;

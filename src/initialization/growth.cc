@@ -10,6 +10,7 @@
 #include "psfm/core/check.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/resection.h"
+#include "psfm/geometry/transfer_error.h"
 #include "psfm/geometry/triangulation.h"
 #include "psfm/linalg/svd.h"
 
@@ -148,18 +149,6 @@ void RefineCamera(const std::vector<Vec4>& points, const std::vector<Vec2>& imag
   *M = unpack(m);
 }
 
-namespace {
-double CameraCost(const std::vector<Vec2>& x, const std::vector<Vec4>& P, const Mat34& M) {
-  double c = 0.0;
-  for (std::size_t j = 0; j < x.size(); ++j) {
-    const Vec3 y = M * P[j];
-    if (y(2) == 0.0) return std::numeric_limits<double>::infinity();
-    c += (y.head<2>() / y(2) - x[j]).squaredNorm();
-  }
-  return std::isfinite(c) ? c : std::numeric_limits<double>::infinity();
-}
-}  // namespace
-
 Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4& points,
                           double pixel_scale, const GrowthRun& run, Sampler* sampler,
                           int* inliers, const Mat34* current) {
@@ -205,7 +194,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     if (run.options.geometric_refinement && current && current->allFinite()) {
       Mat34 B = *current;
       polish(nullptr, &B);
-      if (CameraCost(x, P, B) < CameraCost(x, P, A)) A = B;
+      if (SumSquaredTransferError<2>(B, P, x) < SumSquaredTransferError<2>(A, P, x)) A = B;
     }
     if (inliers) *inliers = n;
     return finish(A);
@@ -281,7 +270,7 @@ Result<Mat34> ResectFrame(const Tracks& normalized, FrameIndex f, const Points4&
     if (run.options.geometric_refinement && current && current->allFinite() && round == 0) {
       Mat34 B = *current;
       polish(&best_mask, &B);
-      if (CameraCost(xi, Pi, B) < CameraCost(xi, Pi, A)) A = B;
+      if (SumSquaredTransferError<2>(B, Pi, xi) < SumSquaredTransferError<2>(A, Pi, xi)) A = B;
     }
     const int count = count_inliers(A, &mask);
     if (have && count < best) break;

@@ -321,9 +321,7 @@ Result<RawTracks> ParseBal(std::string_view data, const std::string& source) {
 }
 
 Result<RawTracks> ReadBal(const std::string& path) {
-  Result<std::string> data = ReadFileToString(path);
-  if (!data.ok()) return data.status();
-  return ParseBal(*data, path);
+  return ReadAndParse(path, ParseBal);
 }
 
 }  // namespace psfm::io

@@ -57,9 +57,7 @@ Result<RawTracks> ParseBlender(std::string_view text, const std::string& source)
 }
 
 Result<RawTracks> ReadBlender(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParseBlender(*text, path);
+  return ReadAndParse(path, ParseBlender);
 }
 
 Result<std::string> FormatBlender(const Tracks& tracks) {

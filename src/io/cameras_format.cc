@@ -133,9 +133,7 @@ Result<Cameras> ParseCameras(std::string_view text, const std::string& source) {
 }
 
 Result<Cameras> ReadCameras(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParseCameras(*text, path);
+  return ReadAndParse(path, ParseCameras);
 }
 
 Result<std::vector<std::string>> ReadCameraNames(const std::string& path) {

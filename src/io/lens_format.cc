@@ -74,9 +74,7 @@ Result<std::vector<LensEntry>> ParseLenses(std::string_view text, const std::str
 }
 
 Result<std::vector<LensEntry>> ReadLenses(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParseLenses(*text, path);
+  return ReadAndParse(path, ParseLenses);
 }
 
 }  // namespace psfm::io

@@ -113,9 +113,7 @@ Result<RawTracks> RawTracksFromMeasurementMatrix(const MatX& W, const std::strin
 }
 
 Result<RawTracks> ReadMatrix(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParseMatrix(*text, path);
+  return ReadAndParse(path, ParseMatrix);
 }
 
 std::string FormatMatrix(const Tracks& tracks) {

@@ -42,9 +42,7 @@ Result<Points3> ParseGroundTruthPoints(std::string_view text, const std::string&
 }
 
 Result<Points3> ReadGroundTruthPoints(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParseGroundTruthPoints(*text, path);
+  return ReadAndParse(path, ParseGroundTruthPoints);
 }
 
 }  // namespace psfm::io

@@ -161,9 +161,7 @@ Result<RawTracks> ParsePsfm(std::string_view text, const std::string& source) {
 }
 
 Result<RawTracks> ReadPsfm(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  return ParsePsfm(*text, path);
+  return ReadAndParse(path, ParsePsfm);
 }
 
 std::string FormatPsfm(const Tracks& tracks) {

@@ -17,6 +17,15 @@ namespace psfm::io {
 inline constexpr std::uint64_t kMaxInputBytes = std::uint64_t{16} << 30;
 
 Result<std::string> ReadFileToString(const std::string& path);
+// The file read whole and handed to `parse(text, path)`, a ParseX(text,
+// source) of the readers: how every ReadX reads its format.
+template <typename Parse>
+auto ReadAndParse(const std::string& path, Parse parse)
+    -> decltype(parse(std::string_view(), path)) {
+  Result<std::string> text = ReadFileToString(path);
+  if (!text.ok()) return text.status();
+  return parse(*text, path);
+}
 // The first `bytes` bytes (fewer when the file is shorter).
 Result<std::string> ReadFilePrefix(const std::string& path, std::size_t bytes);
 Status WriteStringToFile(const std::string& path, const std::string& contents);
