@@ -13,8 +13,7 @@
 #include <string>
 #include <vector>
 
-#include <glog/logging.h>
-
+#include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/core/validation.h"
 #include "psfm/initialization/incremental_initialization.h"
@@ -36,8 +35,7 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_minloglevel = google::GLOG_ERROR;
+  psfm_bench::QuietCeresLogging(argv[0]);
   std::string data = "../shared/data";
   int repeats = 3;
   for (int i = 1; i < argc; ++i) {

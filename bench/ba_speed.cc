@@ -21,8 +21,8 @@
 #include <vector>
 
 #include <ceres/ceres.h>
-#include <glog/logging.h>
 
+#include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/core/validation.h"
 #include "psfm/geometry/camera.h"
@@ -137,8 +137,7 @@ void Run(const char* name, const psfm::Tracks& tracks, const psfm::Cameras& came
 }  // namespace
 
 int main(int argc, char** argv) {
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' per-step warnings are not results
+  psfm_bench::QuietCeresLogging(argv[0]);
   int iterations = 5;
   std::string data = "../shared/data";
   bool small = false;

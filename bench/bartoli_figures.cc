@@ -22,8 +22,7 @@
 #include <string>
 #include <vector>
 
-#include <glog/logging.h>
-
+#include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/initialization/two_view_initialization.h"
 #include "psfm/presentation/svg_plot.h"
@@ -46,8 +45,7 @@ using psfm_bench::kNumGaugeVariants;
 }  // namespace
 
 int main(int argc, char** argv) {
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_minloglevel = google::GLOG_ERROR;  // Ceres' per-step warnings are not results
+  psfm_bench::QuietCeresLogging(argv[0]);
   int trials = 100;
   std::string out_dir = "bench-out/bartoli";
   bool paper_pair = false;  // the paper's reference views 0 and 1, not psfm's choice

@@ -1,4 +1,5 @@
-// Small helpers the benchmarks share: peak memory, wall time, flag values.
+// Small helpers the benchmarks share: peak memory, wall time, flag values,
+// options made by flags, Ceres' logging.
 #pragma once
 
 #include <sys/resource.h>
@@ -6,6 +7,9 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
+
+#include <glog/logging.h>
 
 namespace psfm_bench {
 
@@ -28,6 +32,22 @@ inline const char* FlagValue(int argc, char** argv, int* i) {
     std::exit(2);
   }
   return argv[++*i];
+}
+
+// Options the flags set, checked: exits 2 with "what: why" when they are not
+// valid, rather than let the library's usage error abort the run.
+template <typename Options>
+void RequireValid(const Options& options, const char* what) {
+  std::string why;
+  if (options.Check(&why)) return;
+  std::fprintf(stderr, "%s: %s\n", what, why.c_str());
+  std::exit(2);
+}
+
+// Ceres' per-step warnings are not results: only its errors are printed.
+inline void QuietCeresLogging(const char* argv0) {
+  google::InitGoogleLogging(argv0);
+  FLAGS_minloglevel = google::GLOG_ERROR;
 }
 
 }  // namespace psfm_bench

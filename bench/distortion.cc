@@ -149,11 +149,7 @@ int main(int argc, char** argv) {
   ring.focal_px = 900;
   ring.noise_px = noise;
   ring.visibility = psfm::RingVisibility::kTrackerLifetime;
-  std::string why;
-  if (!ring.Check(&why)) {
-    std::fprintf(stderr, "ring scene: %s\n", why.c_str());
-    return 2;
-  }
+  psfm_bench::RequireValid(ring, "ring scene");
   const psfm::SyntheticScene pinhole = psfm::MakeRingScene(ring, seed);
   std::vector<psfm::RadialDistortion> lenses, none;
   for (int f = 0; f < frames; ++f) {

@@ -13,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "bench_support.h"
 #include "psfm/ba/bundle_adjustment.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/geometry/normalization.h"
@@ -37,11 +38,7 @@ int main(int argc, char** argv) {
   ring.ring_radius = 2.2;
   ring.focal_px = 900;
   ring.visibility = psfm::RingVisibility::kTrackerLifetime;
-  std::string why;
-  if (!ring.Check(&why)) {
-    std::fprintf(stderr, "ring scene: %s\n", why.c_str());
-    return 2;
-  }
+  psfm_bench::RequireValid(ring, "ring scene");
   const std::vector<psfm::RadialDistortion> lenses(
       static_cast<std::size_t>(frames), psfm::ImageLens(ring.image_size, ring.image_size, -0.2, 0.0));
   const psfm::SyntheticScene scene = psfm::WithLenses(psfm::MakeRingScene(ring, 1), lenses, 1);

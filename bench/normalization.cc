@@ -40,11 +40,7 @@ int main(int argc, char** argv) {
   ring.visible_fraction = static_cast<double>(per_frame) / ring.num_tracks;
   ring.noise_px = 1.0;
   ring.visibility = psfm::RingVisibility::kTrackerLifetime;
-  std::string why;
-  if (!ring.Check(&why)) {
-    std::fprintf(stderr, "ring scene: %s\n", why.c_str());
-    return 2;
-  }
+  psfm_bench::RequireValid(ring, "ring scene");
   const psfm::Tracks tracks = psfm::MakeRingScene(ring, 1).tracks;
 
   double checksum = 0.0;  // keeps the repetitions from being optimized away

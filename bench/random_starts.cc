@@ -12,15 +12,13 @@
 #include <string>
 #include <vector>
 
-#include <glog/logging.h>
-
+#include "bench_support.h"
 #include "psfm/core/validation.h"
 #include "psfm/io/track_io.h"
 #include "psfm/pipeline/reconstruct.h"
 
 int main(int argc, char** argv) {
-  google::InitGoogleLogging(argv[0]);
-  FLAGS_minloglevel = google::GLOG_ERROR;
+  psfm_bench::QuietCeresLogging(argv[0]);
   int seeds = 20;
   std::string dir = "../shared/data";
   for (int i = 1; i < argc; ++i) {

@@ -63,11 +63,7 @@ int main(int argc, char** argv) {
   ring.num_tracks = static_cast<int>(observations / 20);
   ring.visible_fraction = static_cast<double>(per_frame) / ring.num_tracks;
   ring.noise_px = 0.5;
-  std::string why;
-  if (!ring.Check(&why)) {
-    std::fprintf(stderr, "ring scene: %s\n", why.c_str());
-    return 2;
-  }
+  psfm_bench::RequireValid(ring, "ring scene");
   auto t0 = std::chrono::steady_clock::now();
   const psfm::SyntheticScene scene = psfm::MakeRingScene(ring, 1);
   const double generate_s = Since(t0);

@@ -109,11 +109,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "--visibility is wedge or lifetime, not %s\n", visibility.c_str());
     return 2;
   }
-  std::string why;
-  if (!ring.Check(&why)) {
-    std::fprintf(stderr, "ring scene: %s\n", why.c_str());
-    return 2;
-  }
+  psfm_bench::RequireValid(ring, "ring scene");
   auto t0 = std::chrono::steady_clock::now();
   psfm::SyntheticScene scene = psfm::MakeRingScene(ring, seed);
   const double generate_s = Since(t0);

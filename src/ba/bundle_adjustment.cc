@@ -161,12 +161,8 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
                                             Points4* points,
                                             std::vector<RadialDistortion>* lenses) {
   if (lenses != nullptr && lenses->empty()) lenses = nullptr;
-  CheckStageCall(__func__, options, cameras, points);
-  PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
-                     points->cols() == tracks.num_tracks() && points->rows() == 4,
-                 "start has " << cameras->size() << " cameras and " << points->cols()
-                              << " points for " << tracks.num_frames() << " frames and "
-                              << tracks.num_tracks() << " tracks");
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
+  CheckStartFits(__func__, tracks, *cameras, *points);
   const int F = tracks.num_frames();
   const int N = tracks.num_tracks();
   for (FrameIndex f : options.reference_frames) {
@@ -181,7 +177,6 @@ BundleAdjustmentSummary RunBundleAdjustment(const BundleAdjustmentOptions& optio
   }
   const std::vector<RadialDistortion> no_lenses;
   const std::vector<RadialDistortion>& lenses_in = lenses != nullptr ? *lenses : no_lenses;
-  const auto start = SteadyNow();
   BundleAdjustmentSummary summary;
   summary.gauge = options.gauge;
   auto fail = [&](const std::string& message) {

@@ -311,13 +311,8 @@ constexpr double kSafeguardFloorPx = 1e-6;
 
 BilinearSummary RunBilinear(const BilinearOptions& options, const Tracks& tracks, Cameras* cameras,
                             Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
-                     points->cols() == tracks.num_tracks(),
-                 "start has " << cameras->size() << " cameras and " << points->cols()
-                              << " points for " << tracks.num_frames() << " frames and "
-                              << tracks.num_tracks() << " tracks");
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
+  CheckStartFits(__func__, tracks, *cameras, *points);
   BilinearSummary summary;
   const int m = tracks.num_frames(), n = tracks.num_tracks();
   if (m < 2 || n < 6) {

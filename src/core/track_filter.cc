@@ -19,8 +19,7 @@ std::string TrackFilterSummary::BriefReport() const {
 
 Tracks FilterTracks(const Tracks& tracks, const TrackFilterOptions& options,
                     TrackFilterSummary* summary) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
+  CheckOptions(__func__, options);
   TrackFilterSummary local;
   std::vector<Observation> kept;
   std::vector<std::int64_t> labels;

@@ -154,4 +154,13 @@ std::vector<int> CameraGroups(const Tracks& tracks, int* num_groups) {
   return group;
 }
 
+void CheckStartFits(const char* stage, const Tracks& tracks, const Cameras& cameras,
+                    const Points4& points) {
+  PSFM_CHECK_MSG(static_cast<int>(cameras.size()) == tracks.num_frames() &&
+                     points.cols() == tracks.num_tracks(),
+                 stage << ": the start has " << cameras.size() << " cameras and " << points.cols()
+                       << " points for " << tracks.num_frames() << " frames and "
+                       << tracks.num_tracks() << " tracks");
+}
+
 }  // namespace psfm

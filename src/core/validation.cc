@@ -63,8 +63,7 @@ std::string ValidationSummary::BriefReport() const {
 
 Result<Tracks> ValidateTracks(const RawTracks& raw, const ValidationOptions& options,
                               ValidationSummary* summary_out) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
+  CheckOptions(__func__, options);
   ValidationSummary local;
   ValidationSummary& summary = summary_out ? *summary_out : local;
   summary = ValidationSummary();

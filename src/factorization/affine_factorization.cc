@@ -31,8 +31,7 @@ std::string AffineFactorizationSummary::BriefReport() const {
 AffineFactorizationSummary RunAffineFactorization(const AffineFactorizationOptions& options,
                                                   const Tracks& tracks, Cameras* cameras,
                                                   Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   AffineFactorizationSummary summary;
   const int F = tracks.num_frames();
   const std::vector<TrackIndex> complete = tracks.CompleteTracks();

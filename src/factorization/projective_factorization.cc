@@ -131,8 +131,7 @@ Cameras NormalizedCameras(const MatX& M, int m) {
 
 ProjectiveFactorizationSummary Run(Variant variant, const ProjectiveFactorizationOptions& options,
                                    const Tracks& tracks, Cameras* cameras, Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   ProjectiveFactorizationSummary summary;
   summary.method = variant == Variant::kSturmTriggs ? "sturm-triggs" : "factorization";
   summary.initial_depths = options.initial_depths;

@@ -702,8 +702,7 @@ std::string BlockwiseInitializationSummary::BriefReport() const {
 BlockwiseInitializationSummary RunBlockwiseInitialization(
     const BlockwiseInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
     Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   auto elapsed = [&]() { return SecondsSince(start); };
   BlockwiseInitializationSummary summary;
   const int F = tracks.num_frames(), N = tracks.num_tracks();

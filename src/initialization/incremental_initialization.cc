@@ -8,6 +8,7 @@
 #include "growth.h"
 #include "initialization_internal.h"
 #include "psfm/core/check.h"
+#include "psfm/core/format.h"
 #include "psfm/core/frame_pairs.h"
 #include "psfm/core/stopwatch.h"
 #include "psfm/geometry/fundamental.h"
@@ -92,6 +93,18 @@ int Ransac(int n, int sample_size, double threshold2, const IncrementalInitializ
   return best;
 }
 
+// The correspondences (x1[k], x2[k]) of the picked k, into *s1, *s2.
+void GatherCorrespondences(const std::vector<Vec2>& x1, const std::vector<Vec2>& x2,
+                           const std::vector<int>& picks, std::vector<Vec2>* s1,
+                           std::vector<Vec2>* s2) {
+  s1->clear();
+  s2->clear();
+  for (int k : picks) {
+    s1->push_back(x1[k]);
+    s2->push_back(x2[k]);
+  }
+}
+
 PairEvaluation EvaluatePair(const Tracks& tracks, FrameIndex a, FrameIndex b, int shared,
                             const IncrementalInitializationOptions& options) {
   PairEvaluation e;
@@ -120,12 +133,7 @@ PairEvaluation EvaluatePair(const Tracks& tracks, FrameIndex a, FrameIndex b, in
                                   static_cast<std::uint64_t>(b)));
   std::vector<Vec2> s1, s2;
   auto fit_f = [&](const std::vector<int>& idx, Mat3* F) {
-    s1.clear();
-    s2.clear();
-    for (int k : idx) {
-      s1.push_back(x1[k]);
-      s2.push_back(x2[k]);
-    }
+    GatherCorrespondences(x1, x2, idx, &s1, &s2);
     const Result<Mat3> r = EstimateFundamental8Point(s1, s2);
     if (!r.ok()) return false;
     *F = *r;
@@ -151,12 +159,7 @@ PairEvaluation EvaluatePair(const Tracks& tracks, FrameIndex a, FrameIndex b, in
   }
   const int m = static_cast<int>(y1.size());
   auto fit_h = [&](const std::vector<int>& idx, Mat3* H) {
-    s1.clear();
-    s2.clear();
-    for (int k : idx) {
-      s1.push_back(y1[k]);
-      s2.push_back(y2[k]);
-    }
+    GatherCorrespondences(y1, y2, idx, &s1, &s2);
     return EstimateHomography2D(s1, s2, H);
   };
   auto transfer = [&](const Mat3& H, int j) { return TransferSquared(H, y1[j], y2[j]); };
@@ -200,12 +203,7 @@ bool BetterByMedian(const PairEvaluation& x, const PairEvaluation& y) {
   return BetterByParallax(x, y);
 }
 
-std::string Number(double v) {
-  std::ostringstream out;
-  out.precision(4);
-  out << v;
-  return out.str();
-}
+std::string Number(double v) { return SignificantDigits(v, 4); }
 
 }  // namespace
 
@@ -251,8 +249,7 @@ std::string IncrementalInitializationSummary::BriefReport() const {
 IncrementalInitializationSummary RunIncrementalInitialization(
     const IncrementalInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
     Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   auto elapsed = [&]() { return SecondsSince(start); };
   IncrementalInitializationSummary summary;
   const int F = tracks.num_frames(), N = tracks.num_tracks();

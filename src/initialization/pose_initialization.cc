@@ -205,11 +205,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
                  cameras->size() << " cameras for " << F << " frames");
   const auto start = SteadyNow();
   PoseInitializationSummary summary;
-  auto fail = [&](const std::string& message) {
-    summary.message = message;
-    summary.time_s = SecondsSince(start);
-    return summary;
-  };
+  auto fail = EarlyExit(&summary, start);
   for (FrameIndex f = 0; f < F; ++f) {
     if (!(*cameras)[f].allFinite()) {
       return fail("the start camera of frame " + std::to_string(tracks.frame_info(f).label) +
@@ -323,8 +319,7 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
 PoseInitializationSummary RunPoseInitialization(const PoseInitializationOptions& options,
                                                 const Tracks& tracks, Cameras* cameras,
                                                 Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   PoseInitializationSummary best;
   Cameras best_cameras;
   Points4 best_points;

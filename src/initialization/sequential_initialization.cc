@@ -143,12 +143,17 @@ bool TriangulateTrackLinear(const Tracks& sub, const HartleyNormalization& norma
   return TriangulateLinear(views, image, X, &conditioning);
 }
 
-struct SegmentResult {
+// What a step of the sequence's tree made: a block, adjusted in ba_s seconds.
+struct BlockResult {
   bool ok = false;
   std::string message;
   Block block;
-  double init_s = 0.0, ba_s = 0.0;
+  double ba_s = 0.0;
   int ba_iterations = 0;
+};
+
+struct SegmentResult : BlockResult {
+  double init_s = 0.0;
   bool retried = false;  // reconstructed again with SequentialInitializationOptions::segment_retry
   std::vector<Warning> warnings;
 };
@@ -293,12 +298,8 @@ Result<Mat4> RegisterBlocks(const Tracks& tracks, const HartleyNormalization& no
   return G;
 }
 
-struct MergeResult {
-  bool ok = false;
-  std::string message;
-  Block block;
-  double merge_s = 0.0, ba_s = 0.0;
-  int ba_iterations = 0;
+struct MergeResult : BlockResult {
+  double merge_s = 0.0;
 };
 
 MergeResult MergeBlocks(const SequentialInitializationOptions& options, const Tracks& tracks,
@@ -475,8 +476,7 @@ std::string SequentialInitializationSummary::BriefReport() const {
 SequentialInitializationSummary RunSequentialInitialization(
     const SequentialInitializationOptions& options, const Tracks& tracks, Cameras* cameras,
     Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   SequentialInitializationSummary summary;
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   const std::string method = "sequential initialization";

@@ -35,8 +35,7 @@ std::string TwoViewInitializationSummary::BriefReport() const {
 TwoViewInitializationSummary RunTwoViewInitialization(const TwoViewInitializationOptions& options,
                                                       const Tracks& tracks, Cameras* cameras,
                                                       Points4* points) {
-  CheckStageCall(__func__, options, cameras, points);
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
   TwoViewInitializationSummary summary;
   const int F = tracks.num_frames(), N = tracks.num_tracks();
   PSFM_CHECK_MSG(options.first_frame < F && options.second_frame < F,

@@ -288,7 +288,7 @@ void Fail(MetricUpgradeSummary* summary, MetricReconstruction* result, const std
 MetricUpgradeSummary UpgradeToMetric(const MetricUpgradeOptions& options, const Tracks& observed,
                                      const Cameras& cameras, const Points4& points,
                                      MetricReconstruction* result) {
-  CheckStageCall(__func__, options, result);
+  StartStage(__func__, options, result);
   std::string why;  // of the steps below that can fail
   const auto start = SteadyNow();
   auto elapsed = [&] {

@@ -207,8 +207,7 @@ std::string TurntableSummary::BriefReport() const {
 
 Result<TurntableFit> FitTurntable(const TurntableOptions& options, const Tracks& tracks,
                                   const Cameras& cameras, const Points4& points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
+  CheckOptions(__func__, options);
   const Mat3 T = CommonImageConditioning(tracks);
   const Mat4 W = PointConditioning(points);
   const Mat4 W_inverse = W.inverse();
@@ -396,19 +395,10 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     }
     return out;
   };
-  CheckStageCall(__func__, options, cameras, points);
-  PSFM_CHECK_MSG(static_cast<int>(cameras->size()) == tracks.num_frames() &&
-                     points->cols() == tracks.num_tracks(),
-                 "RefineTurntable: " << cameras->size() << " cameras and " << points->cols()
-                                     << " points for " << tracks.num_frames() << " frames and "
-                                     << tracks.num_tracks() << " tracks");
-  const auto start = SteadyNow();
+  const SteadyTime start = StartStage(__func__, options, cameras, points);
+  CheckStartFits(__func__, tracks, *cameras, *points);
   TurntableSummary summary;
-  auto failed = [&](const std::string& message) {
-    summary.message = message;
-    summary.time_s = SecondsSince(start);
-    return summary;
-  };
+  auto failed = EarlyExit(&summary, start);
   summary.input_stats = ReprojectionStats(observed, *cameras, *points, lenses_in);
   Result<TurntableFit> fitted = FitTurntable(options, tracks, *cameras, *points);
   if (!fitted.ok()) return failed(fitted.status().message());

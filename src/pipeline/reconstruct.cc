@@ -920,7 +920,7 @@ class ReconstructionRun {
 
 ReconstructionSummary Reconstruct(const ReconstructionOptions& options, const Tracks& input,
                                   Reconstruction* reconstruction) {
-  CheckStageCall(__func__, options, reconstruction);
+  StartStage(__func__, options, reconstruction);
   std::vector<FrameIndex> weak;
   for (FrameIndex f = 0; f < input.num_frames(); ++f) {
     if (input.frame_size(f) < kMinFrameObservations) weak.push_back(f);

@@ -153,7 +153,7 @@ Tracks FittedTracks(const Tracks& tracks, const Reconstruction& reconstruction) 
 Status WriteReconstructionOutputs(const OutputOptions& options, const Tracks& tracks,
                                   ReconstructionSummary* summary,
                                   const Reconstruction& reconstruction, OutputsWritten* written) {
-  CheckStageCall(__func__, options, summary, written);
+  StartStage(__func__, options, summary, written);
   *written = OutputsWritten();
   const Tracks fitted = FittedTracks(tracks, reconstruction);
   const std::string& dir = options.out_dir;

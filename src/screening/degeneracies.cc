@@ -76,8 +76,7 @@ std::string Px(double v) {
 }  // namespace
 
 DegeneracySummary DetectDegeneracies(const Tracks& tracks, const DegeneracyOptions& options) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
+  CheckOptions(__func__, options);
   DegeneracySummary summary;
   const int F = tracks.num_frames();
   std::vector<Vec2> x1, x2;

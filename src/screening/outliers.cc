@@ -31,8 +31,7 @@ bool OutlierOptions::Check(std::string* why) const {
 
 OutlierDetection DetectOutliers(const OutlierOptions& options, const Tracks& tracks,
                                 const Cameras& cameras, const Points4& points) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), why);
+  CheckOptions(__func__, options);
   const std::vector<double> errors = ReprojectionErrors(tracks, cameras, points);
   OutlierDetection detection;
   if (options.threshold_px > 0.0) {

@@ -37,8 +37,7 @@ bool BartoliSceneOptions::Check(std::string* why) const {
 }
 
 SyntheticScene MakeBartoliScene(const BartoliSceneOptions& options, std::uint64_t seed) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), "BartoliSceneOptions: " << why);
+  CheckOptions(__func__, options);
   SceneRandom geometry(seed, Stream::kGeometry);
   SceneRandom noise(seed, Stream::kNoise);
 

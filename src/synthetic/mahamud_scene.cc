@@ -42,8 +42,7 @@ Mat34 CameraLookingAtOrigin(const Mat3& K, const Vec3& centre, SceneRandom* rand
 }  // namespace
 
 SyntheticScene MakeMahamudScene(const MahamudSceneOptions& options, std::uint64_t seed) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), "MahamudSceneOptions: " << why);
+  CheckOptions(__func__, options);
   SceneRandom geometry(seed, Stream::kGeometry);
   SceneRandom test_geometry(seed, Stream::kTestGeometry);
   SceneRandom noise(seed, Stream::kNoise);

@@ -81,8 +81,7 @@ bool RingSceneOptions::Check(std::string* why) const {
 }
 
 SyntheticScene MakeRingScene(const RingSceneOptions& options, std::uint64_t seed) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), "RingSceneOptions: " << why);
+  CheckOptions(__func__, options);
   SceneRandom geometry(seed, Stream::kGeometry);
   SceneRandom noise(seed, Stream::kNoise);
   SceneRandom outliers(seed, Stream::kOutliers);

@@ -38,8 +38,7 @@ bool SelfCalibrationSceneOptions::Check(std::string* why) const {
 
 SyntheticScene MakeSelfCalibrationScene(const SelfCalibrationSceneOptions& options,
                                         std::uint64_t seed) {
-  std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), "SelfCalibrationSceneOptions: " << why);
+  CheckOptions(__func__, options);
   SceneRandom geometry(seed, Stream::kGeometry);
   SceneRandom noise(seed, Stream::kNoise);
   constexpr double kDeg = SceneRandom::kPi / 180.0;

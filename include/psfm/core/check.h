@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "psfm/core/stopwatch.h"
+
 namespace psfm {
 
 // Thrown when a caller breaks a documented precondition of the API.
@@ -52,12 +54,21 @@ inline bool RefuseOptions(std::string* why, const char* prefix, const std::strin
 
 // What every stage checks on entry, a usage error (tier one) naming the
 // stage (pass __func__) when it fails: its options are valid (Options::Check)
-// and each output pointer is set.
-template <typename Options, typename... Outputs>
-void CheckStageCall(const char* stage, const Options& options, const Outputs*... outputs) {
+// and each output pointer is set. Returns the stage's start, the time its
+// summary's time_s is counted from.
+// Options valid on entry (Options::Check), else a usage error naming the
+// caller (pass __func__) and the refusal.
+template <typename Options>
+void CheckOptions(const char* caller, const Options& options) {
   std::string why;
-  PSFM_CHECK_MSG(options.Check(&why), stage << ": " << why);
+  PSFM_CHECK_MSG(options.Check(&why), caller << ": " << why);
+}
+
+template <typename Options, typename... Outputs>
+SteadyTime StartStage(const char* stage, const Options& options, const Outputs*... outputs) {
+  CheckOptions(stage, options);
   PSFM_CHECK_MSG(((outputs != nullptr) && ...), stage << ": an output pointer is null");
+  return SteadyNow();
 }
 
 }  // namespace psfm

@@ -10,6 +10,7 @@
 
 #include "psfm/core/enum_names.h"
 #include "psfm/core/error_stats.h"
+#include "psfm/core/stopwatch.h"
 #include "psfm/core/types.h"
 
 namespace psfm {
@@ -85,5 +86,16 @@ struct SolverSummary {
   // (when there is one) and " (message)" (when there is one).
   std::string ResultTail() const;
 };
+
+// A stage's early return: `auto fail = EarlyExit(&summary, start); …
+// return fail("why");` sets the summary's message and time and returns it.
+template <typename Summary>
+auto EarlyExit(Summary* summary, SteadyTime start) {
+  return [summary, start](const std::string& message) {
+    summary->message = message;
+    summary->time_s = SecondsSince(start);
+    return *summary;
+  };
+}
 
 }  // namespace psfm

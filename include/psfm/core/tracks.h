@@ -112,4 +112,9 @@ class Tracks {
 // own. *num_groups: how many groups.
 std::vector<int> CameraGroups(const Tracks& tracks, int* num_groups);
 
+// A refinement's start on entry: one camera per frame and one point per
+// track of `tracks`, else a usage error (tier one) naming the stage.
+void CheckStartFits(const char* stage, const Tracks& tracks, const Cameras& cameras,
+                    const Points4& points);
+
 }  // namespace psfm
