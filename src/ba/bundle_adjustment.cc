@@ -59,9 +59,7 @@ bool ParseIterativePreconditioner(const std::string& name, IterativePrecondition
 }
 
 bool BundleAdjustmentOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "BundleAdjustmentOptions: ", m);
-  };
+  const auto fail = OptionsRefusal(why, "BundleAdjustmentOptions: ");
   auto finite_nonnegative = [](double v) { return std::isfinite(v) && v >= 0; };
   if (coarse_segment_frames < 0) return fail("coarse_segment_frames must be >= 0");
   if (embedded_point_iterations < 0) return fail("embedded_point_iterations must be >= 0");

@@ -19,7 +19,7 @@
 namespace psfm {
 
 bool BilinearOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "BilinearOptions: ", m); };
+  const auto fail = OptionsRefusal(why, "BilinearOptions: ");
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (!(function_tolerance >= 0)) return fail("function_tolerance must be >= 0");
   if (num_threads < 1) return fail("num_threads must be >= 1");

@@ -44,7 +44,7 @@ class NoteList {
 }  // namespace
 
 bool ValidationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "", m); };
+  const auto fail = OptionsRefusal(why, "");
   if (min_track_length < 1) return fail("ValidationOptions::min_track_length must be >= 1");
   if (min_points_per_frame < 0) return fail("ValidationOptions::min_points_per_frame must be >= 0");
   if (max_listed < 0) return fail("ValidationOptions::max_listed must be >= 0");

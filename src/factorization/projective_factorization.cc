@@ -20,9 +20,7 @@ bool ParseInitialDepths(const std::string& name, InitialDepths* depths) {
 }
 
 bool ProjectiveFactorizationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "ProjectiveFactorizationOptions: ", m);
-  };
+  const auto fail = OptionsRefusal(why, "ProjectiveFactorizationOptions: ");
   if (max_iterations < 0) return fail("max_iterations must be >= 0");
   if (!(function_tolerance >= 0)) return fail("function_tolerance must be >= 0");
   if (initial_depths == InitialDepths::kGiven && given_depths.size() == 0) {

@@ -134,20 +134,23 @@ Mat34 HartleyNormalization::NormalizeCamera(FrameIndex f, const Mat34& M_pixels)
   return transforms_[f] * M_pixels;
 }
 
-Cameras HartleyNormalization::DenormalizeCameras(const Cameras& normalized) const {
-  PSFM_CHECK_MSG(static_cast<int>(normalized.size()) == num_frames(),
-                 normalized.size() << " cameras for " << num_frames() << " frames");
-  Cameras out(normalized.size());
-  for (FrameIndex f = 0; f < num_frames(); ++f) out[f] = DenormalizeCamera(f, normalized[f]);
+namespace {
+// The per-frame transforms applied to a whole list: T_f M_f (or T_f^{-1} M_f).
+Cameras TransformEach(const std::vector<Mat3>& transforms, const Cameras& cameras) {
+  PSFM_CHECK_MSG(cameras.size() == transforms.size(),
+                 cameras.size() << " cameras for " << transforms.size() << " frames");
+  Cameras out(cameras.size());
+  for (std::size_t f = 0; f < cameras.size(); ++f) out[f] = transforms[f] * cameras[f];
   return out;
+}
+}  // namespace
+
+Cameras HartleyNormalization::DenormalizeCameras(const Cameras& normalized) const {
+  return TransformEach(inverses_, normalized);
 }
 
 Cameras HartleyNormalization::NormalizeCameras(const Cameras& pixels) const {
-  PSFM_CHECK_MSG(static_cast<int>(pixels.size()) == num_frames(),
-                 pixels.size() << " cameras for " << num_frames() << " frames");
-  Cameras out(pixels.size());
-  for (FrameIndex f = 0; f < num_frames(); ++f) out[f] = NormalizeCamera(f, pixels[f]);
-  return out;
+  return TransformEach(transforms_, pixels);
 }
 
 }  // namespace psfm

@@ -664,9 +664,7 @@ void WarnAboutBlocks(const BlockwiseInitializationOptions& options,
 }  // namespace
 
 bool BlockwiseInitializationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "BlockwiseInitializationOptions::", m);
-  };
+  const auto fail = OptionsRefusal(why, "BlockwiseInitializationOptions::");
   if (min_tracks_per_block < 8) {
     return fail("min_tracks_per_block must be >= 8 (a rank-4 factorization with a margin)");
   }

@@ -7,7 +7,7 @@
 namespace psfm {
 
 bool GrowthOptions::Check(std::string* why, const char* prefix) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, prefix, m); };
+  const auto fail = OptionsRefusal(why, prefix);
   // A 3x4 camera has 11 degrees of freedom: 6 points give 12 equations.
   if (min_resection_points < 6) {
     return fail("min_resection_points must be >= 6 (11 degrees of freedom per camera)");

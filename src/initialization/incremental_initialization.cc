@@ -208,9 +208,7 @@ std::string Number(double v) { return SignificantDigits(v, 4); }
 }  // namespace
 
 bool IncrementalInitializationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "IncrementalInitializationOptions::", m);
-  };
+  const auto fail = OptionsRefusal(why, "IncrementalInitializationOptions::");
   if (min_pair_tracks < 8) return fail("min_pair_tracks must be >= 8 (the 8-point algorithm)");
   if (max_pair_candidates < 1) return fail("max_pair_candidates must be >= 1");
   if (spread_pair_candidates < 0) return fail("spread_pair_candidates must be >= 0");

@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 #include <ceres/ceres.h>
 
+#include "psfm/ba/ceres_solver_options.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
 #include "psfm/core/stopwatch.h"
@@ -17,9 +18,7 @@
 namespace psfm {
 
 bool PoseInitializationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "PoseInitializationOptions: ", m);
-  };
+  const auto fail = OptionsRefusal(why, "PoseInitializationOptions: ");
   if (eta_schedule.empty()) return fail("eta_schedule must not be empty");
   for (std::size_t k = 0; k < eta_schedule.size(); ++k) {
     const double eta = eta_schedule[k];
@@ -268,19 +267,13 @@ PoseInitializationSummary RunPoseSchedule(const PoseInitializationOptions& optio
     return options.callback ? options.callback(r) : CallbackReturn::kContinue;
   };
 
-  ceres::Solver::Options solver;
+  ceres::Solver::Options solver = CeresSolverOptions(options);
   // The reduced problem has cameras only; their normal matrix couples the
   // cameras that share tracks: sparse.
   solver.linear_solver_type =
       ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)
           ? ceres::SPARSE_NORMAL_CHOLESKY
           : ceres::DENSE_QR;
-  solver.max_num_iterations = options.max_iterations;
-  solver.function_tolerance = options.function_tolerance;
-  solver.gradient_tolerance = options.gradient_tolerance;
-  solver.parameter_tolerance = options.parameter_tolerance;
-  solver.num_threads = CeresThreads(options.num_threads, options.deterministic);
-  solver.logging_type = ceres::SILENT;
   summary.termination = Termination::kConverged;
   if (record(0, std::numeric_limits<double>::quiet_NaN()) == CallbackReturn::kStop) {
     summary.termination = Termination::kUserStopped;

@@ -409,9 +409,7 @@ SequentialInitializationOptions::SequentialInitializationOptions() {
 }
 
 bool SequentialInitializationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "SequentialInitializationOptions::", m);
-  };
+  const auto fail = OptionsRefusal(why, "SequentialInitializationOptions::");
   if (segment_frames != 0 && segment_frames < 3) return fail("segment_frames must be 0 or >= 3");
   if (min_segment_frames < 3) return fail("min_segment_frames must be >= 3");
   if (max_segment_frames < min_segment_frames) {

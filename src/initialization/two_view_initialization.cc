@@ -15,9 +15,7 @@
 namespace psfm {
 
 bool TwoViewInitializationOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) {
-    return RefuseOptions(why, "TwoViewInitializationOptions: ", m);
-  };
+  const auto fail = OptionsRefusal(why, "TwoViewInitializationOptions: ");
   if (first_frame < -1 || second_frame < -1) return fail("frames must be >= 0 (or -1: choose)");
   if (first_frame >= 0 && first_frame == second_frame) return fail("the two frames must differ");
   return true;

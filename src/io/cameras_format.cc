@@ -42,13 +42,7 @@ Result<Cameras> ParseMiddleburyCameras(std::string_view text, const std::string&
                          " fields"));
     }
     double v[21];
-    for (int c = 0; c < 21; ++c) {
-      if (!ParseDouble(fields[static_cast<std::size_t>(c + 1)], &v[c]) || !std::isfinite(v[c])) {
-        return Status::InvalidInput(LocatedMessage(
-            source, n, "value " + std::to_string(c + 1) + " is not a finite number: " +
-                           Quote(fields[static_cast<std::size_t>(c + 1)])));
-      }
-    }
+    if (Status s = ParseFiniteValues(fields, 21, 1, source, n, v); !s.ok()) return s;
     Mat3 K, R;
     Mat34 Rt;
     for (int r = 0; r < 3; ++r) {

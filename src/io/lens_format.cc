@@ -51,13 +51,7 @@ Result<std::vector<LensEntry>> ParseLenses(std::string_view text, const std::str
           LocatedMessage(source, n, "the frame is not an integer: " + Quote(fields[0])));
     }
     double v[5];
-    for (int c = 0; c < 5; ++c) {
-      if (!ParseDouble(fields[static_cast<std::size_t>(c + 1)], &v[c]) || !std::isfinite(v[c])) {
-        return Status::InvalidInput(LocatedMessage(
-            source, n, "value " + std::to_string(c + 2) + " is not a finite number: " +
-                           Quote(fields[static_cast<std::size_t>(c + 1)])));
-      }
-    }
+    if (Status s = ParseFiniteValues(fields, 5, 2, source, n, v); !s.ok()) return s;
     if (!(v[2] > 0.0)) {
       return Status::InvalidInput(LocatedMessage(source, n, "the unit must be > 0"));
     }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <limits>
@@ -209,6 +210,19 @@ void AppendCommentLines(std::string* out, std::string_view comment) {
     *out += line;
     *out += '\n';
   }
+}
+
+Status ParseFiniteValues(const std::vector<std::string_view>& fields, int count, int first_number,
+                         const std::string& source, long long line, double* values) {
+  for (int c = 0; c < count; ++c) {
+    const std::string_view field = fields[static_cast<std::size_t>(c + 1)];
+    if (!ParseDouble(field, &values[c]) || !std::isfinite(values[c])) {
+      return Status::InvalidInput(LocatedMessage(
+          source, line,
+          "value " + std::to_string(c + first_number) + " is not a finite number: " + Quote(field)));
+    }
+  }
+  return Status::Ok();
 }
 
 }  // namespace psfm::io

@@ -31,7 +31,7 @@ bool ParseFocalLengthModel(const std::string& name, FocalLengthModel* model) {
 }
 
 bool MetricUpgradeOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "MetricUpgradeOptions: ", m); };
+  const auto fail = OptionsRefusal(why, "MetricUpgradeOptions: ");
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   switch (focal_length) {
     case FocalLengthModel::kAuto:

@@ -10,6 +10,7 @@
 #include <ceres/ceres.h>
 
 #include "psfm/ba/ceres_loss.h"
+#include "psfm/ba/ceres_solver_options.h"
 #include "psfm/core/check.h"
 #include "psfm/core/parallel.h"
 #include "psfm/core/stopwatch.h"
@@ -175,7 +176,7 @@ Cameras TurntableModel::cameras() const {
 }
 
 bool TurntableOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "TurntableOptions: ", m); };
+  const auto fail = OptionsRefusal(why, "TurntableOptions: ");
   if (!(max_axis_residual > 0 && max_axis_residual <= 1)) return fail("max_axis_residual must be in (0, 1]");
   if (!(max_ellipse_residual > 0 && max_ellipse_residual <= 1)) {
     return fail("max_ellipse_residual must be in (0, 1]");
@@ -475,14 +476,8 @@ TurntableSummary RefineTurntable(const TurntableOptions& options, const Tracks& 
     if (held) problem.SetParameterBlockConstant(kf);
   }
 
-  ceres::Solver::Options solver;
+  ceres::Solver::Options solver = CeresSolverOptions(options);
   solver.linear_solver_type = ceres::DENSE_SCHUR;
-  solver.max_num_iterations = options.max_iterations;
-  solver.function_tolerance = options.function_tolerance;
-  solver.gradient_tolerance = options.gradient_tolerance;
-  solver.parameter_tolerance = options.parameter_tolerance;
-  solver.num_threads = CeresThreads(options.num_threads, options.deterministic);
-  solver.logging_type = ceres::SILENT;
   const bool least_squares = options.loss == RobustLoss::kNone;
   {
     IterationRecord r0;

@@ -35,7 +35,7 @@ std::vector<std::string> ReconstructionOptions::Initializations() {
 }
 
 bool ReconstructionOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "", m); };
+  const auto fail = OptionsRefusal(why, "");
   const std::vector<std::string> methods = Methods();
   if (std::find(methods.begin(), methods.end(), method) == methods.end()) {
     std::string list;

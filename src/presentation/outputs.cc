@@ -121,7 +121,7 @@ Status WritePointsFile(const std::string& path, const Tracks& tracks,
 }  // namespace
 
 bool OutputOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "OutputOptions: ", m); };
+  const auto fail = OptionsRefusal(why, "OutputOptions: ");
   if (input_source.empty()) return fail("input_source is empty (report.json names its input)");
   if (ground_truth && !ground_truth->is_object()) {
     return fail("ground_truth must be a JSON object (report.json's ground_truth)");

@@ -107,7 +107,7 @@ bool ParseRefinement(const std::string& name, Refinement* refinement) {
 }
 
 bool TrackerOptions::Check(std::string* why) const {
-  auto fail = [&](const std::string& m) { return RefuseOptions(why, "TrackerOptions: ", m); };
+  const auto fail = OptionsRefusal(why, "TrackerOptions: ");
   if (max_features < 8) return fail("max_features must be >= 8");
   if (!(quality_level > 0 && quality_level < 1)) return fail("quality_level must be in (0, 1)");
   if (!(min_distance_px >= 0 && std::isfinite(min_distance_px))) return fail("min_distance_px must be >= 0");

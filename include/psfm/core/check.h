@@ -52,6 +52,13 @@ inline bool RefuseOptions(std::string* why, const char* prefix, const std::strin
   return false;
 }
 
+// RefuseOptions with its prefix bound, an Options::Check's refusal:
+//   const auto fail = OptionsRefusal(why, "BilinearOptions: ");
+//   if (max_iterations < 0) return fail("max_iterations must be >= 0");
+inline auto OptionsRefusal(std::string* why, const char* prefix) {
+  return [why, prefix](const std::string& message) { return RefuseOptions(why, prefix, message); };
+}
+
 // What every stage checks on entry, a usage error (tier one) naming the
 // stage (pass __func__) when it fails: its options are valid (Options::Check)
 // and each output pointer is set. Returns the stage's start, the time its

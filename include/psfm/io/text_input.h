@@ -59,6 +59,12 @@ bool ParseDouble(std::string_view token, double* value);
 bool ParseInt64(std::string_view token, std::int64_t* value);
 bool ParseInt(std::string_view token, int* value);
 
+// fields[1 .. count] as finite numbers into values[0 .. count-1]; else
+// InvalidInput at source:line, "value K is not a finite number: 'x'", K the
+// value's number counting from first_number.
+Status ParseFiniteValues(const std::vector<std::string_view>& fields, int count, int first_number,
+                         const std::string& source, long long line, double* values);
+
 // Each line of `comment` behind "# ", as the writers put a header comment.
 void AppendCommentLines(std::string* out, std::string_view comment);
 
