@@ -7,7 +7,10 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <initializer_list>
 #include <string>
+#include <utility>
 
 #include <glog/logging.h>
 
@@ -32,6 +35,32 @@ inline const char* FlagValue(int argc, char** argv, int* i) {
     std::exit(2);
   }
   return argv[++*i];
+}
+
+// The integer flags "--name N" of a bench that has no others, each into its
+// variable; an argument that is no flag goes to *positional (when given).
+// Exits 2 naming an unknown flag, a missing value or a second positional.
+inline void ParseIntFlags(int argc, char** argv,
+                          std::initializer_list<std::pair<const char*, int*>> flags,
+                          std::string* positional = nullptr) {
+  bool positional_seen = false;
+  for (int i = 1; i < argc; ++i) {
+    bool known = false;
+    for (const auto& [name, value] : flags) {
+      if (std::strcmp(argv[i], name) != 0) continue;
+      *value = std::atoi(FlagValue(argc, argv, &i));
+      known = true;
+      break;
+    }
+    if (known) continue;
+    if (positional != nullptr && !positional_seen && std::strncmp(argv[i], "--", 2) != 0) {
+      *positional = argv[i];
+      positional_seen = true;
+      continue;
+    }
+    std::fprintf(stderr, "unknown argument %s\n", argv[i]);
+    std::exit(2);
+  }
 }
 
 // Options the flags set, checked: exits 2 with "what: why" when they are not

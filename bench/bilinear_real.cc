@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_support.h"
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/core/validation.h"
 #include "psfm/eval/reprojection.h"
@@ -21,11 +22,7 @@
 int main(int argc, char** argv) {
   std::string dir = std::string(PSFM_SOURCE_DIR) + "/../shared/data";
   int iterations = 1000;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
-    else dir = a;
-  }
+  psfm_bench::ParseIntFlags(argc, argv, {{"--iterations", &iterations}}, &dir);
   const std::vector<std::string> sets = {
       "oxford_house/house.measurements.txt", "oxford_corridor/corridor.measurements.txt",
       "oxford_library/library.measurements.txt", "oxford_merton1/merton_1.measurements.txt",

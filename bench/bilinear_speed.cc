@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_support.h"
 #include "psfm/bilinear/bilinear.h"
 #include "psfm/geometry/camera.h"
 #include "psfm/synthetic/scenes.h"
@@ -31,10 +32,7 @@ double Median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   int iterations = 30, repeats = 3;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--iterations") iterations = std::atoi(argv[i + 1]);
-    if (std::string(argv[i]) == "--repeats") repeats = std::atoi(argv[i + 1]);
-  }
+  psfm_bench::ParseIntFlags(argc, argv, {{"--iterations", &iterations}, {"--repeats", &repeats}});
   struct Case {
     const char* name;
     int frames, tracks;

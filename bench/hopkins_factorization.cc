@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_support.h"
 #include "psfm/core/validation.h"
 #include "psfm/factorization/projective_factorization.h"
 #include "psfm/io/matrix_format.h"
@@ -20,11 +21,7 @@
 int main(int argc, char** argv) {
   std::string dir = std::string(PSFM_SOURCE_DIR) + "/../shared/data/hopkins155";
   int iterations = 1000;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
-    else dir = a;
-  }
+  psfm_bench::ParseIntFlags(argc, argv, {{"--iterations", &iterations}}, &dir);
   std::vector<std::string> files;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     if (entry.path().string().size() > 17 &&

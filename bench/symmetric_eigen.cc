@@ -25,6 +25,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
+#include "bench_support.h"
 #include "psfm/core/types.h"
 #include "psfm/linalg/symmetric_eigen.h"
 
@@ -249,10 +250,7 @@ void RunFactorization(int batch, int repeats, std::uint64_t seed) {
 
 int main(int argc, char** argv) {
   int batch = 10000, repeats = 7;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::string(argv[i]) == "--batch") batch = std::atoi(argv[i + 1]);
-    if (std::string(argv[i]) == "--repeats") repeats = std::atoi(argv[i + 1]);
-  }
+  psfm_bench::ParseIntFlags(argc, argv, {{"--batch", &batch}, {"--repeats", &repeats}});
   std::printf("n,noise,method,ns_per_call,speedup_vs_eigen,fallback_rate,factorizations,solves,"
               "worst_excess_rel\n");
   for (double noise : {0.0, 2e-3}) {

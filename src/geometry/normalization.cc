@@ -6,6 +6,7 @@
 #include <Eigen/Dense>
 
 #include "psfm/core/check.h"
+#include "psfm/core/format.h"
 #include "psfm/linalg/svd.h"
 
 namespace psfm {
@@ -72,6 +73,17 @@ Mat4 ProjectiveConditioning3D(const std::vector<Vec4>& points, double* spread) {
   const double floor = 1e-12 * sigma(0);
   for (int i = 0; i < 4; ++i) sigma(i) = std::max(sigma(i), floor);
   return sigma.cwiseInverse().asDiagonal() * svd.V.transpose();
+}
+
+Result<Mat4> SpanningConditioning3D(const std::vector<Vec4>& points, double tolerance,
+                                    const std::string& what, const std::string& undetermined) {
+  double spread = 0.0;
+  const Mat4 T = ProjectiveConditioning3D(points, &spread);
+  if (spread < tolerance) {
+    return Status::Failed(what + " are coplanar (spread " + SignificantDigits(spread) + "), " +
+                          undetermined + " is not determined");
+  }
+  return T;
 }
 
 HartleyNormalization HartleyNormalization::Compute(const Tracks& tracks) {

@@ -96,13 +96,11 @@ Result<Mat4> AlignPointsProjective(const Points4& from, const Points3& to,
                           std::to_string(n));
   }
 
-  double spread = 0.0;
-  const Mat4 T_from = ProjectiveConditioning3D(p, &spread);
-  if (spread < kRankTolerance) {
-    return Status::Failed("projective alignment: the " + std::to_string(n) +
-                          " points to align are coplanar (spread " + SignificantDigits(spread) +
-                          "), the transformation is not determined");
-  }
+  const Result<Mat4> conditioning = SpanningConditioning3D(
+      p, kRankTolerance, "projective alignment: the " + std::to_string(n) + " points to align",
+      "the transformation");
+  if (!conditioning.ok()) return conditioning.status();
+  const Mat4& T_from = *conditioning;
   const Mat4 T_to = HartleyTransform3D(q);
   const double s_to = T_to(0, 0);
   for (std::size_t j = 0; j < n; ++j) {

@@ -36,13 +36,10 @@ Result<Mat34> ResectLinear(const std::vector<Vec2>& image_points, const std::vec
   }
 
   const Mat3 T2 = HartleyTransform2D(image_points);
-  double spread = 0.0;
-  const Mat4 T3 = ProjectiveConditioning3D(points, &spread);
-  if (spread < kCoplanarTolerance) {
-    return Status::Failed("resection: the " + std::to_string(n) +
-                          " points are coplanar (spread " + SignificantDigits(spread) +
-                          "), the camera is not determined");
-  }
+  const Result<Mat4> conditioning = SpanningConditioning3D(
+      points, kCoplanarTolerance, "resection: the " + std::to_string(n) + " points", "the camera");
+  if (!conditioning.ok()) return conditioning.status();
+  const Mat4& T3 = *conditioning;
 
   // x' m3'·P' - m1'·P' = 0 and y' m3'·P' - m2'·P' = 0 for conditioned x', P'
   // (P' scaled to unit norm: every point weighs the same). Unknowns: the rows

@@ -5,8 +5,10 @@
 // result, which makes them invariant to the pixel origin and scale.
 #pragma once
 
+#include <string>
 #include <vector>
 
+#include "psfm/core/status.h"
 #include "psfm/core/tracks.h"
 #include "psfm/core/types.h"
 
@@ -30,6 +32,12 @@ Mat4 HartleyTransform3D(const std::vector<Vec3>& points);
 // finite, and callers should refuse the configuration. Points that are zero or
 // not finite are ignored.
 Mat4 ProjectiveConditioning3D(const std::vector<Vec4>& points, double* spread = nullptr);
+
+// The same for points that must span space: Failed, "<what> are coplanar
+// (spread s), <undetermined> is not determined", when the spread is below
+// `tolerance`.
+Result<Mat4> SpanningConditioning3D(const std::vector<Vec4>& points, double tolerance,
+                                    const std::string& what, const std::string& undetermined);
 
 // One Hartley transform per frame of a set of tracks.
 class HartleyNormalization {
