@@ -59,10 +59,6 @@ inline auto OptionsRefusal(std::string* why, const char* prefix) {
   return [why, prefix](const std::string& message) { return RefuseOptions(why, prefix, message); };
 }
 
-// What every stage checks on entry, a usage error (tier one) naming the
-// stage (pass __func__) when it fails: its options are valid (Options::Check)
-// and each output pointer is set. Returns the stage's start, the time its
-// summary's time_s is counted from.
 // Options valid on entry (Options::Check), else a usage error naming the
 // caller (pass __func__) and the refusal.
 template <typename Options>
@@ -71,6 +67,10 @@ void CheckOptions(const char* caller, const Options& options) {
   PSFM_CHECK_MSG(options.Check(&why), caller << ": " << why);
 }
 
+// What every stage checks on entry, a usage error (tier one) naming the
+// stage (pass __func__) when it fails: its options are valid (Options::Check)
+// and each output pointer is set. Returns the stage's start, the time its
+// summary's time_s is counted from.
 template <typename Options, typename... Outputs>
 SteadyTime StartStage(const char* stage, const Options& options, const Outputs*... outputs) {
   CheckOptions(stage, options);

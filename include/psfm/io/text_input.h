@@ -26,6 +26,7 @@ auto ReadAndParse(const std::string& path, Parse parse)
   if (!text.ok()) return text.status();
   return parse(*text, path);
 }
+
 // The first `bytes` bytes (fewer when the file is shorter).
 Result<std::string> ReadFilePrefix(const std::string& path, std::size_t bytes);
 Status WriteStringToFile(const std::string& path, const std::string& contents);
