@@ -258,8 +258,7 @@ void RegisterRouteOptions(ArgParser* parser, ReconstructArgs* a) {
                      std::to_string(sequential.segment_frames) + ": the tracks' median length, " +
                      std::to_string(sequential.min_segment_frames) + " to " +
                      std::to_string(sequential.max_segment_frames) + ")");
-  parser->AddInt("seed", &a->seed, "S",
-                 "seed of --init random", ArgParser::Default::kShown);
+  parser->AddInt("seed", &a->seed, "S", "seed of --init random", ArgParser::Default::kShown);
 }
 
 // Bundle adjustment, the lenses it fits and the outliers it removes.

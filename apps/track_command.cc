@@ -9,7 +9,6 @@
 #include "cli.h"
 #include "interrupt.h"
 #include "progress.h"
-#include "psfm/io/number_format.h"
 #include "psfm/io/text_input.h"
 #include "psfm/io/track_io.h"
 

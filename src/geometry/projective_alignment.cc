@@ -24,22 +24,19 @@ constexpr double kRankTolerance = 1e-9;
 using Vec16 = Eigen::Matrix<double, 16, 1>;
 using Mat16 = Eigen::Matrix<double, 16, 16>;
 
-// Row-major: h = [row 0 of H, row 1, row 2, row 3].
-Mat4 FromRows(const Vec16& h) { return FromRowMajor<4, 4>(h); }
-
 // Levenberg-Marquardt on the 16 entries of H (conditioned coordinates). The
 // scale of H is a gauge the cost does not see (J h = 0): the damping keeps the
 // normal equations regular, and h is renormalized after every step.
 Mat4 RefineAlignment(const Mat4& H0, const std::vector<Vec4>& p, const std::vector<Vec3>& q,
                      const PointAlignmentOptions& options) {
   Vec16 h = RowMajorVector(H0).normalized();
-  double cost = SumSquaredTransferError<3>(FromRows(h), p, q);
+  double cost = SumSquaredTransferError<3>(FromRowMajor<4, 4>(h), p, q);
   if (!std::isfinite(cost)) return H0;
   double lambda = 1e-6;
   for (int iteration = 0; iteration < options.max_refinement_iterations && cost > 0.0; ++iteration) {
     Mat16 JtJ = Mat16::Zero();
     Vec16 Jtr = Vec16::Zero();
-    const Mat4 H = FromRows(h);
+    const Mat4 H = FromRowMajor<4, 4>(h);
     for (std::size_t j = 0; j < p.size(); ++j) {
       const Vec4 a = H * p[j];
       const Vec3 y = a.head<3>() / a(3);
@@ -60,21 +57,21 @@ Mat4 RefineAlignment(const Mat4& H0, const std::vector<Vec4>& p, const std::vect
       A.diagonal() += lambda * (JtJ.diagonal().array() + 1e-12 * JtJ.diagonal().maxCoeff()).matrix();
       const Vec16 step = A.ldlt().solve(-Jtr);
       const Vec16 candidate = (h + step).normalized();
-      const double candidate_cost = SumSquaredTransferError<3>(FromRows(candidate), p, q);
+      const double candidate_cost = SumSquaredTransferError<3>(FromRowMajor<4, 4>(candidate), p, q);
       if (candidate.allFinite() && candidate_cost < cost) {
         const double decrease = (cost - candidate_cost) / cost;
         h = candidate;
         cost = candidate_cost;
         lambda = std::max(lambda / 10.0, 1e-12);
         accepted = true;
-        if (decrease < options.relative_cost_tolerance) return FromRows(h);
+        if (decrease < options.relative_cost_tolerance) return FromRowMajor<4, 4>(h);
       } else {
         lambda *= 10.0;
       }
     }
     if (!accepted) break;
   }
-  return FromRows(h);
+  return FromRowMajor<4, 4>(h);
 }
 
 }  // namespace
